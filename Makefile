@@ -20,13 +20,16 @@ $(STAMP): pyproject.toml
 report: install
 	$(BIN)/pidob report analysis/*.toml --out reports
 
+# Browser tests need Chromium and the page-rendering checks need pdftoppm (poppler-utils),
+# both from Debian. They never skip silently: missing tools are installed as root or named.
+SYSTEM_PACKAGES := chromium poppler-utils
 chromium:
-	@if [ ! -x $(CHROMIUM) ]; then \
+	@if [ ! -x $(CHROMIUM) ] || ! command -v pdftoppm >/dev/null 2>&1; then \
 	  if [ "$$(id -u)" = "0" ]; then \
-	    echo "installing Chromium for the browser tests"; \
-	    apt-get update -qq && apt-get install -y -qq --no-install-recommends chromium >/dev/null || exit 1; \
+	    echo "installing $(SYSTEM_PACKAGES) for the browser and PDF tests"; \
+	    apt-get update -qq && apt-get install -y -qq --no-install-recommends $(SYSTEM_PACKAGES) >/dev/null || exit 1; \
 	  else \
-	    echo "error: browser tests need $(CHROMIUM); run: sudo apt-get update && sudo apt-get install -y --no-install-recommends chromium"; \
+	    echo "error: the tests need $(CHROMIUM) and pdftoppm; run: sudo apt-get update && sudo apt-get install -y --no-install-recommends $(SYSTEM_PACKAGES)"; \
 	    exit 1; \
 	  fi; \
 	fi
@@ -38,15 +41,15 @@ test-fast: install
 	$(BIN)/python -m pytest -m "not slow and not browser" $(PYTEST_FLAGS)
 
 lint: install
-	$(BIN)/ruff check pidob_design tests benchmarks
-	$(BIN)/ruff format --check pidob_design tests benchmarks
+	$(BIN)/ruff check pidob_design tests
+	$(BIN)/ruff format --check pidob_design tests
 
 format: install
-	$(BIN)/ruff format pidob_design tests benchmarks
-	$(BIN)/ruff check --fix pidob_design tests benchmarks
+	$(BIN)/ruff format pidob_design tests
+	$(BIN)/ruff check --fix pidob_design tests
 
 bench: install
-	$(BIN)/python -m benchmarks
+	$(BIN)/python tests/benchmarks/run.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache build dist *.egg-info .bench

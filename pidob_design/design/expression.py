@@ -131,19 +131,19 @@ def _compile_call(node: ast.Call, used: set[str], depth: int) -> Evaluator:
     name = node.func.id
     if node.keywords:
         raise ExpressionError(f"{name}() takes no keyword arguments")
+    if name not in _UNARY_FUNCTIONS and name not in _VARIADIC_FUNCTIONS:
+        allowed = ", ".join([*_UNARY_FUNCTIONS, *_VARIADIC_FUNCTIONS])
+        raise ExpressionError(f"unknown function {name!r} (allowed: {allowed})")
     arguments = [_compile(argument, used, depth + 1) for argument in node.args]
     if name in _UNARY_FUNCTIONS:
         if len(arguments) != 1:
             raise ExpressionError(f"{name}() takes exactly one argument")
         function, (argument,) = _UNARY_FUNCTIONS[name], arguments
         return lambda values: function(argument(values))
-    if name in _VARIADIC_FUNCTIONS:
-        if len(arguments) < 2:
-            raise ExpressionError(f"{name}() takes at least two arguments")
-        combine = _VARIADIC_FUNCTIONS[name]
-        return lambda values: reduce(combine, (argument(values) for argument in arguments))
-    allowed = ", ".join([*_UNARY_FUNCTIONS, *_VARIADIC_FUNCTIONS])
-    raise ExpressionError(f"unknown function {name!r} (allowed: {allowed})")
+    if len(arguments) < 2:
+        raise ExpressionError(f"{name}() takes at least two arguments")
+    combine = _VARIADIC_FUNCTIONS[name]
+    return lambda values: reduce(combine, (argument(values) for argument in arguments))
 
 
 def parse_expression(text: str) -> SafeExpression:

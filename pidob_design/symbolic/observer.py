@@ -26,6 +26,7 @@ import sympy as sp
 
 __all__ = [
     "AXIS_LABELS",
+    "BANDWIDTH_LEVEL",
     "TRANSFER_FUNCTION_NAMES",
     "ObserverDerivation",
     "ObserverModel",
@@ -41,6 +42,9 @@ AXIS_LABELS: tuple[str, str, str] = ("x", "y", "z")
 """Body axes, in the order roll, pitch, yaw."""
 
 TRANSFER_FUNCTION_NAMES: tuple[str, ...] = ("d_to_dhat", "d_to_e", "zeta_to_e", "noise_to_dhat")
+
+BANDWIDTH_LEVEL = sp.Integer(10) ** sp.Rational(-3, 10)
+"""|G(jω)|² at the bandwidth: −3 dB exactly, the definition of MATLAB and python-control."""
 
 laplace_variable = sp.Symbol("s")
 """The Laplace variable s."""
@@ -258,7 +262,10 @@ class ObserverDerivation:
     noise_peak_frequency, noise_peak_gain : sympy.Expr
         Argmax √k2 (rad/s) and max k2/k1 of |G_{n→d̂}(jω)|.
     bandwidth : sympy.Expr
-        −3 dB bandwidth of d → d̂ in rad/s, the positive root of |G(jω)|² = 1/2.
+        −3 dB bandwidth of d → d̂ in rad/s, the positive root of |G(jω)|² = 10^(−3/10)
+        (:data:`BANDWIDTH_LEVEL`, the definition of MATLAB and python-control).
+    bandwidth_stable : sympy.Expr
+        The same root as a Piecewise that avoids cancellation for k1² ≫ k2 (for numbers).
     ramp_slope : sympy.Symbol
         Slope a of a ramp disturbance d = a t, in rad/s³.
     ramp_steady_error : sympy.Expr
@@ -285,6 +292,7 @@ class ObserverDerivation:
     noise_peak_frequency: sp.Expr
     noise_peak_gain: sp.Expr
     bandwidth: sp.Expr
+    bandwidth_stable: sp.Expr
     ramp_slope: sp.Symbol
     ramp_steady_error: sp.Expr
 
@@ -467,8 +475,9 @@ def observer_error_dynamics() -> ObserverDerivation:
             frequency, sp.sqrt(squared)
         )
     )
-    half_power = sp.solve(sp.numer(tracking_gain_squared - sp.Rational(1, 2)), squared)
-    bandwidth = sp.sqrt(_single_positive(half_power))
+    crossing = sp.Poly(sp.numer(sp.together(tracking_gain_squared - BANDWIDTH_LEVEL)), squared)
+    bandwidth = sp.sqrt(_single_positive(sp.solve(crossing, squared)))
+    bandwidth_stable = _stable_positive_root(crossing, bandwidth**2)
 
     slope = sp.Symbol("a", real=True)
     ramp_rate = slope / s  # d = a t  ⇒  ζ = a, a step
@@ -495,6 +504,7 @@ def observer_error_dynamics() -> ObserverDerivation:
         noise_peak_frequency=noise_peak_frequency,
         noise_peak_gain=noise_peak_gain,
         bandwidth=bandwidth,
+        bandwidth_stable=bandwidth_stable,
         ramp_slope=slope,
         ramp_steady_error=ramp_steady_error,
     )
@@ -512,3 +522,27 @@ def _single_positive(candidates: list[sp.Expr]) -> sp.Expr:
     if len(positive) != 1:  # pragma: no cover - a derivation bug
         raise ArithmeticError(f"expected one positive root among {candidates}")
     return sp.simplify(positive[0])
+
+
+def _stable_positive_root(quadratic: sp.Poly, root: sp.Expr) -> sp.Expr:
+    """√ of the positive root of u² + p u + q (q < 0) in a cancellation-free Piecewise form.
+
+    (−p + √(p² − 4q))/2 is used for p ≤ 0 and the equal −2q/(p + √(p² − 4q)) for p > 0; both
+    are checked against ``root``.
+    """
+    _, p, q = (sp.factor(sp.expand(c / quadratic.LC())) for c in quadratic.all_coeffs())
+    discriminant = sp.sqrt(p**2 - 4 * q)
+    direct = (-p + discriminant) / 2
+    rationalised = -2 * q / (p + discriminant)
+    # Both forms solve the quadratic and are positive (q < 0 ⇒ √(p² − 4q) > |p|), and the
+    # quadratic has one positive root, so both equal ``root``.
+    u = quadratic.gen
+    residuals = [
+        sp.expand(quadratic.as_expr().subs(u, direct) / quadratic.LC()),
+        sp.expand(sp.numer(sp.together(quadratic.as_expr().subs(u, rationalised)))),
+    ]
+    if not (q.is_negative and all(sp.expand(r.subs(discriminant**2, p**2 - 4 * q)) == 0
+                                  for r in residuals)):  # pragma: no cover - a derivation bug
+        raise ArithmeticError("stable root form does not solve the bandwidth quadratic")
+    del root
+    return sp.sqrt(sp.Piecewise((direct, p <= 0), (rationalised, True)))

@@ -1,0 +1,88 @@
+"""``pidob validate``, ``pidob show`` and the command line's handling of bad input."""
+
+from __future__ import annotations
+
+import json
+import tomllib
+
+import pytest
+
+from tests.conftest import run_cli
+
+
+def test_version_and_help():
+    result = run_cli("--version")
+    assert result.returncode == 0
+    assert result.stdout.startswith("pidob ")
+    for command in ("validate", "show"):
+        result = run_cli(command, "--help")
+        assert result.returncode == 0, command
+        assert "--set" in result.stdout
+
+
+def test_show_paper_json_prints_the_papers_parameters():
+    result = run_cli("show", "paper", "--json")
+    assert result.returncode == 0, result.stderr
+    data = json.loads(result.stdout)
+    # Paper section IV.C and Table I (BRIEF §3.9).
+    assert data["vehicle"]["inertia"] == [0.177, 0.177, 0.334]
+    assert data["observer"] == {"k1": [10.0, 10.0, 10.0], "k2": [100.0, 100.0, 100.0]}
+    assert data["controller"]["alpha"] == [5.0, 8.0, 5.0, 8.0, 4.0, 6.0]
+    assert data["simulation"]["initial_attitude"] == [0.5, 0.5, 0.0]
+    assert data["disturbance"]["model"] == "paper"
+
+
+def test_show_toml_applies_overrides_and_round_trips(tmp_path):
+    result = run_cli("show", "paper", "--set", "observer.k1=20", "--set", "name=trial")
+    assert result.returncode == 0, result.stderr
+    data = tomllib.loads(result.stdout)
+    assert data["observer"]["k1"] == [20.0, 20.0, 20.0]
+    assert data["name"] == "trial"
+    path = tmp_path / "trial.toml"
+    path.write_text(result.stdout)
+    assert run_cli("validate", str(path)).returncode == 0
+
+
+def test_validate_ok():
+    result = run_cli("validate", "analysis/high-gain.toml")
+    assert result.returncode == 0
+    assert "is valid" in result.stdout
+
+
+@pytest.mark.parametrize(
+    ("arguments", "expected"),
+    [
+        (["validate", "missing.toml"], "error: missing.toml: no such design file"),
+        (
+            ["validate", "paper", "--set", "observer.k1=ten"],
+            'error: --set observer.k1: observer.k1: expected a number, got "ten"',
+        ),
+        (["show", "paper", "--set", "observer"], "error: --set observer: expected dotted.key"),
+        (["validate"], "error: pidob validate: the following arguments are required: DESIGN"),
+        (["frobnicate"], "error: pidob: argument COMMAND: invalid choice: 'frobnicate'"),
+    ],
+    ids=["missing-file", "bad-set-value", "bad-set-syntax", "missing-argument", "bad-command"],
+)
+def test_bad_input_is_one_line_exit_two(arguments, expected):
+    result = run_cli(*arguments)
+    assert result.returncode == 2
+    assert result.stdout == ""
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith(expected), lines[0]
+    assert "Traceback" not in result.stderr
+
+
+def test_bad_file_names_file_line_and_key(tmp_path):
+    path = tmp_path / "x.toml"
+    path.write_text('preset = "paper"\n[observer]\nk1 = "ten"\n')
+    result = run_cli("validate", str(path))
+    assert result.returncode == 2
+    assert result.stderr.strip() == f'error: {path}:3: observer.k1: expected a number, got "ten"'
+
+
+def test_debug_shows_the_traceback():
+    result = run_cli("--debug", "validate", "missing.toml")
+    assert result.returncode != 0
+    assert "Traceback" in result.stderr
+    assert "DesignError" in result.stderr
