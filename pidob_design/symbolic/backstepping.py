@@ -73,6 +73,9 @@ class BacksteppingDerivation:
     ----------
     state : ImmutableMatrix
         (z1, z2) of the roll axis; the other axes have the same form with (α3, α4), (α5, α6).
+    tracking_errors : ImmutableMatrix
+        (z1, z2) in terms of the measured x_1, x_2 and the reference x_1^d, xdot_1^d:
+        z1 = x1ᵈ − x1 and z2 = α1 z1 + ẋ1ᵈ − x2.
     estimation_error : sympy.Symbol
         e = d_x − d̂_x.
     reference_acceleration : sympy.Symbol
@@ -104,6 +107,7 @@ class BacksteppingDerivation:
     """
 
     state: sp.ImmutableMatrix
+    tracking_errors: sp.ImmutableMatrix
     estimation_error: sp.Symbol
     reference_acceleration: sp.Symbol
     rates: sp.ImmutableMatrix
@@ -172,7 +176,10 @@ def backstepping_error_dynamics() -> BacksteppingDerivation:
     model = observer_model()
     s = laplace_variable
     gains = [
-        (sp.Symbol(f"alpha_{2 * i + 1}", positive=True), sp.Symbol(f"alpha_{2 * i + 2}", positive=True))
+        (
+            sp.Symbol(f"alpha_{2 * i + 1}", positive=True),
+            sp.Symbol(f"alpha_{2 * i + 2}", positive=True),
+        )
         for i in range(3)
     ]
     angle = [sp.Function(f"x_{2 * i + 1}")(_time) for i in range(3)]
@@ -227,6 +234,15 @@ def backstepping_error_dynamics() -> BacksteppingDerivation:
         )
 
     generic = {gains[0][0]: alpha_odd, gains[0][1]: alpha_even}
+    measured = {
+        reference[0].diff(_time): sp.Symbol("xdot_1^d", real=True),
+        reference[0]: sp.Symbol("x_1^d", real=True),
+        angle[0]: sp.Symbol("x_1", real=True),
+        rate[0]: sp.Symbol("x_2", real=True),
+    }
+    tracking_errors = sp.ImmutableMatrix(
+        [sp.expand(z_odd[0].subs(measured)), sp.expand(z_even[0].subs(measured).subs(generic))]
+    )
     z1, z2 = sp.symbols("z_1 z_2", real=True)
     error = sp.Symbol("e_x", real=True)
     acceleration = sp.Symbol("xddot_1^d", real=True)
@@ -245,7 +261,9 @@ def backstepping_error_dynamics() -> BacksteppingDerivation:
     stability_condition = _reduce_positive(routh)
 
     lyapunov = (z1**2 + z2**2) / 2
-    lyapunov_rate = sp.expand(sum(sp.diff(lyapunov, v) * r for v, r in zip(state, set_point)))
+    lyapunov_rate = sp.expand(
+        sum(sp.diff(lyapunov, v) * r for v, r in zip(state, set_point, strict=True))
+    )
     quadratic = sp.hessian(lyapunov_rate.subs(error, 0), state) / 2
     minors = [sp.factor(quadratic[0, 0]), sp.factor(sp.Matrix(quadratic).det())]
     if minors[0] != -alpha_odd:  # pragma: no cover - a derivation bug
@@ -255,6 +273,7 @@ def backstepping_error_dynamics() -> BacksteppingDerivation:
     error_to_z1 = sp.factor(sp.cancel((output * (s * sp.eye(2) - A_z).inv() * B_z)[0, 0]))
     return BacksteppingDerivation(
         state=state,
+        tracking_errors=tracking_errors,
         estimation_error=error,
         reference_acceleration=acceleration,
         rates=rates,
@@ -294,7 +313,9 @@ def _reduce_positive(column: tuple[sp.Expr, ...]) -> sp.Expr:
     """
     t_positive = sp.Symbol("t", positive=True)
     t_nonnegative = sp.Symbol("t", nonnegative=True)
-    inside = all(sp.simplify(c.subs(alpha_even, alpha_odd + t_positive)).is_positive for c in column)
+    inside = all(
+        sp.simplify(c.subs(alpha_even, alpha_odd + t_positive)).is_positive for c in column
+    )
     outside = any(
         sp.simplify(c.subs(alpha_even, alpha_odd - t_nonnegative)).is_nonpositive for c in column
     )
@@ -357,7 +378,7 @@ def switching_law_dynamics(gain_law: sp.Expr | None = None) -> SwitchingLawDeriv
     >>> switching_law_dynamics().attraction_radius
     (-b_e + beta)/alpha_1
     """
-    z1, z2 = sp.symbols("z_1 z_2", real=True)
+    z2 = sp.Symbol("z_2", real=True)
     if gain_law is None:
         gain_law = switching_gain / sp.Abs(z2)
     return _switching_law_dynamics(sp.sympify(gain_law))
@@ -370,7 +391,9 @@ def _switching_law_dynamics(gain_law: sp.Expr) -> SwitchingLawDerivation:
     error = constant.estimation_error
     radius = sp.Symbol("r", positive=True)
     general = constant.rates.subs(constant.reference_acceleration, 0)
-    branches = [sp.simplify(general[1].subs(alpha_even, gain_law).subs(z2, v)) for v in (radius, -radius)]
+    branches = [
+        sp.simplify(general[1].subs(alpha_even, gain_law).subs(z2, v)) for v in (radius, -radius)
+    ]
     candidate = sp.expand(alpha_odd * z2 - switching_gain * sp.sign(z2) - error)
     for value, branch in zip((radius, -radius), branches, strict=True):
         if sp.simplify(candidate.subs(z2, value) - branch) != 0:

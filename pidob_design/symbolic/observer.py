@@ -31,11 +31,13 @@ __all__ = [
     "ObserverDerivation",
     "ObserverModel",
     "TransferFunctionExpression",
+    "bandwidth_level",
     "gain_1",
     "gain_2",
     "laplace_variable",
     "observer_error_dynamics",
     "observer_model",
+    "rational_cancel",
 ]
 
 AXIS_LABELS: tuple[str, str, str] = ("x", "y", "z")
@@ -45,6 +47,9 @@ TRANSFER_FUNCTION_NAMES: tuple[str, ...] = ("d_to_dhat", "d_to_e", "zeta_to_e", 
 
 BANDWIDTH_LEVEL = sp.Integer(10) ** sp.Rational(-3, 10)
 """|G(jω)|² at the bandwidth: −3 dB exactly, the definition of MATLAB and python-control."""
+
+bandwidth_level = sp.Symbol("gamma", positive=True)
+"""γ = 1/|G(jω_BW)|² = 10^(3/10), kept symbolic in :attr:`ObserverDerivation.bandwidth_in_level`."""
 
 laplace_variable = sp.Symbol("s")
 """The Laplace variable s."""
@@ -84,8 +89,10 @@ class ObserverModel:
 
     Attributes
     ----------
-    omega, omega_hat, torque, disturbance, disturbance_hat, disturbance_rate, noise : ImmutableMatrix
-        3×1 vectors ω, ω̂, τ, d, d̂, ζ = ḋ and rate-sensor noise n.
+    omega, omega_hat, torque, disturbance, disturbance_hat : ImmutableMatrix
+        3×1 vectors ω, ω̂, τ, d, d̂.
+    disturbance_rate, noise : ImmutableMatrix
+        ζ = ḋ and rate-sensor noise n.
     inertia, inertia_model : ImmutableMatrix
         J = diag(I_xx, I_yy, I_zz) of the vehicle and Ĵ = diag(Î_xx, Î_yy, Î_zz) of the observer.
     proportional_gain, integral_gain : ImmutableMatrix
@@ -264,6 +271,8 @@ class ObserverDerivation:
     bandwidth : sympy.Expr
         −3 dB bandwidth of d → d̂ in rad/s, the positive root of |G(jω)|² = 10^(−3/10)
         (:data:`BANDWIDTH_LEVEL`, the definition of MATLAB and python-control).
+    bandwidth_in_level : sympy.Expr
+        The bandwidth with the level kept as the symbol γ = 10^(3/10) (> 1), for display.
     bandwidth_stable : sympy.Expr
         The same root as a Piecewise that avoids cancellation for k1² ≫ k2 (for numbers).
     ramp_slope : sympy.Symbol
@@ -292,6 +301,7 @@ class ObserverDerivation:
     noise_peak_frequency: sp.Expr
     noise_peak_gain: sp.Expr
     bandwidth: sp.Expr
+    bandwidth_in_level: sp.Expr
     bandwidth_stable: sp.Expr
     ramp_slope: sp.Symbol
     ramp_steady_error: sp.Expr
@@ -317,10 +327,32 @@ class ObserverDerivation:
         }
 
 
+def rational_cancel(matrix: sp.MatrixBase) -> sp.ImmutableMatrix:
+    """Cancel every entry of a matrix of rational functions (zero entries become 0)."""
+    return sp.ImmutableMatrix(sp.Matrix(matrix).applyfunc(sp.cancel))
+
+
 def descending_string(polynomial: sp.Poly) -> str:
     """Return ``polynomial`` as a string in descending powers, e.g. ``s**2 + k_1*s + k_2``."""
-    terms = [c * polynomial.gen**m for (m,), c in polynomial.terms()]
-    return sp.sstr(sp.Add(*terms, evaluate=False), order="none")
+    text = ""
+    for (power,), coefficient in polynomial.terms():
+        negative = coefficient.could_extract_minus_sign()
+        magnitude = -coefficient if negative else coefficient
+        factor = sp.sstr(magnitude)
+        if isinstance(magnitude, sp.Add):
+            factor = f"({factor})"
+        monomial = sp.sstr(polynomial.gen**power)
+        if power == 0:
+            body = factor
+        elif magnitude == 1:
+            body = monomial
+        else:
+            body = f"{factor}*{monomial}"
+        if not text:
+            text = f"-{body}" if negative else body
+        else:
+            text += f" - {body}" if negative else f" + {body}"
+    return text or "0"
 
 
 def _time_dependent(vector: sp.MatrixBase) -> tuple[dict[sp.Symbol, sp.Expr], sp.ImmutableMatrix]:
@@ -353,7 +385,7 @@ def _error_rates(model: ObserverModel) -> tuple[sp.ImmutableMatrix, sp.Immutable
 def _identify_block(block: sp.MatrixBase, candidates: Mapping[str, sp.MatrixBase]) -> sp.Expr:
     for label, candidate in candidates.items():
         for sign in (1, -1):
-            if sp.simplify(block - sign * candidate) == sp.zeros(*block.shape):
+            if (block - sign * candidate).applyfunc(sp.cancel).is_zero_matrix:
                 return sign * sp.Symbol(label)
     raise ValueError("block of A is not one of the recognised blocks")  # pragma: no cover
 
@@ -388,20 +420,20 @@ def observer_error_dynamics() -> ObserverDerivation:
     rate = sp.ImmutableMatrix.vstack(eta_rate, error_rate).subs(in_state)
     nominal = {hat: true for hat, true in zip(model.inertia_model, model.inertia, strict=True)}
     noiseless = {n: 0 for n in model.noise}
-    nominal_rate = sp.ImmutableMatrix(sp.simplify(rate.subs(nominal)))
+    nominal_rate = sp.ImmutableMatrix(rational_cancel(rate.subs(nominal)))
     clean_rate = nominal_rate.subs(noiseless)
     A_general = sp.ImmutableMatrix(clean_rate.jacobian(state))
     B = sp.ImmutableMatrix(clean_rate.jacobian(model.disturbance_rate))
     affine_rest = sp.ImmutableMatrix(
-        sp.simplify(clean_rate - A_general * state - B * model.disturbance_rate)
+        rational_cancel(clean_rate - A_general * state - B * model.disturbance_rate)
     )
     if affine_rest != sp.zeros(6, 1):  # pragma: no cover - a derivation bug, not bad input
         raise ArithmeticError(f"error dynamics not linear in (x, ζ): rest {affine_rest}")
     mismatch_rate = rate.subs(noiseless)
     mismatch_residual = sp.ImmutableMatrix(
-        sp.simplify(mismatch_rate - A_general * state - B * model.disturbance_rate)
+        rational_cancel(mismatch_rate - A_general * state - B * model.disturbance_rate)
     )
-    nominal_residual = sp.ImmutableMatrix(sp.simplify(mismatch_residual.subs(nominal)))
+    nominal_residual = sp.ImmutableMatrix(rational_cancel(mismatch_residual.subs(nominal)))
 
     noise_general = sp.ImmutableMatrix(nominal_rate.jacobian(model.noise).subs(noiseless))
     hover = {w: 0 for w in model.omega}
@@ -411,7 +443,10 @@ def observer_error_dynamics() -> ObserverDerivation:
     blocks = {"L_1": model.proportional_gain, "L_2": model.integral_gain, "I_3": identity}
     block_form = sp.ImmutableMatrix(
         [
-            [_identify_block(A_general[:3, :3], blocks), _identify_block(A_general[:3, 3:], blocks)],
+            [
+                _identify_block(A_general[:3, :3], blocks),
+                _identify_block(A_general[:3, 3:], blocks),
+            ],
             [
                 _identify_block(A_general[3:, :3], blocks),
                 sp.S.Zero if A_general[3:, 3:] == zero else sp.nan,
@@ -475,9 +510,13 @@ def observer_error_dynamics() -> ObserverDerivation:
             frequency, sp.sqrt(squared)
         )
     )
-    crossing = sp.Poly(sp.numer(sp.together(tracking_gain_squared - BANDWIDTH_LEVEL)), squared)
-    bandwidth = sp.sqrt(_single_positive(sp.solve(crossing, squared)))
-    bandwidth_stable = _stable_positive_root(crossing, bandwidth**2)
+    level = bandwidth_level
+    crossing = sp.Poly(sp.numer(sp.together(tracking_gain_squared - 1 / level)), squared)
+    bandwidth_in_level = sp.sqrt(_single_positive(sp.solve(crossing, squared)))
+    bandwidth = bandwidth_in_level.subs(level, 1 / BANDWIDTH_LEVEL)
+    bandwidth_stable = _stable_positive_root(
+        sp.Poly(crossing.as_expr().subs(level, 1 / BANDWIDTH_LEVEL), squared), bandwidth**2
+    )
 
     slope = sp.Symbol("a", real=True)
     ramp_rate = slope / s  # d = a t  ⇒  ζ = a, a step
@@ -504,6 +543,7 @@ def observer_error_dynamics() -> ObserverDerivation:
         noise_peak_frequency=noise_peak_frequency,
         noise_peak_gain=noise_peak_gain,
         bandwidth=bandwidth,
+        bandwidth_in_level=bandwidth_in_level,
         bandwidth_stable=bandwidth_stable,
         ramp_slope=slope,
         ramp_steady_error=ramp_steady_error,
@@ -517,7 +557,7 @@ def _single_positive(candidates: list[sp.Expr]) -> sp.Expr:
     other roots are non-positive; the sign is decided at a sample of gains, which is enough
     because exactly one root stays positive on the whole domain.
     """
-    sample = {gain_1: sp.Rational(7, 3), gain_2: sp.Rational(5, 2)}
+    sample = {gain_1: sp.Rational(7, 3), gain_2: sp.Rational(5, 2), bandwidth_level: 2}
     positive = [c for c in candidates if sp.N(c.subs(sample)).is_positive]
     if len(positive) != 1:  # pragma: no cover - a derivation bug
         raise ArithmeticError(f"expected one positive root among {candidates}")
@@ -541,8 +581,10 @@ def _stable_positive_root(quadratic: sp.Poly, root: sp.Expr) -> sp.Expr:
         sp.expand(quadratic.as_expr().subs(u, direct) / quadratic.LC()),
         sp.expand(sp.numer(sp.together(quadratic.as_expr().subs(u, rationalised)))),
     ]
-    if not (q.is_negative and all(sp.expand(r.subs(discriminant**2, p**2 - 4 * q)) == 0
-                                  for r in residuals)):  # pragma: no cover - a derivation bug
+    if not (
+        q.is_negative
+        and all(sp.expand(r.subs(discriminant**2, p**2 - 4 * q)) == 0 for r in residuals)
+    ):  # pragma: no cover - a derivation bug
         raise ArithmeticError("stable root form does not solve the bandwidth quadratic")
     del root
     return sp.sqrt(sp.Piecewise((direct, p <= 0), (rationalised, True)))

@@ -108,9 +108,7 @@ class ScalingLawDerivation:
     @property
     def converges(self) -> bool:
         """True if both eigenvalues tend to −∞ and the ramp error tends to 0 as ρ → ∞."""
-        return all(limit == -sp.oo for limit in self.limits) and (
-            self.ramp_steady_error_limit == 0
-        )
+        return all(limit == -sp.oo for limit in self.limits) and (self.ramp_steady_error_limit == 0)
 
     def to_dict(self) -> dict[str, Any]:
         """Return a JSON-safe dictionary with the expressions as strings."""

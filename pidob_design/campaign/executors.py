@@ -1,0 +1,254 @@
+"""Executors: run campaign chunks in-process, on local cores, or on a dask.distributed cluster.
+
+Every executor has one job: apply a picklable, module-level function to each task and yield
+``(task, result)`` pairs *as they complete* (in any order), so that the caller can store each
+result the moment it exists. None of them schedules work itself beyond what the standard
+library or dask provide.
+
+- :class:`LocalExecutor`: in the calling process, one chunk after another (the default; each
+  chunk is already vectorised over its samples).
+- :class:`ProcessExecutor`: :class:`concurrent.futures.ProcessPoolExecutor` over the local
+  cores, with the ``spawn`` start method (safe with threads, the same on every platform).
+- :class:`DaskExecutor`: a :class:`distributed.LocalCluster` when no address is given, or the
+  existing scheduler at ``tcp://HOST:PORT``. dask is imported only here, when one is built.
+  A worker that dies mid-chunk has its chunk rescheduled by dask; the LocalCluster it builds
+  allows :data:`ALLOWED_FAILURES` such losses per chunk (``distributed.scheduler.allowed-
+  failures``). A remote scheduler applies its own setting.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import logging
+import multiprocessing
+import os
+import uuid
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any, Protocol, TypeVar
+
+from pidob_design.errors import UsageError
+
+__all__ = [
+    "ALLOWED_FAILURES",
+    "EXECUTOR_NAMES",
+    "DaskExecutor",
+    "Executor",
+    "LocalExecutor",
+    "ProcessExecutor",
+    "make_executor",
+]
+
+Task = TypeVar("Task")
+Result = TypeVar("Result")
+
+EXECUTOR_NAMES: tuple[str, ...] = ("local", "processes", "dask")
+ALLOWED_FAILURES = 6
+"""Worker losses tolerated per chunk on a LocalCluster built here before it is abandoned."""
+
+
+class Executor(Protocol):
+    """What the campaign runner needs from an executor."""
+
+    name: str
+    workers: int
+
+    def run(
+        self, function: Callable[[Task], Result], tasks: Sequence[Task]
+    ) -> Iterator[tuple[Task, Result]]:
+        """Yield ``(task, function(task))`` for every task, in completion order."""
+        ...
+
+    def close(self) -> None:
+        """Release processes, clients and clusters."""
+        ...
+
+
+class _Closing:
+    def __enter__(self) -> Any:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Release resources (nothing to release by default)."""
+
+
+class LocalExecutor(_Closing):
+    """Run chunks one after another in the calling process."""
+
+    name = "local"
+    workers = 1
+
+    def run(
+        self, function: Callable[[Task], Result], tasks: Sequence[Task]
+    ) -> Iterator[tuple[Task, Result]]:
+        """Yield ``(task, function(task))`` in task order."""
+        for task in tasks:
+            yield task, function(task)
+
+
+class ProcessExecutor(_Closing):
+    """Run chunks on a pool of local worker processes.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Number of processes; default: the CPUs available to this process.
+    """
+
+    name = "processes"
+
+    def __init__(self, workers: int | None = None) -> None:
+        self.workers = workers or _available_cpus()
+        self._pool = concurrent.futures.ProcessPoolExecutor(
+            max_workers=self.workers, mp_context=multiprocessing.get_context("spawn")
+        )
+
+    def run(
+        self, function: Callable[[Task], Result], tasks: Sequence[Task]
+    ) -> Iterator[tuple[Task, Result]]:
+        """Submit every task and yield results as they complete.
+
+        Raises
+        ------
+        UsageError
+            If a worker process died (completed chunks are already stored; ``--resume``).
+        """
+        futures = {self._pool.submit(function, task): task for task in tasks}
+        try:
+            for future in concurrent.futures.as_completed(futures):
+                task = futures.pop(future)
+                try:
+                    result = future.result()
+                except concurrent.futures.process.BrokenProcessPool:
+                    raise UsageError(
+                        "a worker process died; completed chunks are stored, rerun with --resume"
+                    ) from None
+                yield task, result
+        finally:
+            for future in futures:
+                future.cancel()
+
+    def close(self) -> None:
+        """Shut the pool down, cancelling chunks that have not started."""
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskExecutor(_Closing):
+    """Run chunks on dask.distributed.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        Address of an existing scheduler, e.g. ``"tcp://10.0.0.5:8786"``. Without one a
+        :class:`distributed.LocalCluster` of worker processes is started and closed here.
+    workers : int, optional
+        Worker processes of the LocalCluster (one thread each); default: the CPUs available.
+        Ignored with ``scheduler``.
+    client : distributed.Client, optional
+        Use this client (for example one already open in a notebook); it is not closed.
+    """
+
+    name = "dask"
+
+    def __init__(
+        self,
+        scheduler: str | None = None,
+        workers: int | None = None,
+        *,
+        client: Any = None,
+    ) -> None:
+        try:
+            import dask
+            import distributed
+        except ImportError:
+            raise UsageError(
+                "--executor dask needs dask.distributed: pip install 'pidob-design[dask]'"
+            ) from None
+        self._distributed = distributed
+        self._cluster = None
+        self._owns_client = client is None
+        if client is not None:
+            self._client = client
+        elif scheduler is not None:
+            try:
+                self._client = distributed.Client(scheduler, timeout="10s")
+            except (OSError, TimeoutError) as error:
+                raise UsageError(f"--scheduler {scheduler}: cannot connect ({error})") from None
+        else:
+            with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
+                self._cluster = distributed.LocalCluster(
+                    n_workers=workers or _available_cpus(),
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    silence_logs=logging.ERROR,
+                )
+            self._client = distributed.Client(self._cluster)
+        self.workers = max(1, len(self._client.scheduler_info().get("workers", {})))
+
+    @property
+    def client(self) -> Any:
+        """The :class:`distributed.Client` in use."""
+        return self._client
+
+    def run(
+        self, function: Callable[[Task], Result], tasks: Sequence[Task]
+    ) -> Iterator[tuple[Task, Result]]:
+        """Submit every task and yield results as they complete (lost workers are retried)."""
+        token = uuid.uuid4().hex[:8]
+        futures = {}
+        for number, task in enumerate(tasks):
+            future = self._client.submit(
+                function, task, key=f"pidob-chunk-{number:06d}-{token}", pure=False
+            )
+            futures[future.key] = (future, task)
+        try:
+            completed = self._distributed.as_completed(
+                [future for future, _ in futures.values()], with_results=True
+            )
+            for future, result in completed:
+                _, task = futures.pop(future.key)
+                yield task, result
+        finally:
+            remaining = [future for future, _ in futures.values()]
+            if remaining:
+                self._client.cancel(remaining)
+
+    def close(self) -> None:
+        """Close the client and the LocalCluster started here."""
+        if self._owns_client:
+            self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def _available_cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def make_executor(
+    name: str, *, workers: int | None = None, scheduler: str | None = None
+) -> LocalExecutor | ProcessExecutor | DaskExecutor:
+    """Build the executor called ``name`` ("local", "processes" or "dask").
+
+    Raises
+    ------
+    UsageError
+        For an unknown name, a ``scheduler`` with a non-dask executor, or workers < 1.
+    """
+    if name not in EXECUTOR_NAMES:
+        raise UsageError(f"--executor: expected one of {', '.join(EXECUTOR_NAMES)}, got {name!r}")
+    if workers is not None and workers < 1:
+        raise UsageError(f"--workers: must be at least 1, got {workers}")
+    if scheduler is not None and name != "dask":
+        raise UsageError("--scheduler needs --executor dask")
+    if name == "local":
+        return LocalExecutor()
+    if name == "processes":
+        return ProcessExecutor(workers)
+    return DaskExecutor(scheduler, workers)

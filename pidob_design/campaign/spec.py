@@ -1,0 +1,659 @@
+"""Campaign files: TOML in, a validated frozen :class:`CampaignSpec` out.
+
+A campaign names a base design, the grid of design keys to vary, the random factors drawn for
+every sample of every grid cell, and the metrics to collect with the limit each is judged
+against. Every refusal is a :class:`~pidob_design.errors.DesignError` naming the dotted key
+path, the value, and the file and line, exactly like a design-file error.
+
+Example
+-------
+.. code-block:: toml
+
+    name = "robustness"
+    design = "paper"                       # preset name, or a path relative to this file
+    overrides = ["simulation.duration=6"]  # --set overrides applied to every cell
+
+    [[axes]]
+    key = "observer.k1"                    # any dotted design key
+    start = 5.0
+    stop = 20.0
+    count = 10
+    spacing = "linear"                     # or "log"; or give values = [...] instead
+
+    [random]
+    samples = 100                          # Monte Carlo samples per cell
+    seed = 20240611                        # root of numpy.random.SeedSequence
+    chunk_size = 100                       # samples per chunk (unit of work and of storage)
+    epsilon = [-0.2, 0.2]                  # ε_i ~ U(low, high), per axis
+
+    [[metrics]]
+    name = "max_error_after_transient"     # an engine metric
+    axis = "all"                           # largest over roll, pitch, yaw (or one axis)
+    requirement = "max_attitude_error"     # limit read from the design; or upper/lower = ...
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pidob_design.design import Design, load_design
+from pidob_design.design.loader import (
+    _describe,
+    _locate,
+    _read_toml,
+    _Table,
+    apply_override,
+)
+from pidob_design.design.schema import AXES, Requirements
+from pidob_design.errors import DesignError
+from pidob_design.sim.controllers import COMPENSATIONS
+from pidob_design.sim.metrics import Metrics
+
+__all__ = [
+    "BASELINE_METRICS",
+    "ENGINE_METRICS",
+    "METRIC_AXES",
+    "STREAM_MODES",
+    "CampaignSpec",
+    "GridAxis",
+    "GridCell",
+    "MetricSpec",
+    "RandomFactors",
+    "campaign_from_dict",
+    "format_toml_value",
+    "load_campaign",
+]
+
+STREAM_MODES: tuple[str, ...] = ("common", "independent")
+METRIC_AXES: tuple[str, ...] = ("all", *AXES)
+SPACINGS: tuple[str, ...] = ("linear", "log")
+_REQUIREMENT_NAMES = tuple(Requirements.__dataclass_fields__)
+ROTOR_METRICS: tuple[str, ...] = ("peak_rotor_speed", "time_saturated")
+BASELINE_METRICS: tuple[str, ...] = ("improvement", "baseline_max_error_after_transient")
+ENGINE_METRICS: dict[str, bool] = {
+    **{name: True for name in Metrics.PER_AXIS},
+    **{name: False for name in ROTOR_METRICS},
+}
+"""Metric names of the simulation engine, mapped to whether they are per body axis (else per
+rotor); see :mod:`pidob_design.sim.metrics` for their definitions and units."""
+
+
+def format_toml_value(value: Any) -> str:
+    """Write ``value`` as TOML value text that :func:`apply_override` reads back exactly.
+
+    Floats use ``repr`` (shortest round-trip form), so ``--set key=<text>`` reproduces the
+    value bit for bit.
+
+    Examples
+    --------
+    >>> format_toml_value([0.1, -2.5e-07, 3])
+    '[0.1, -2.5e-07, 3]'
+    >>> format_toml_value("high-gain")
+    '"high-gain"'
+    """
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    if isinstance(value, float | np.floating):
+        number = float(value)
+        if math.isnan(number):
+            return "nan"
+        if math.isinf(number):
+            return "inf" if number > 0 else "-inf"
+        return repr(number)
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(format_toml_value(item) for item in value) + "]"
+    if isinstance(value, dict):
+        items = ", ".join(
+            f"{json.dumps(str(k))} = {format_toml_value(v)}" for k, v in value.items()
+        )
+        return "{" + items + "}"
+    raise TypeError(f"cannot write {type(value).__name__} as a TOML value")
+
+
+@dataclass(frozen=True)
+class GridAxis:
+    """One axis of the campaign grid: a dotted design key and the values it takes.
+
+    Attributes
+    ----------
+    key : str
+        Dotted design key such as ``"observer.k1"`` or ``"observer.scaling.law"``; each value
+        is applied as ``--set key=value``.
+    values : tuple
+        The values in grid order (numbers, strings, arrays or tables, as TOML allows).
+    label : str
+        Axis title for the report; defaults to the key.
+    """
+
+    key: str
+    values: tuple[Any, ...]
+    label: str = ""
+
+    @property
+    def title(self) -> str:
+        """The label, or the key when no label was given."""
+        return self.label or self.key
+
+    @property
+    def numeric(self) -> bool:
+        """Whether every value is a real number (the axis can be drawn to scale)."""
+        return all(
+            isinstance(item, int | float) and not isinstance(item, bool) for item in self.values
+        )
+
+
+@dataclass(frozen=True)
+class RandomFactors:
+    """The random factors drawn for each Monte Carlo sample, and how the work is cut up.
+
+    Attributes
+    ----------
+    samples : int
+        Monte Carlo samples per grid cell.
+    seed : int
+        Entropy of the root :class:`numpy.random.SeedSequence`.
+    chunk_size : int
+        Samples per chunk: the unit of scheduling, storage and resumption. Results do not
+        depend on it.
+    streams : {"common", "independent"}
+        ``common``: sample j draws the same ε and noise seed in every cell (common random
+        numbers, so cells differ only by design); ``independent``: every (cell, sample) pair
+        has its own stream.
+    epsilon : tuple of two floats or None
+        Interval of each mismatch component ε_i ~ U(low, high), dimensionless
+        (Ĵ = J(I + diag ε), paper eq. 16); ``None`` takes the design's ``mismatch.interval``.
+    disturbance_scale : tuple of two floats or None
+        Interval of a per-axis factor s_i ~ U(low, high) on the disturbance,
+        d_sample = s ⊙ d + b (dimensionless); ``None``: no dispersion.
+    disturbance_bias : tuple of two floats or None
+        Interval of a per-axis bias b_i ~ U(low, high) added to it, rad/s²; ``None``: none.
+    """
+
+    samples: int
+    seed: int
+    chunk_size: int
+    streams: str = "common"
+    epsilon: tuple[float, float] | None = None
+    disturbance_scale: tuple[float, float] | None = None
+    disturbance_bias: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class MetricSpec:
+    """A metric to collect, and the limit it is judged against.
+
+    Attributes
+    ----------
+    name : str
+        Engine metric name, for example ``"max_error_after_transient"`` (rad).
+    axis : {"all", "roll", "pitch", "yaw"}
+        For a per-axis metric: one axis, or ``all``, the worst over the three axes.
+    upper, lower : float or None
+        Pass when value ≤ upper, or when value ≥ lower, in the metric's units.
+    requirement : str or None
+        Name of a design requirement (``[requirements]``) that supplies the limit instead;
+        ``max_*`` requirements are upper limits and ``min_*`` lower ones.
+    label : str
+        Title for the report.
+    """
+
+    name: str
+    axis: str = "all"
+    upper: float | None = None
+    lower: float | None = None
+    requirement: str | None = None
+    label: str = ""
+
+    @property
+    def column(self) -> str:
+        """Identifier of this metric in results: ``name`` or ``name.axis``."""
+        return self.name if self.axis == "all" else f"{self.name}.{self.axis}"
+
+    @property
+    def title(self) -> str:
+        """The label, or the column name when no label was given."""
+        return self.label or self.column
+
+    @property
+    def lower_is_better(self) -> bool:
+        """Whether the worst sample is the largest value (true unless a lower limit is set)."""
+        if self.lower is not None:
+            return False
+        return not (self.requirement or "").startswith("min_")
+
+    def limit(self, design: Design) -> float | None:
+        """The limit in force for ``design``, or ``None`` when the metric is only collected."""
+        if self.requirement is not None:
+            return getattr(design.requirements, self.requirement)
+        return self.upper if self.upper is not None else self.lower
+
+
+@dataclass(frozen=True)
+class GridCell:
+    """One cell of the grid: its index, the overrides that define it and its design.
+
+    Attributes
+    ----------
+    index : int
+        Flat index, C order over the axes (the first axis varies slowest).
+    position : tuple of int
+        Index along each axis.
+    overrides : tuple of str
+        The campaign's base overrides followed by this cell's ``key=value`` overrides.
+    design : Design
+        The validated design of the cell.
+    """
+
+    index: int
+    position: tuple[int, ...]
+    overrides: tuple[str, ...]
+    design: Design = field(compare=False, repr=False)
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    """A validated campaign: base design, grid, random factors, metrics and report options.
+
+    Attributes
+    ----------
+    name : str
+        Campaign name (used for the output folder and the report title).
+    description : str
+        Free text for the report.
+    design_reference : str
+        Preset name, or the design file path resolved against the campaign file's folder.
+    overrides : tuple of str
+        ``--set`` overrides applied to the base design before each cell's own.
+    axes : tuple of GridAxis
+        The grid, one to three axes; the grid is their Cartesian product.
+    random : RandomFactors
+        Sample counts, seeds and chunking.
+    controller : {"composite", "none", "ideal"}
+        Compensation simulated: the observer estimate (eqs. 11–13), none, or the true d.
+    metrics : tuple of MetricSpec
+        The metrics; a sample passes when every limited metric passes and it did not diverge.
+    percentiles : tuple of float
+        Percentiles reported per cell, in percent.
+    best_cells : int
+        How many best cells the report lists.
+    origin : str
+        The campaign file path (or ``"<data>"``).
+    text : str
+        The campaign file as given.
+    """
+
+    name: str
+    design_reference: str
+    axes: tuple[GridAxis, ...]
+    random: RandomFactors
+    metrics: tuple[MetricSpec, ...]
+    description: str = ""
+    controller: str = "composite"
+    overrides: tuple[str, ...] = ()
+    percentiles: tuple[float, ...] = (5.0, 50.0, 95.0)
+    best_cells: int = 5
+    origin: str = "<data>"
+    text: str = field(default="", repr=False)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Number of values along each axis."""
+        return tuple(len(axis.values) for axis in self.axes)
+
+    @property
+    def cell_count(self) -> int:
+        """Number of grid cells."""
+        return math.prod(self.shape)
+
+    @property
+    def slug(self) -> str:
+        """File-system-safe form of the name."""
+        safe = "".join(ch if ch.isalnum() or ch in "._-" else "-" for ch in self.name)
+        return safe.strip("-.") or "campaign"
+
+    def cell_overrides(self, index: int) -> tuple[str, ...]:
+        """The ``key=value`` overrides of cell ``index`` (base overrides first)."""
+        position = np.unravel_index(index, self.shape)
+        own = (
+            f"{axis.key}={format_toml_value(axis.values[int(at)])}"
+            for axis, at in zip(self.axes, position, strict=True)
+        )
+        return (*self.overrides, *own)
+
+    def cells(self) -> tuple[GridCell, ...]:
+        """Build and validate every cell's design.
+
+        Raises
+        ------
+        DesignError
+            If a cell's design is refused; the error names the grid axis and value.
+        """
+        cells = []
+        for index, position in enumerate(itertools.product(*(range(n) for n in self.shape))):
+            overrides = self.cell_overrides(index)
+            try:
+                design = load_design(self.design_reference, overrides)
+            except DesignError as error:
+                raise self._cell_error(error, position) from None
+            cells.append(GridCell(index, tuple(position), overrides, design))
+        for metric in self.metrics:
+            if metric.requirement is not None and metric.limit(cells[0].design) is None:
+                raise DesignError(
+                    f"metrics.{metric.column}.requirement",
+                    f'"{metric.requirement}" is not set in the design\'s [requirements]',
+                    self.origin,
+                )
+        return tuple(cells)
+
+    def _cell_error(self, error: DesignError, position: tuple[int, ...]) -> DesignError:
+        for number, (axis, at) in enumerate(zip(self.axes, position, strict=True)):
+            if error.key == axis.key or error.key.startswith(axis.key + "."):
+                value = format_toml_value(axis.values[at])
+                return DesignError(
+                    f"axes[{number}].values",
+                    f"{axis.key} = {value} gives a refused design: {error.message}",
+                    self.origin,
+                    _line_of(self.text, f"axes[{number}]"),
+                )
+        return DesignError(
+            "design",
+            f"the base design is refused: {error}",
+            self.origin,
+            _line_of(self.text, "design"),
+        )
+
+    def fingerprint(self, cells: tuple[GridCell, ...], extra: dict[str, Any] | None = None) -> str:
+        """SHA-256 of everything that decides a chunk's contents (for ``--resume``).
+
+        It covers each cell's resolved design, the random factors and the chunking, but not
+        the metrics, limits or report options, which only affect the aggregation. ``extra``
+        adds engine options that change the chunks (for example whether a baseline runs).
+        """
+        data = {
+            "format": 1,
+            "controller": self.controller,
+            "extra": extra or {},
+            "designs": [cell.design.to_dict() for cell in cells],
+            "random": {
+                "samples": self.random.samples,
+                "seed": self.random.seed,
+                "chunk_size": self.random.chunk_size,
+                "streams": self.random.streams,
+                "epsilon": [list(self.epsilon_interval(cell.design)) for cell in cells],
+                "disturbance_scale": self.random.disturbance_scale,
+                "disturbance_bias": self.random.disturbance_bias,
+            },
+        }
+        text = json.dumps(data, sort_keys=True, allow_nan=True, default=str)
+        return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+    def epsilon_interval(self, design: Design) -> tuple[float, float]:
+        """The ε interval in force: the campaign's, else the design's ``mismatch.interval``."""
+        return self.random.epsilon or design.mismatch.interval
+
+    def to_dict(self) -> dict[str, Any]:
+        """The campaign as plain JSON-safe data."""
+        return {
+            "name": self.name,
+            "description": self.description,
+            "design": self.design_reference,
+            "overrides": list(self.overrides),
+            "controller": self.controller,
+            "axes": [
+                {"key": axis.key, "label": axis.title, "values": list(axis.values)}
+                for axis in self.axes
+            ],
+            "random": {
+                "samples": self.random.samples,
+                "seed": self.random.seed,
+                "chunk_size": self.random.chunk_size,
+                "streams": self.random.streams,
+                "epsilon": _listed(self.random.epsilon),
+                "disturbance_scale": _listed(self.random.disturbance_scale),
+                "disturbance_bias": _listed(self.random.disturbance_bias),
+            },
+            "metrics": [
+                {
+                    "name": metric.name,
+                    "axis": metric.axis,
+                    "column": metric.column,
+                    "label": metric.title,
+                    "upper": metric.upper,
+                    "lower": metric.lower,
+                    "requirement": metric.requirement,
+                }
+                for metric in self.metrics
+            ],
+            "percentiles": list(self.percentiles),
+            "best_cells": self.best_cells,
+            "origin": self.origin,
+        }
+
+
+def _listed(pair: tuple[float, float] | None) -> list[float] | None:
+    return None if pair is None else list(pair)
+
+
+def _line_of(text: str, key: str) -> int | None:
+    located = _locate(DesignError(key, ""), text, "")
+    return located.line
+
+
+def _axis(table: _Table) -> GridAxis:
+    key = table.text("key")
+    if not key:
+        raise DesignError(table.key("key"), "required but missing or empty")
+    try:
+        apply_override({}, f"{key}=0")
+    except DesignError:
+        raise DesignError(table.key("key"), f'"{key}" is not a dotted key path') from None
+    label = table.text("label")
+    if table.has("values"):
+        values = table.raw("values")
+        if not isinstance(values, list) or not values:
+            raise DesignError(
+                table.key("values"), f"expected a non-empty array, got {_describe(values)}"
+            )
+        for name in ("start", "stop", "count", "spacing"):
+            if table.has(name):
+                raise DesignError(table.key(name), "give either values or start/stop/count")
+        table.finish()
+        return GridAxis(key=key, values=tuple(values), label=label)
+    start = table.number("start", required=True)
+    stop = table.number("stop", required=True)
+    count = table.integer("count", 0, minimum=1)
+    if not table.has("count"):
+        raise DesignError(table.key("count"), "required but missing")
+    spacing = table.choice("spacing", "linear", SPACINGS)
+    table.finish()
+    if spacing == "log":
+        if start <= 0 or stop <= 0:
+            raise DesignError(table.key("start"), "log spacing needs positive start and stop")
+        points = np.geomspace(start, stop, count)
+    else:
+        points = np.linspace(start, stop, count)
+    return GridAxis(key=key, values=tuple(float(item) for item in points), label=label)
+
+
+def _random(table: _Table) -> RandomFactors:
+    samples = table.integer("samples", 100, minimum=1)
+    chunk_size = table.integer("chunk_size", min(samples, 100), minimum=1)
+    epsilon = table.interval("epsilon", None) if table.has("epsilon") else None
+    if epsilon is not None and epsilon[0] <= -1.0:
+        raise DesignError(table.key("epsilon"), "ε ≤ −1 makes the observer inertia non-positive")
+    scale = table.interval("disturbance_scale", None) if table.has("disturbance_scale") else None
+    bias = table.interval("disturbance_bias", None) if table.has("disturbance_bias") else None
+    factors = RandomFactors(
+        samples=samples,
+        seed=table.integer("seed", 0),
+        chunk_size=min(chunk_size, samples),
+        streams=table.choice("streams", "common", STREAM_MODES),
+        epsilon=epsilon,
+        disturbance_scale=scale,
+        disturbance_bias=bias,
+    )
+    table.finish()
+    return factors
+
+
+def _metric(table: _Table, known: Mapping[str, bool]) -> MetricSpec:
+    name = table.text("name")
+    if name not in known:
+        allowed = ", ".join(f'"{item}"' for item in known)
+        raise DesignError(table.key("name"), f"expected one of {allowed}, got {_describe(name)}")
+    requirement = table.raw("requirement")
+    if requirement is not None and requirement not in _REQUIREMENT_NAMES:
+        raise DesignError(table.key("requirement"), f"unknown requirement {_describe(requirement)}")
+    metric = MetricSpec(
+        name=name,
+        axis=table.choice("axis", "all", METRIC_AXES),
+        upper=table.number("upper"),
+        lower=table.number("lower"),
+        requirement=requirement,
+        label=table.text("label"),
+    )
+    if metric.axis != "all" and not known[name]:
+        raise DesignError(table.key("axis"), f'"{name}" is per rotor: only "all" applies')
+    given = [item for item in ("upper", "lower", "requirement") if table.has(item)]
+    if len(given) > 1:
+        raise DesignError(table.key(given[1]), "give only one of upper, lower, requirement")
+    table.finish()
+    return metric
+
+
+def campaign_from_dict(
+    data: dict[str, Any],
+    *,
+    origin: str = "<data>",
+    text: str = "",
+    folder: Path | None = None,
+) -> CampaignSpec:
+    """Validate plain data (a parsed campaign TOML document) and build a :class:`CampaignSpec`.
+
+    Parameters
+    ----------
+    data : dict
+        The parsed document.
+    origin, text : str
+        File path and text, for error locations and provenance.
+    folder : Path, optional
+        Folder that a relative design path is resolved against.
+    """
+    root = _Table(data, "")
+    name = root.text("name")
+    if not name.strip():
+        raise DesignError("name", "required but missing or empty")
+    reference = root.text("design", "paper")
+    if reference.endswith(".toml") or "/" in reference:
+        path = Path(reference)
+        if not path.is_absolute() and folder is not None:
+            path = folder / path
+        reference = str(path)
+    overrides = root.raw("overrides", [])
+    if not isinstance(overrides, list) or not all(isinstance(item, str) for item in overrides):
+        raise DesignError("overrides", f"expected an array of strings, got {_describe(overrides)}")
+    raw_axes = root.raw("axes")
+    if not isinstance(raw_axes, list) or not raw_axes:
+        raise DesignError("axes", "expected a non-empty array of tables ([[axes]])")
+    if len(raw_axes) > 3:
+        raise DesignError("axes", f"at most three axes, got {len(raw_axes)}")
+    axes = tuple(_axis(_Table(item, f"axes[{index}]")) for index, item in enumerate(raw_axes))
+    keys = [axis.key for axis in axes]
+    for index, key in enumerate(keys):
+        if key in keys[:index]:
+            raise DesignError(f"axes[{index}].key", f'"{key}" is already an axis')
+    raw_metrics = root.raw("metrics")
+    if not isinstance(raw_metrics, list) or not raw_metrics:
+        raise DesignError("metrics", "expected a non-empty array of tables ([[metrics]])")
+    metrics = tuple(
+        _metric(_Table(item, f"metrics[{index}]"), ENGINE_METRICS)
+        for index, item in enumerate(raw_metrics)
+    )
+    columns = [metric.column for metric in metrics]
+    for index, column in enumerate(columns):
+        if column in columns[:index]:
+            raise DesignError(f"metrics[{index}]", f'"{column}" is already collected')
+    report = root.table("report")
+    percentiles = report.raw("percentiles", [5.0, 50.0, 95.0])
+    if (
+        not isinstance(percentiles, list)
+        or not percentiles
+        or not all(
+            isinstance(item, int | float) and not isinstance(item, bool) and 0 <= item <= 100
+            for item in percentiles
+        )
+    ):
+        raise DesignError(
+            report.key("percentiles"),
+            f"expected an array of numbers in [0, 100], got {_describe(percentiles)}",
+        )
+    percentiles = [float(item) for item in percentiles]
+    best = report.integer("best_cells", 5, minimum=1)
+    report.finish()
+    spec = CampaignSpec(
+        name=name,
+        description=root.text("description"),
+        controller=root.choice("controller", "composite", COMPENSATIONS),
+        design_reference=reference,
+        overrides=tuple(overrides),
+        axes=axes,
+        random=_random(root.table("random")),
+        metrics=metrics,
+        percentiles=tuple(percentiles),
+        best_cells=best,
+        origin=origin,
+        text=text,
+    )
+    root.finish()
+    return spec
+
+
+def load_campaign(path: str | Path, overrides: tuple[str, ...] | list[str] = ()) -> CampaignSpec:
+    """Read and validate a campaign file, applying ``key=value`` overrides to it.
+
+    Parameters
+    ----------
+    path : str or Path
+        The campaign TOML file.
+    overrides : sequence of str
+        Dotted-key overrides of campaign entries, e.g. ``"random.samples=10"``.
+
+    Raises
+    ------
+    DesignError
+        Naming the key, the value, the file and the line.
+    """
+    origin = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise DesignError("", "no such campaign file", source=origin) from None
+    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as error:
+        raise DesignError("", f"cannot read: {error.__class__.__name__}", origin) from None
+    data = _read_toml(text, origin)
+    for override in overrides:
+        data = apply_override(data, override)
+    try:
+        return campaign_from_dict(
+            data,
+            origin=origin,
+            text=text,
+            folder=Path(path).resolve().parent,
+        )
+    except DesignError as error:
+        if overrides and any(item.split("=", 1)[0].strip() == error.key for item in overrides):
+            raise error.located(f"--set {error.key}", None) from None
+        raise _locate(error, text, origin) from None

@@ -1,0 +1,131 @@
+"""``pidob report`` and ``pidob compare``: design-review reports, HTML and PDF."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+from pathlib import Path
+from types import FrameType
+
+from pidob_design.cli.common import print_json
+from pidob_design.design import Design, load_design
+from pidob_design.errors import UsageError
+from pidob_design.report import build_comparison, build_report, stderr_progress
+
+__all__ = ["register"]
+
+
+def _terminate(signum: int, frame: FrameType | None) -> None:
+    """Turn SIGTERM into an exception, so the staging folder of a report is removed."""
+    raise KeyboardInterrupt
+
+
+def _load_all(references: list[str], overrides: list[str]) -> list[Design]:
+    """Load and validate every design before anything is written."""
+    return [load_design(reference, tuple(overrides)) for reference in references]
+
+
+def _check_unique(designs: list[Design]) -> None:
+    slugs = [design.slug for design in designs]
+    duplicates = sorted({slug for slug in slugs if slugs.count(slug) > 1})
+    if duplicates:
+        raise UsageError(
+            f"DESIGN: two designs would write the same folder {duplicates[0]!r}; rename one"
+        )
+
+
+def report(arguments: argparse.Namespace) -> int:
+    """Write ``<out>/<slug>/`` for every design."""
+    signal.signal(signal.SIGTERM, _terminate)
+    designs = _load_all(arguments.designs, arguments.overrides)
+    _check_unique(designs)
+    progress = None if arguments.quiet else stderr_progress
+    outputs = []
+    for design in designs:
+        output = build_report(design, arguments.out, progress=progress, pdf=not arguments.no_pdf)
+        outputs.append(output)
+        if not arguments.json:
+            print(f"wrote {output.folder}/index.html ({output.total_seconds:.1f} s)")
+    if arguments.json:
+        print_json(
+            [
+                {
+                    "name": output.name,
+                    "folder": str(output.folder),
+                    "files": list(output.files),
+                    "sections": list(output.sections),
+                    "timings": {item.stage: item.seconds for item in output.timings},
+                }
+                for output in outputs
+            ]
+        )
+    return 0
+
+
+def compare(arguments: argparse.Namespace) -> int:
+    """Write one side-by-side report of two designs."""
+    signal.signal(signal.SIGTERM, _terminate)
+    designs = _load_all([arguments.first, arguments.second], arguments.overrides)
+    progress = None if arguments.quiet else stderr_progress
+    output = build_comparison(
+        designs[0], designs[1], arguments.out, progress=progress, pdf=not arguments.no_pdf
+    )
+    if arguments.json:
+        print_json(
+            {
+                "folder": str(output.folder),
+                "files": list(output.files),
+                "timings": {item.stage: item.seconds for item in output.timings},
+            }
+        )
+    else:
+        print(f"wrote {output.folder}/index.html ({output.total_seconds:.1f} s)")
+    return 0
+
+
+def _common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        metavar="KEY=VALUE",
+        action="append",
+        default=[],
+        help="override a design entry in every design, e.g. --set observer.k1=20 (repeatable)",
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("reports"),
+        metavar="DIR",
+        help="parent folder of the report folders (default: reports)",
+    )
+    parser.add_argument("--no-pdf", action="store_true", help="skip the PDF (faster drafts)")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    parser.add_argument("--json", action="store_true", help="print what was written as JSON")
+    parser.add_argument("--debug", dest="sub_debug", action="store_true", help=argparse.SUPPRESS)
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``report`` and ``compare``."""
+    parser = subparsers.add_parser(
+        "report",
+        help="write design-review reports (HTML, PDF, results.json)",
+        description="Write reports/<name>/ for every design: a self-contained index.html, "
+        "<name>.pdf, results.json, the figures and the verification traces.",
+    )
+    parser.add_argument(
+        "designs", metavar="DESIGN", nargs="+", help="design files (.toml) or preset names"
+    )
+    _common(parser)
+    parser.set_defaults(handler=report)
+
+    parser = subparsers.add_parser(
+        "compare",
+        help="compare two designs side by side (HTML and PDF)",
+        description="Write one report with designs A and B side by side: parameter "
+        "differences, verdicts, overlaid plots and the winner of each requirement.",
+    )
+    parser.add_argument("first", metavar="A", help="first design (file or preset)")
+    parser.add_argument("second", metavar="B", help="second design (file or preset)")
+    _common(parser)
+    parser.set_defaults(handler=compare)

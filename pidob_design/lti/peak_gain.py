@@ -1,0 +1,522 @@
+"""Exact peak (L∞ → L∞) gains: the L1 norm of impulse responses, in closed form and numerically.
+
+For a stable LTI map u → y with impulse response h, the worst-case output under any input
+with |u(t)| ≤ b is b·‖h‖₁ (the induced L∞ gain), attained by u(t) = b·sign(h(T − t)) as
+T → ∞. This module gives ‖h‖₁ for the maps the bounds need:
+
+- ζ → e = (s + k1)/(s² + k1 s + k2), the observer estimation error per unit disturbance
+  rate (BRIEF §3.2, §3.5), vectorised over gain arrays;
+- ζ → η = 1/(s² + k1 s + k2), the rate-estimation error;
+- e → z1 = −1/((s + α1)(s + α2 − α1)) and e → z2 = −1/(s + α2 − α1), the backstepping
+  error dynamics (paper eqs. 11–13, BRIEF §3.6);
+- any stable state-space or transfer-function map, numerically (a reference), and the
+  Euclidean worst case of a two-state system.
+
+Unstable or marginally stable systems have ‖h‖₁ = ∞; callers flag them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+import scipy.signal
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "backstepping_l1_norm",
+    "backstepping_z2_l1_norm",
+    "damped_sinusoid_l1_norm",
+    "euclidean_peak_gain_2d",
+    "free_response_peak",
+    "impulse_response_l1_norm",
+    "l1_norm_of_transfer",
+    "zeta_to_error_l1_norm",
+    "zeta_to_rate_error_l1_norm",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+def damped_sinusoid_l1_norm(
+    decay: ArrayLike, frequency: ArrayLike, cosine_weight: ArrayLike, sine_weight: ArrayLike
+) -> FloatArray:
+    """Return ∫₀^∞ |e^{−σt}(p cos ωt + r sin ωt)| dt exactly, vectorised.
+
+    The integrand vanishes at ωt = φ + π/2 + nπ with φ = atan2(r, p). The integral over
+    each lobe between consecutive zeros is the previous one times q = e^{−σπ/ω}, so the
+    lobes sum as a geometric series; the first, partial lobe is integrated exactly.
+
+    Parameters
+    ----------
+    decay : array_like
+        σ > 0 in 1/s.
+    frequency : array_like
+        ω > 0 in rad/s.
+    cosine_weight, sine_weight : array_like
+        p and r, in the units of the response.
+
+    Returns
+    -------
+    ndarray
+        The L1 norm in (response units)·s, broadcast over the inputs; ∞ where σ ≤ 0 and
+        the weights are not both zero, NaN where ω ≤ 0.
+    """
+    sigma, omega, p, r = np.broadcast_arrays(
+        *(
+            np.asarray(value, dtype=float)
+            for value in (decay, frequency, cosine_weight, sine_weight)
+        )
+    )
+    with np.errstate(all="ignore"):
+        phase = np.arctan2(r, p)
+        first_zero_angle = np.mod(phase + 0.5 * np.pi, np.pi)
+        first_zero = first_zero_angle / omega
+        sin_at_zero = np.sin(first_zero_angle - phase)
+        omega_n_squared = sigma * sigma + omega * omega
+        amplitude_times_omega = np.hypot(p * omega, r * omega)
+        envelope_at_zero = np.exp(-sigma * first_zero)
+        first_lobe = (
+            np.abs(amplitude_times_omega * envelope_at_zero * sin_at_zero + sigma * p + omega * r)
+            / omega_n_squared
+        )
+        ratio = -np.expm1(-sigma * np.pi / omega)
+        lobes = amplitude_times_omega * envelope_at_zero * (2.0 - ratio) / (ratio * omega_n_squared)
+        result = first_lobe + lobes
+    zero_weights = (p == 0.0) & (r == 0.0)
+    result = np.where(sigma <= 0.0, np.inf, result)
+    result = np.where(zero_weights, 0.0, result)
+    result = np.where(omega <= 0.0, np.nan, result)
+    return np.asarray(result, dtype=float)
+
+
+def _observer_modes(
+    k1: ArrayLike, k2: ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, NDArray[np.bool_]]:
+    """Broadcast gains; return k1, k2, σ, ω_n, ω_d (0 if not underdamped), underdamped mask."""
+    k1, k2 = np.broadcast_arrays(np.asarray(k1, dtype=float), np.asarray(k2, dtype=float))
+    with np.errstate(all="ignore"):
+        sigma = 0.5 * k1
+        omega_n = np.sqrt(np.where(k2 > 0.0, k2, np.nan))
+        underdamped = (k1 > 0.0) & (k2 > 0.0) & (sigma < omega_n)
+        # (ω_n − σ)(ω_n + σ) instead of k2 − σ² avoids cancellation near ζ = 1.
+        omega_d = np.sqrt(np.where(underdamped, (omega_n - sigma) * (omega_n + sigma), 0.0))
+    return k1, k2, sigma, omega_n, omega_d, underdamped
+
+
+def zeta_to_error_l1_norm(k1: ArrayLike, k2: ArrayLike) -> FloatArray:
+    """Return the exact ‖h‖₁ of ζ → e = (s + k1)/(s² + k1 s + k2), vectorised.
+
+    ‖h‖₁ is the exact worst-case |e| = |d − d̂| per unit bound on |ζ| = |ḋ| (BRIEF §3.5).
+
+    - Underdamped (ζ_d = k1/(2√k2) < 1): h(t) = e^{−σt}(cos ω_d t + (σ/ω_d) sin ω_d t),
+      σ = k1/2, ω_d = √(k2 − σ²), first zero at t₀ = (π/2 + asin ζ_d)/ω_d, and
+
+          ‖h‖₁ = k1/k2 + 2 e^{−σ t₀} / (ω_n (1 − e^{−σπ/ω_d})).
+
+    - Critically or overdamped (ζ_d ≥ 1): with poles −λ1, −λ2 (λ1 ≤ λ2, λ1 + λ2 = k1) the
+      zero −k1 lies left of both, h(t) = (λ2 e^{−λ1 t} − λ1 e^{−λ2 t})/(λ2 − λ1) > 0 (at
+      ζ_d = 1, h = (1 + ω_n t) e^{−ω_n t}), so ‖h‖₁ = H(0) = k1/k2 exactly. The
+      underdamped correction tends to 0 as ζ_d → 1⁻, so the formula is continuous there.
+
+    For k1 = 10, k2 = 100 the value is 0.17130 s (BRIEF §3.5: ≈ 0.1713).
+
+    Parameters
+    ----------
+    k1 : array_like
+        Observer proportional gain in 1/s.
+    k2 : array_like
+        Observer integral gain in 1/s².
+
+    Returns
+    -------
+    ndarray
+        ‖h‖₁ in s (rad/s² of error per rad/s³ of disturbance rate), broadcast over the
+        inputs; ∞ where the observer is not asymptotically stable (k1 ≤ 0 or k2 ≤ 0).
+
+    Examples
+    --------
+    >>> float(zeta_to_error_l1_norm(10.0, 100.0))  # doctest: +ELLIPSIS
+    0.1713...
+    """
+    k1, k2, sigma, omega_n, omega_d, underdamped = _observer_modes(k1, k2)
+    with np.errstate(all="ignore"):
+        safe_omega_d = np.where(underdamped, omega_d, 1.0)
+        first_zero_decay = sigma * (0.5 * np.pi + np.arctan2(sigma, safe_omega_d)) / safe_omega_d
+        one_minus_ratio = -np.expm1(-sigma * np.pi / safe_omega_d)
+        correction = 2.0 * np.exp(-first_zero_decay) / (omega_n * one_minus_ratio)
+        result = k1 / k2 + np.where(underdamped, correction, 0.0)
+    stable = (k1 > 0.0) & (k2 > 0.0)
+    result = np.where(stable, result, np.inf)
+    result = np.where(np.isnan(k1) | np.isnan(k2), np.nan, result)
+    return np.asarray(result, dtype=float)
+
+
+def zeta_to_rate_error_l1_norm(k1: ArrayLike, k2: ArrayLike) -> FloatArray:
+    """Return the exact ‖h‖₁ of ζ → η = 1/(s² + k1 s + k2), vectorised.
+
+    η = ω − ω̂ is the rate-estimation error (BRIEF §2). Underdamped:
+    h(t) = e^{−σt} sin(ω_d t)/ω_d, whose lobes between the zeros nπ/ω_d form a geometric
+    series, ‖h‖₁ = coth(σπ/(2ω_d))/k2. Critically or overdamped: h ≥ 0 and ‖h‖₁ = 1/k2.
+
+    Parameters
+    ----------
+    k1 : array_like
+        Observer proportional gain in 1/s.
+    k2 : array_like
+        Observer integral gain in 1/s².
+
+    Returns
+    -------
+    ndarray
+        ‖h‖₁ in s² (rad/s of error per rad/s³), ∞ where the observer is not stable.
+    """
+    k1, k2, sigma, _, omega_d, underdamped = _observer_modes(k1, k2)
+    with np.errstate(all="ignore"):
+        safe_omega_d = np.where(underdamped, omega_d, 1.0)
+        coth = 1.0 / np.tanh(0.5 * sigma * np.pi / safe_omega_d)
+        result = np.where(underdamped, coth, 1.0) / k2
+    stable = (k1 > 0.0) & (k2 > 0.0)
+    result = np.where(stable, result, np.inf)
+    result = np.where(np.isnan(k1) | np.isnan(k2), np.nan, result)
+    return np.asarray(result, dtype=float)
+
+
+def backstepping_l1_norm(alpha_odd: ArrayLike, alpha_even: ArrayLike) -> FloatArray:
+    """Return ‖h‖₁ of e → z1 = −1/((s + α1)(s + α2 − α1)) (paper eqs. 11–13, BRIEF §3.6).
+
+    With a = α1 and b = α2 − α1 both positive, h(t) = −(e^{−at} − e^{−bt})/(b − a)
+    (−t e^{−at} when a = b) never changes sign, so ‖h‖₁ = |H(0)| = 1/(α1 (α2 − α1));
+    1/15 s² for the paper's roll gains α1 = 5, α2 = 8.
+
+    Parameters
+    ----------
+    alpha_odd : array_like
+        α1 (α3, α5) in 1/s.
+    alpha_even : array_like
+        α2 (α4, α6) in 1/s.
+
+    Returns
+    -------
+    ndarray
+        ‖h‖₁ in s² (rad of attitude error per rad/s² of estimation error); ∞ where the
+        error dynamics are not stable (α1 ≤ 0 or α2 ≤ α1).
+    """
+    a, b = np.broadcast_arrays(
+        np.asarray(alpha_odd, dtype=float), np.asarray(alpha_even, dtype=float)
+    )
+    gap = b - a
+    with np.errstate(all="ignore"):
+        result = np.where((a > 0.0) & (gap > 0.0), 1.0 / (a * gap), np.inf)
+    result = np.where(np.isnan(a) | np.isnan(b), np.nan, result)
+    return np.asarray(result, dtype=float)
+
+
+def backstepping_z2_l1_norm(alpha_odd: ArrayLike, alpha_even: ArrayLike) -> FloatArray:
+    """Return ‖h‖₁ of e → z2 = −1/(s + α2 − α1) (paper eq. 12, BRIEF §3.6).
+
+    h(t) = −e^{−(α2 − α1)t} has one sign, so ‖h‖₁ = 1/(α2 − α1). z2 does not depend on α1
+    alone, but the z1 dynamics ż1 = −α1 z1 + z2 must be stable too: the result is ∞ unless
+    α1 > 0 and α2 > α1.
+
+    Parameters
+    ----------
+    alpha_odd, alpha_even : array_like
+        α1 and α2 (or α3, α4 / α5, α6) in 1/s.
+
+    Returns
+    -------
+    ndarray
+        ‖h‖₁ in s (rad/s of z2 per rad/s² of estimation error).
+    """
+    a, b = np.broadcast_arrays(
+        np.asarray(alpha_odd, dtype=float), np.asarray(alpha_even, dtype=float)
+    )
+    gap = b - a
+    with np.errstate(all="ignore"):
+        result = np.where((a > 0.0) & (gap > 0.0), 1.0 / gap, np.inf)
+    result = np.where(np.isnan(a) | np.isnan(b), np.nan, result)
+    return np.asarray(result, dtype=float)
+
+
+def _propagate_impulse_response(
+    A: FloatArray, B: FloatArray, step: float, count: int
+) -> FloatArray:
+    """Return x_k = e^{A k·step} B for k = 0 … count − 1, shape (count, n), in √count blocks."""
+    block = max(1, int(np.ceil(np.sqrt(count))))
+    transition = scipy.linalg.expm(A * step)
+    powers = np.empty((block, A.shape[0], A.shape[0]))
+    powers[0] = np.eye(A.shape[0])
+    for index in range(1, block):
+        powers[index] = transition @ powers[index - 1]
+    block_transition = transition @ powers[-1]
+    starts = np.empty((block, A.shape[0]))
+    starts[0] = B
+    for index in range(1, block):
+        starts[index] = block_transition @ starts[index - 1]
+    states = np.einsum("jab,kb->kja", powers, starts).reshape(-1, A.shape[0])
+    return states[:count]
+
+
+def impulse_response_l1_norm(
+    A: ArrayLike,
+    B: ArrayLike,
+    C: ArrayLike,
+    *,
+    decay_exponent: float = 45.0,
+    samples_per_time_constant: int = 24,
+    max_samples: int = 400_000,
+) -> FloatArray:
+    """Return ‖C e^{At} B‖₁ numerically, for every row of C (a reference implementation).
+
+    The impulse response is sampled up to the horizon T = decay_exponent/min|Re λ|, where
+    the envelope has decayed by about e^{−45}; sign changes found on the grid are refined
+    with Brent's method, and the integral between consecutive zeros is evaluated exactly,
+    ∫ₐᵇ C e^{At}B dt = C A⁻¹ (e^{Ab} − e^{Aa}) B. Zeros closer than the grid spacing can be
+    missed; the spacing is 1/(samples_per_time_constant·max|λ|).
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        State matrix.
+    B : array_like, shape (n,) or (n, 1)
+        Input vector (single input).
+    C : array_like, shape (n,) or (m, n)
+        Output row(s).
+    decay_exponent : float
+        Horizon in units of the slowest time constant.
+    samples_per_time_constant : int
+        Grid density relative to the fastest mode.
+    max_samples : int
+        Upper limit on the grid size; the spacing grows beyond it.
+
+    Returns
+    -------
+    ndarray
+        Shape (m,) (or scalar for a 1-D C); ∞ if A has an eigenvalue with Re λ ≥ 0.
+    """
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    B = np.asarray(B, dtype=float).reshape(-1)
+    C_rows = np.atleast_2d(np.asarray(C, dtype=float))
+    eigenvalues = np.linalg.eigvals(A)
+    if np.max(eigenvalues.real) >= 0.0:
+        result = np.full(C_rows.shape[0], np.inf)
+        return result[0] if np.ndim(C) == 1 else result
+    slowest = -np.max(eigenvalues.real)
+    fastest = np.max(np.abs(eigenvalues))
+    horizon = decay_exponent / slowest
+    count = min(max_samples, int(np.ceil(horizon * fastest * samples_per_time_constant)) + 1)
+    times = np.linspace(0.0, horizon, count)
+    states = _propagate_impulse_response(A, B, times[1] - times[0], count)
+    integral_map = np.linalg.solve(A.T, C_rows.T).T  # C A⁻¹
+    norms = np.empty(C_rows.shape[0])
+    for row, (output_row, integral_row) in enumerate(zip(C_rows, integral_map, strict=True)):
+        response = states @ output_row
+        nonzero = np.flatnonzero(response != 0.0)
+        changes = nonzero[:-1][response[nonzero[:-1]] * response[nonzero[1:]] < 0.0]
+        following = nonzero[1:][response[nonzero[:-1]] * response[nonzero[1:]] < 0.0]
+        points = [B]
+        for left, right in zip(changes, following, strict=True):
+            base = states[left]
+
+            def value(
+                time: float,
+                base: FloatArray = base,
+                start: float = times[left],
+                output: FloatArray = output_row,
+            ) -> float:
+                return float(output @ (scipy.linalg.expm(A * (time - start)) @ base))
+
+            zero = scipy.optimize.brentq(
+                value, times[left], times[right], xtol=1e-15, rtol=4 * np.finfo(float).eps
+            )
+            points.append(scipy.linalg.expm(A * (zero - times[left])) @ base)
+        points.append(np.zeros_like(B))
+        primitive = np.asarray(points) @ integral_row
+        norms[row] = float(np.sum(np.abs(np.diff(primitive))))
+    return norms[0] if np.ndim(C) == 1 else norms
+
+
+def l1_norm_of_transfer(numerator: ArrayLike, denominator: ArrayLike) -> float:
+    """Return ‖h‖₁ of a strictly proper SISO transfer function, numerically.
+
+    Parameters
+    ----------
+    numerator, denominator : array_like
+        Polynomial coefficients in descending powers of s (as returned by
+        ``pidob_design.symbolic.bridge.transfer_function_coefficients``).
+
+    Returns
+    -------
+    float
+        ‖h‖₁ (∞ for an unstable denominator).
+
+    Raises
+    ------
+    ValueError
+        If the transfer function is not strictly proper (its impulse response would contain
+        a Dirac and the L1 norm of h alone would not be the peak gain).
+    """
+    numerator = np.trim_zeros(np.atleast_1d(np.asarray(numerator, dtype=float)), "f")
+    denominator = np.trim_zeros(np.atleast_1d(np.asarray(denominator, dtype=float)), "f")
+    if numerator.size >= denominator.size:
+        raise ValueError("transfer function must be strictly proper")
+    A, B, C, _ = scipy.signal.tf2ss(numerator, denominator)
+    return float(impulse_response_l1_norm(A, B[:, 0], C[0]))
+
+
+def _sinh_over(rate: FloatArray, time: FloatArray) -> FloatArray:
+    """sinh(ν t)/ν, continuous at ν = 0 (where it is t)."""
+    product = rate * time
+    small = np.abs(product) < 1e-4
+    safe_rate = np.where(small, 1.0, rate)
+    with np.errstate(all="ignore"):
+        return np.where(small, time * (1.0 + product**2 / 6.0), np.sinh(product) / safe_rate)
+
+
+def _real_modes_l1_2d(A: FloatArray, B: FloatArray, rows: FloatArray) -> FloatArray:
+    """‖cᵀe^{At}B‖₁ for each row c of a 2×2 Hurwitz A with real eigenvalues, closed form.
+
+    With μ = tr A/2, ν = √(μ² − det A) and N = A − μI, e^{At} = e^{μt}(cosh νt I +
+    sinh(νt)/ν N), so cᵀe^{At}B = e^{μt}(p cosh νt + r sinh(νt)/ν) with p = cᵀB, r = cᵀNB.
+    It changes sign at most once, where tanh(νt)/ν = −p/r; the integral between sign
+    changes is cᵀA⁻¹(e^{At} − I)B. Continuous through the repeated-pole case ν = 0.
+    """
+    mu = 0.5 * np.trace(A)
+    nu = float(np.sqrt(max(mu * mu - np.linalg.det(A), 0.0)))
+    shifted = (A - mu * np.eye(2)) @ B
+    p = rows @ B
+    r = rows @ shifted
+    integral_rows = np.linalg.solve(A.T, rows.T).T  # cᵀA⁻¹ per row
+    with np.errstate(all="ignore"):
+        ratio = np.where(r != 0.0, -p / np.where(r != 0.0, r, 1.0), -1.0)
+        scaled = ratio * nu
+        crossing = (ratio > 0.0) & (scaled < 1.0)
+        small = scaled < 1e-8
+        safe = np.where(crossing & ~small, scaled, 0.5)
+        zero_time = np.where(small, ratio, np.arctanh(safe) / (nu if nu > 0.0 else 1.0))
+        zero_time = np.where(crossing, zero_time, 0.0)
+        envelope = np.exp(mu * zero_time)
+        state = envelope[..., None] * (
+            np.cosh(nu * zero_time)[..., None] * B + _sinh_over(nu, zero_time)[..., None] * shifted
+        )
+    at_zero = np.einsum("...i,...i->...", integral_rows, state - B)
+    at_infinity = -(integral_rows @ B)
+    return np.where(crossing, np.abs(at_zero) + np.abs(at_infinity - at_zero), np.abs(at_infinity))
+
+
+def euclidean_peak_gain_2d(A: ArrayLike, B: ArrayLike, *, directions: int = 720) -> float:
+    """Return sup ‖x(t)‖₂ over inputs |u| ≤ 1 and t ≥ 0, x(0) = 0, for a two-state system.
+
+    The worst case over inputs of ‖x(T)‖₂ = sup over unit c of cᵀx(T) is
+    max over ‖c‖ = 1 of ‖cᵀ e^{At} B‖₁. For complex poles −σ ± jω,
+    cᵀ e^{At}B = e^{−σt}(cᵀB cos ωt + cᵀ(A + σI)B/ω sin ωt), evaluated in closed form with
+    :func:`damped_sinusoid_l1_norm`. The direction is searched
+    on a grid of ``directions`` angles in [0, π) and refined by bounded scalar maximisation.
+    For real poles, cᵀe^{At}B changes sign at most once and its L1 norm is also closed form.
+
+    Parameters
+    ----------
+    A : array_like, shape (2, 2)
+        State matrix (Hurwitz).
+    B : array_like, shape (2,) or (2, 1)
+        Input vector.
+    directions : int
+        Grid size of the direction search.
+
+    Returns
+    -------
+    float
+        The exact worst-case Euclidean norm per unit input bound; ∞ if A is not Hurwitz.
+    """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float).reshape(-1)
+    if A.shape != (2, 2) or B.shape != (2,):
+        raise ValueError("euclidean_peak_gain_2d needs a 2x2 A and a 2-vector B")
+    eigenvalues = np.linalg.eigvals(A)
+    if np.max(eigenvalues.real) >= 0.0:
+        return float("inf")
+    half_trace = 0.5 * float(np.trace(A))
+    discriminant = half_trace * half_trace - float(np.linalg.det(A))
+    if discriminant < 0.0:
+        sigma, frequency = -half_trace, float(np.sqrt(-discriminant))
+        shifted = (A + sigma * np.eye(2)) @ B / frequency
+
+        def gains(angle: ArrayLike) -> FloatArray:
+            angle = np.asarray(angle, dtype=float)
+            direction = np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+            return damped_sinusoid_l1_norm(sigma, frequency, direction @ B, direction @ shifted)
+
+        coarse = np.linspace(0.0, np.pi, directions, endpoint=False)
+        values = gains(coarse)
+    else:
+
+        def gains(angle: ArrayLike) -> FloatArray:
+            angle = np.asarray(angle, dtype=float)
+            rows = np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+            return _real_modes_l1_2d(A, B, rows)
+
+        coarse = np.linspace(0.0, np.pi, directions, endpoint=False)
+        values = gains(coarse)
+    best = int(np.argmax(values))
+    spacing = coarse[1] - coarse[0]
+    refined = scipy.optimize.minimize_scalar(
+        lambda angle: -float(np.ravel(gains(angle))[0]),
+        bounds=(coarse[best] - spacing, coarse[best] + spacing),
+        method="bounded",
+        options={"xatol": 1e-12},
+    )
+    return float(max(values[best], -refined.fun))
+
+
+def free_response_peak(
+    A: ArrayLike,
+    initial_state: ArrayLike,
+    C: ArrayLike,
+    *,
+    decay_exponent: float = 45.0,
+    samples_per_time_constant: int = 24,
+) -> float:
+    """Return max over t ≥ 0 of |C e^{At} x(0)|, the peak of the free (unforced) response.
+
+    The response is sampled up to the horizon decay_exponent/min|Re λ| (where it has decayed
+    by about e^{−45}), and the largest sample is refined by bounded scalar maximisation
+    between its neighbours.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        Hurwitz state matrix.
+    initial_state : array_like, shape (n,)
+        x(0).
+    C : array_like, shape (n,)
+        Output row.
+
+    Returns
+    -------
+    float
+        The peak, in output units; ∞ if A is not Hurwitz and x(0) ≠ 0.
+    """
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    state = np.asarray(initial_state, dtype=float).reshape(-1)
+    row = np.asarray(C, dtype=float).reshape(-1)
+    if not np.any(state):
+        return 0.0
+    eigenvalues = np.linalg.eigvals(A)
+    if np.max(eigenvalues.real) >= 0.0:
+        return float("inf")
+    horizon = decay_exponent / -np.max(eigenvalues.real)
+    count = int(np.ceil(horizon * np.max(np.abs(eigenvalues)) * samples_per_time_constant)) + 1
+    count = min(count, 400_000)
+    times = np.linspace(0.0, horizon, count)
+    response = np.abs(_propagate_impulse_response(A, state, times[1] - times[0], count) @ row)
+    best = int(np.argmax(response))
+    if best == 0:
+        return float(response[0])
+    refined = scipy.optimize.minimize_scalar(
+        lambda time: -abs(float(row @ scipy.linalg.expm(A * time) @ state)),
+        bounds=(times[best - 1], times[min(best + 1, count - 1)]),
+        method="bounded",
+        options={"xatol": 1e-13 * horizon},
+    )
+    return float(max(response[best], -refined.fun))

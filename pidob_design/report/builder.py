@@ -1,0 +1,330 @@
+"""Build a design-review report: compute, store results.json, draw, render, print, write.
+
+The stages run in this order, each timed and announced by one progress line:
+
+1. **compute**: every available section calls its capability (derivation, observer analysis,
+   bounds, simulation and Monte Carlo, audit) and returns JSON-ready results;
+2. **results**: the results are serialised to ``results.json`` and parsed back; everything
+   below reads numbers from that parsed copy only;
+3. **figures**: matplotlib figures (SVG and PNG);
+4. **html**: the self-contained page (jinja2, autoescape);
+5. **pdf**: the same page through WeasyPrint (A4);
+6. **write**: the folder ``<out>/<slug>/`` is built under a temporary name and renamed into
+   place, so an interrupted run leaves the previous report untouched.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field, replace
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+from pidob_design.atomic import atomic_directory
+from pidob_design.design import Design
+from pidob_design.report import results as results_io
+from pidob_design.report.blocks import SectionContext
+from pidob_design.report.context import RenderContext
+from pidob_design.report.figures import Figure, report_style
+from pidob_design.report.pdf import html_to_pdf
+from pidob_design.report.render import Document, render_html
+from pidob_design.report.sections import (
+    Section,
+    SectionInputs,
+    SectionOutcome,
+    available_sections,
+)
+
+__all__ = [
+    "ComputedReport",
+    "ProgressCallback",
+    "ReportOutput",
+    "StageTiming",
+    "Stopwatch",
+    "build_report",
+    "compute_report",
+    "draw_figures",
+    "render_report_html",
+    "stderr_progress",
+    "write_folder",
+]
+
+ProgressCallback = Callable[[str], None]
+
+
+def stderr_progress(line: str) -> None:
+    """Print one progress line on stderr (the CLI's default)."""
+    print(line, file=sys.stderr, flush=True)
+
+
+@dataclass(frozen=True)
+class StageTiming:
+    """Wall and CPU time of one stage, in s (CPU of this process only)."""
+
+    stage: str
+    seconds: float
+    cpu_seconds: float = 0.0
+
+
+class Stopwatch:
+    """Times named stages and announces each one as it ends.
+
+    Parameters
+    ----------
+    label : str
+        Prefix of the progress lines (the design's slug).
+    progress : callable or None
+        Receives one line per stage; ``None`` is silent.
+    """
+
+    def __init__(self, label: str, progress: ProgressCallback | None) -> None:
+        self.label = label
+        self.progress = progress
+        self.timings: list[StageTiming] = []
+
+    @contextmanager
+    def stage(self, name: str) -> Iterator[None]:
+        """Time the body as stage ``name``."""
+        start, cpu = time.perf_counter(), time.process_time()
+        yield
+        seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
+        self.timings.append(StageTiming(name, seconds, cpu))
+        if self.progress is not None:
+            self.progress(f"report {self.label}: {name:<26} {seconds:6.2f} s  (cpu {cpu:5.2f} s)")
+
+
+@dataclass(frozen=True)
+class ComputedReport:
+    """The computed, not yet rendered, report of one design.
+
+    Attributes
+    ----------
+    design : Design
+    sections : tuple of Section
+        The sections present, in reading order.
+    outcomes : Mapping[str, SectionOutcome]
+        What each section computed (its ``artifacts`` feed the figures).
+    results_text : str
+        ``results.json`` exactly as written.
+    results : dict
+        ``results_text`` parsed back: the only source of rendered numbers.
+    """
+
+    design: Design
+    sections: tuple[Section, ...]
+    outcomes: Mapping[str, SectionOutcome]
+    results_text: str
+    results: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class ReportOutput:
+    """What :func:`build_report` wrote.
+
+    Attributes
+    ----------
+    name, slug : str
+        The design's name and folder name.
+    folder : Path
+        ``<out>/<slug>``.
+    files : tuple of str
+        Paths written, relative to ``folder``.
+    sections : tuple of str
+        Keys of the sections present.
+    timings : tuple of StageTiming
+        Wall time per stage.
+    """
+
+    name: str
+    slug: str
+    folder: Path
+    files: tuple[str, ...]
+    sections: tuple[str, ...]
+    timings: tuple[StageTiming, ...] = field(default_factory=tuple)
+
+    @property
+    def total_seconds(self) -> float:
+        """Sum of the stage times, in s."""
+        return sum(item.seconds for item in self.timings)
+
+
+def compute_report(
+    design: Design,
+    stopwatch: Stopwatch,
+    *,
+    now: datetime | None = None,
+    sections: Sequence[Section] | None = None,
+) -> ComputedReport:
+    """Compute every available section and produce ``results.json``.
+
+    Parameters
+    ----------
+    design : Design
+    stopwatch : Stopwatch
+        Times and announces each section's computation.
+    now : datetime, optional
+        Generation time recorded in the provenance (default: now).
+    sections : sequence of Section, optional
+        Override the registry (tests); default :func:`available_sections`.
+    """
+    present = tuple(sections) if sections is not None else available_sections()
+    order = [item for item in present if not item.compute_last] + [
+        item for item in present if item.compute_last
+    ]
+    outcomes: dict[str, SectionOutcome] = {}
+    for section in order:
+        with stopwatch.stage(section.stage or section.key):
+            inputs = SectionInputs(design=design, outcomes=dict(outcomes), now=now)
+            outcomes[section.key] = section.compute(inputs)
+    with stopwatch.stage("results.json"):
+        document: dict[str, Any] = {
+            "schema": results_io.RESULTS_SCHEMA,
+            "design": {
+                "name": design.name,
+                "slug": design.slug,
+                "description": design.description,
+                "parameters": design.to_dict(),
+            },
+            "sections": [item.key for item in present],
+        }
+        for section in present:
+            document[section.key] = outcomes[section.key].results
+        text = results_io.dumps(document)
+        parsed = results_io.loads(text)
+    return ComputedReport(design, present, outcomes, text, parsed)
+
+
+def draw_figures(computed: ComputedReport, stopwatch: Stopwatch) -> dict[str, Figure]:
+    """Draw every section's figures, keyed by figure key."""
+    figures: dict[str, Figure] = {}
+    with stopwatch.stage("figures"), report_style():
+        for section in computed.sections:
+            if section.figures is None:
+                continue
+            artifacts = computed.outcomes[section.key].artifacts
+            for figure in section.figures(computed.results, artifacts):
+                if figure.key in figures:
+                    raise ValueError(f"duplicate figure key {figure.key!r}")
+                figures[figure.key] = figure
+    return figures
+
+
+def render_sections(
+    sections: Sequence[Section], results: Mapping[str, Any], context: RenderContext
+) -> list[SectionContext]:
+    """Render ``sections`` in order and number them consecutively."""
+    rendered = []
+    for number, section in enumerate(sections, start=1):
+        body = section.render(results, context)
+        rendered.append(replace(body, number=number))
+    return rendered
+
+
+def render_report_html(computed: ComputedReport, figures: Mapping[str, Figure]) -> str:
+    """Render the report page of one design."""
+    results = computed.results
+    context = RenderContext(figures)
+    sections = render_sections(computed.sections, results, context)
+    provenance = results.get("provenance", {})
+    facts = [("Design file", provenance.get("origin", ""))]
+    if provenance:
+        facts += [
+            ("Generated", provenance["generated_at"]),
+            ("SHA-256", provenance["design_sha256"][:16] + "…"),
+            ("Commit", (provenance["git_commit"] or "not a git checkout")[:12]),
+        ]
+    slug = results["design"]["slug"]
+    links = [("PDF", f"{slug}.pdf"), ("results.json", "results.json")]
+    if "explorer" in results.get("attachments", {}):
+        links.append(("Interactive explorer", "explorer.html"))
+    document = Document(
+        title=f"Design review: {results['design']['name']}",
+        heading=results["design"]["name"],
+        description=results["design"]["description"],
+        sections=sections,
+        facts=[item for item in facts if item[1]],
+        links=links,
+    )
+    return render_html(document)
+
+
+def write_folder(folder: Path, files: Mapping[str, bytes]) -> tuple[str, ...]:
+    """Write ``files`` (relative path → bytes) as the folder ``folder``, atomically."""
+    with atomic_directory(folder) as staging:
+        staging.chmod(0o755)  # mkdtemp makes it private; a report is meant to be shared
+        for relative, data in files.items():
+            target = staging / relative
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_bytes(data)
+    return tuple(files)
+
+
+def build_report(
+    design: Design,
+    out: str | Path = "reports",
+    *,
+    progress: ProgressCallback | None = None,
+    now: datetime | None = None,
+    pdf: bool = True,
+) -> ReportOutput:
+    """Build the full report of ``design`` into ``<out>/<design.slug>/``.
+
+    Parameters
+    ----------
+    design : Design
+        A validated design (see :func:`pidob_design.design.load_design`).
+    out : path-like
+        Parent folder of the report folder.
+    progress : callable, optional
+        Receives one line per stage (the CLI passes :func:`stderr_progress`).
+    now : datetime, optional
+        Generation time for the provenance (default: now).
+    pdf : bool
+        Also print the PDF (default).
+
+    Returns
+    -------
+    ReportOutput
+        The folder, the files written and the stage timings.
+
+    Examples
+    --------
+    >>> from pidob_design.design import load_design
+    >>> output = build_report(load_design("paper"), "reports")  # doctest: +SKIP
+    >>> output.folder
+    PosixPath('reports/paper')
+    """
+    stopwatch = Stopwatch(design.slug, progress)
+    computed = compute_report(design, stopwatch, now=now)
+    figures = draw_figures(computed, stopwatch)
+    files: dict[str, bytes] = {"results.json": computed.results_text.encode("utf-8")}
+    for figure in figures.values():
+        files[f"figures/{figure.key}.svg"] = figure.svg
+        files[f"figures/{figure.key}.png"] = figure.png
+    with stopwatch.stage("attachments"):
+        for section in computed.sections:
+            if section.attachments is not None:
+                artifacts = computed.outcomes[section.key].artifacts
+                files.update(section.attachments(computed.results, artifacts))
+    with stopwatch.stage("html"):
+        html = render_report_html(computed, figures)
+        files["index.html"] = html.encode("utf-8")
+    if pdf:
+        with stopwatch.stage("pdf"):
+            title = f"Design review: {design.name}"
+            files[f"{design.slug}.pdf"] = html_to_pdf(html, title)
+    folder = Path(out) / design.slug
+    with stopwatch.stage("write"):
+        written = write_folder(folder, files)
+    return ReportOutput(
+        name=design.name,
+        slug=design.slug,
+        folder=folder,
+        files=tuple(sorted(written)),
+        sections=tuple(item.key for item in computed.sections),
+        timings=tuple(stopwatch.timings),
+    )

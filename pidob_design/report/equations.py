@@ -1,0 +1,59 @@
+"""LaTeX to SVG through ziamath: equations that look the same in the browser and in the PDF.
+
+WeasyPrint cannot draw MathML and matplotlib's mathtext cannot set matrices, so every displayed
+equation is typeset by ziamath into plain SVG paths (no fonts, no ids, no scripts), which both
+Chromium and WeasyPrint render as they render any inline SVG.
+"""
+
+from __future__ import annotations
+
+import re
+from functools import lru_cache
+
+import ziamath
+from markupsafe import Markup, escape
+
+__all__ = ["EQUATION_SIZE", "equation_svg"]
+
+EQUATION_SIZE = 15.0
+"""Base font size of displayed equations, in px (about the body text at 11 pt)."""
+
+# SVG 1.1 output draws every glyph as its own path: no <symbol>/<use> ids that could collide
+# between the many equations inlined into one HTML document.
+ziamath.config.svg2 = False
+ziamath.config.precision = 2
+
+_SVG_OPEN = re.compile(r"^<svg\b")
+
+
+@lru_cache(maxsize=1024)
+def equation_svg(latex: str, size: float = EQUATION_SIZE) -> Markup:
+    """Typeset ``latex`` and return inline SVG markup.
+
+    Parameters
+    ----------
+    latex : str
+        A LaTeX math expression (no surrounding ``$``), such as the strings of
+        :mod:`pidob_design.symbolic.latex`.
+    size : float
+        Font size in px.
+
+    Returns
+    -------
+    Markup
+        ``<svg class="equation" role="img" aria-label="…">…</svg>``; the LaTeX source, escaped,
+        is the accessible label.
+
+    Raises
+    ------
+    ValueError
+        If ziamath cannot parse ``latex`` (a bug in the caller's string, not user input).
+    """
+    try:
+        svg = ziamath.Latex(latex, size=size).svg()
+    except Exception as error:  # ziamath raises assorted parser errors
+        raise ValueError(f"cannot typeset LaTeX {latex!r}: {error}") from error
+    label = str(escape(latex))
+    opening = f'<svg class="equation" role="img" aria-label="{label}"'
+    svg = _SVG_OPEN.sub(lambda _: opening, svg, count=1)
+    return Markup(svg)

@@ -1,0 +1,261 @@
+"""Report figures with matplotlib (Agg, no pyplot state): deterministic SVG and PNG.
+
+A section draws on a :class:`matplotlib.figure.Figure` from :func:`new_figure` and turns it
+into a :class:`Figure` with :func:`finish`. Two runs on the same inputs give byte-identical
+SVG: the hash salt is fixed and the date metadata is dropped.
+"""
+
+from __future__ import annotations
+
+import base64
+import contextlib
+import io
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import matplotlib
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure as MatplotlibFigure
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "AXIS_COLOURS",
+    "AXIS_NAMES",
+    "LAW_COLOURS",
+    "SERIES_COLOURS",
+    "TEXT_WIDTH",
+    "Figure",
+    "decimate",
+    "finish",
+    "new_figure",
+    "plot_pole_map",
+    "report_style",
+    "style_axes",
+]
+
+TEXT_WIDTH = 6.7
+"""Width of the A4 text block in inches (figures are drawn at this width)."""
+
+AXIS_NAMES: tuple[str, str, str] = ("roll", "pitch", "yaw")
+AXIS_COLOURS: dict[str, str] = {"roll": "#0b5fa5", "pitch": "#c8553d", "yaw": "#2a9d6f"}
+"""One colour per body axis, the same in every figure (Okabe–Ito inspired, colour-blind safe)."""
+LAW_COLOURS: dict[str, str] = {"linear": "#b8336a", "high-gain": "#0b5fa5", "bandwidth": "#e09f1f"}
+"""One colour per ρ-scaling law."""
+SERIES_COLOURS: tuple[str, ...] = ("#0b5fa5", "#c8553d", "#2a9d6f", "#7a4fa3", "#e09f1f")
+"""Colours for designs or cases overlaid in one axes (A, B, ...)."""
+
+_STYLE = {
+    "svg.hashsalt": "pidob-design-report",
+    "svg.fonttype": "path",
+    "font.family": "DejaVu Sans",
+    "font.size": 8.5,
+    "axes.titlesize": 9.0,
+    "axes.titleweight": "bold",
+    "axes.titlelocation": "left",
+    "axes.labelsize": 8.5,
+    "axes.linewidth": 0.7,
+    "axes.edgecolor": "#4a4f57",
+    "axes.labelcolor": "#23272e",
+    "axes.grid": True,
+    "axes.axisbelow": True,
+    "grid.color": "#dde1e6",
+    "grid.linewidth": 0.6,
+    "xtick.color": "#4a4f57",
+    "ytick.color": "#4a4f57",
+    "xtick.labelsize": 7.5,
+    "ytick.labelsize": 7.5,
+    "legend.fontsize": 7.5,
+    "legend.frameon": False,
+    "lines.linewidth": 1.3,
+    "path.simplify": True,
+}
+
+
+@dataclass(frozen=True)
+class Figure:
+    """One rendered figure.
+
+    Attributes
+    ----------
+    key : str
+        File stem (``observer-bode``): ``figures/<key>.svg`` and ``.png``.
+    caption : str
+        Caption, printed after "Figure N.".
+    alt : str
+        Short text alternative.
+    svg, png : bytes
+        The drawings.
+    width_percent : int
+        Width in the page, as a percentage of the text block.
+    """
+
+    key: str
+    caption: str
+    alt: str
+    svg: bytes
+    png: bytes
+    width_percent: int = 100
+
+    @property
+    def data_uri(self) -> str:
+        """The SVG as a ``data:`` URI, for a self-contained HTML page."""
+        return "data:image/svg+xml;base64," + base64.b64encode(self.svg).decode("ascii")
+
+
+def report_style() -> contextlib.AbstractContextManager:
+    """Context in which figures are drawn in the report style (fonts, grid, hash salt).
+
+    Text properties are fixed when an artist is created, so the whole drawing, not only the
+    figure's creation, must run inside it; :func:`pidob_design.report.builder.draw_figures`
+    does that for every section.
+    """
+    return matplotlib.rc_context(_STYLE)
+
+
+def new_figure(
+    rows: int = 1, columns: int = 1, height: float = 2.6, width: float = TEXT_WIDTH, **kwargs
+) -> tuple[MatplotlibFigure, NDArray]:
+    """Create a figure and a (rows, columns) array of axes in the report style.
+
+    Parameters
+    ----------
+    rows, columns : int
+        Subplot grid.
+    height, width : float
+        Size in inches.
+    **kwargs
+        Passed to :meth:`matplotlib.figure.Figure.subplots` (``sharex`` and the like).
+    """
+    with matplotlib.rc_context(_STYLE):
+        figure = MatplotlibFigure(figsize=(width, height), layout="constrained")
+        FigureCanvasAgg(figure)
+        axes = figure.subplots(rows, columns, squeeze=False, **kwargs)
+        for item in axes.flat:
+            style_axes(item)
+    return figure, axes
+
+
+def style_axes(axes: Axes) -> None:
+    """Apply the report style to one axes (light frame, grid, tick sizes)."""
+    with matplotlib.rc_context(_STYLE):
+        for side in ("top", "right"):
+            axes.spines[side].set_visible(False)
+        axes.tick_params(length=2.5, width=0.6)
+        axes.grid(True, color=_STYLE["grid.color"], linewidth=0.6)
+        axes.set_axisbelow(True)
+
+
+def finish(
+    figure: MatplotlibFigure, key: str, caption: str, alt: str, width_percent: int = 100
+) -> Figure:
+    """Render ``figure`` to SVG and PNG deterministically and release it."""
+    with matplotlib.rc_context(_STYLE):
+        svg_buffer, png_buffer = io.BytesIO(), io.BytesIO()
+        figure.savefig(svg_buffer, format="svg", metadata={"Date": None, "Creator": None})
+        figure.savefig(png_buffer, format="png", dpi=170, metadata={"Software": None})
+    figure.clear()
+    return Figure(
+        key=key,
+        caption=caption,
+        alt=alt,
+        svg=svg_buffer.getvalue(),
+        png=png_buffer.getvalue(),
+        width_percent=width_percent,
+    )
+
+
+def decimate(
+    time: ArrayLike, values: ArrayLike, max_points: int = 1600
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Thin a trace for drawing, keeping each bucket's minimum and maximum (peaks survive).
+
+    Parameters
+    ----------
+    time : array_like, shape (n,)
+    values : array_like, shape (n,) or (n, m)
+        One or more series sampled at ``time``.
+    max_points : int
+        Upper bound on the points kept.
+
+    Returns
+    -------
+    time, values : ndarray
+        The kept samples, in time order; ``values`` keeps its trailing shape.
+    """
+    time_array = np.asarray(time, dtype=float)
+    value_array = np.asarray(values, dtype=float)
+    count = time_array.shape[0]
+    if count <= max_points:
+        return time_array, value_array
+    buckets = max(1, max_points // 2)
+    edges = np.linspace(0, count, buckets + 1).astype(int)
+    flat = value_array.reshape(count, -1)
+    keep = {0, count - 1}
+    for start, stop in itertools.pairwise(edges):
+        if stop <= start:
+            continue
+        chunk = flat[start:stop]
+        keep.update((start + np.argmin(chunk, axis=0)).tolist())
+        keep.update((start + np.argmax(chunk, axis=0)).tolist())
+    index = np.array(sorted(keep))
+    return time_array[index], value_array[index]
+
+
+def plot_pole_map(
+    axes: Axes,
+    poles: Sequence[tuple[str, Sequence[complex], str]],
+    *,
+    marker: str = "x",
+    damping_lines: Sequence[float] = (0.3, 0.5, 0.7, 1.0),
+) -> None:
+    """Draw poles in the s-plane with constant-damping rays.
+
+    Parameters
+    ----------
+    axes : Axes
+    poles : sequence of (label, poles, colour)
+        Each entry is drawn as one marker series.
+    marker : str
+        Marker of the poles.
+    damping_lines : sequence of float
+        Damping ratios whose rays ζ = cos θ are drawn for reference.
+    """
+    every = np.array([complex(p) for _, series, _ in poles for p in series])
+    reach = max(1.0, float(np.max(np.abs(every)))) * 1.25 if every.size else 1.0
+    for damping in damping_lines:
+        angle = math.acos(min(max(damping, 0.0), 1.0))
+        x = -reach * math.cos(angle)
+        y = reach * math.sin(angle)
+        axes.plot([0, x], [0, y], color="#b9c0c9", linewidth=0.6, linestyle=(0, (3, 3)))
+        axes.plot([0, x], [0, -y], color="#b9c0c9", linewidth=0.6, linestyle=(0, (3, 3)))
+        if damping < 1.0:
+            axes.annotate(
+                f"ζ={damping:g}",
+                (x * 0.92, y * 0.92),
+                fontsize=6.5,
+                color="#8a929c",
+                ha="center",
+                va="bottom",
+            )
+    axes.axvline(0.0, color="#4a4f57", linewidth=0.7)
+    axes.axhline(0.0, color="#4a4f57", linewidth=0.5)
+    for label, series, colour in poles:
+        values = np.array([complex(p) for p in series])
+        axes.plot(
+            values.real,
+            values.imag,
+            linestyle="none",
+            marker=marker,
+            markersize=7,
+            markeredgewidth=1.6,
+            color=colour,
+            label=label,
+        )
+    axes.set_xlim(-reach, reach * 0.15)
+    axes.set_ylim(-reach * 0.85, reach * 0.85)
+    axes.set_xlabel("Re s  [rad/s]")
+    axes.set_ylabel("Im s  [rad/s]")

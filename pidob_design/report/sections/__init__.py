@@ -1,0 +1,150 @@
+"""The report's sections and the registry that decides which of them a report contains.
+
+Each section lives in its own module of this package and exposes ``SECTION``, a
+:class:`Section` of small functions:
+
+- ``compute(inputs) -> SectionOutcome``: call the capability's public API and return its
+  numbers as JSON-ready ``results`` (they go into ``results.json``) plus in-memory
+  ``artifacts`` (arrays for figures and traces);
+- ``figures(results, artifacts) -> list[Figure]`` (optional);
+- ``attachments(results, artifacts) -> dict[path, bytes]`` (optional, e.g. CSV traces);
+- ``render(results, context) -> SectionContext``: turn the numbers *read back from
+  results.json* into blocks.
+
+A section module imports its capability at module level, so a capability that is not installed
+(or not written yet) makes the import fail and :func:`available_sections` leaves the section
+out; :func:`missing_sections` says why. No section is ever a placeholder.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from datetime import datetime
+from typing import Any
+
+from pidob_design.design import Design
+from pidob_design.report.blocks import SectionContext
+from pidob_design.report.context import RenderContext
+from pidob_design.report.figures import Figure
+
+__all__ = [
+    "SECTION_MODULES",
+    "Section",
+    "SectionInputs",
+    "SectionOutcome",
+    "available_sections",
+    "missing_sections",
+]
+
+SECTION_MODULES: tuple[str, ...] = (
+    "summary",
+    "model",
+    "derivation",
+    "observer",
+    "scaling",
+    "bounds",
+    "verification",
+    "audit",
+    "provenance",
+)
+"""Section modules in reading order (the report numbers the ones present consecutively)."""
+
+
+@dataclass(frozen=True)
+class SectionOutcome:
+    """What a section computed.
+
+    Attributes
+    ----------
+    results : dict
+        JSON-ready numbers and strings; stored under the section key in ``results.json`` and
+        the only source of every number the rendered report shows.
+    artifacts : object
+        In-memory data for figures and attachments (traces, sweeps); never rendered as text.
+    """
+
+    results: dict[str, Any]
+    artifacts: Any = None
+
+
+@dataclass(frozen=True)
+class SectionInputs:
+    """What a section's ``compute`` receives.
+
+    Attributes
+    ----------
+    design : Design
+        The validated design.
+    outcomes : Mapping[str, SectionOutcome]
+        Outcomes of the sections computed before this one (by key).
+    now : datetime or None
+        Generation time to record (provenance); ``None`` means the current time.
+    """
+
+    design: Design
+    outcomes: Mapping[str, SectionOutcome] = field(default_factory=dict)
+    now: datetime | None = None
+
+
+@dataclass(frozen=True)
+class Section:
+    """One report section: its key, title and the functions that build it.
+
+    Attributes
+    ----------
+    key : str
+        Stable identifier, the key in ``results.json`` and the HTML anchor ``sec-<key>``.
+    title : str
+        Heading.
+    compute : callable
+        ``compute(SectionInputs) -> SectionOutcome``.
+    render : callable
+        ``render(results, RenderContext) -> SectionContext`` where ``results`` is the whole
+        parsed ``results.json``.
+    figures : callable or None
+        ``figures(results, artifacts) -> list[Figure]``.
+    attachments : callable or None
+        ``attachments(results, artifacts) -> dict[str, bytes]`` of extra files.
+    compute_last : bool
+        Computed after every other section (the summary reads their verdicts).
+    stage : str
+        Name of the compute stage in progress lines and timings.
+    findings : callable or None
+        ``findings(results) -> list`` of headline sentences for the summary.
+    """
+
+    key: str
+    title: str
+    compute: Callable[[SectionInputs], SectionOutcome]
+    render: Callable[[Mapping[str, Any], RenderContext], SectionContext]
+    figures: Callable[[Mapping[str, Any], Any], list[Figure]] | None = None
+    attachments: Callable[[Mapping[str, Any], Any], dict[str, bytes]] | None = None
+    compute_last: bool = False
+    stage: str = ""
+    findings: Callable[[Mapping[str, Any]], list[Any]] | None = None
+
+
+def _load(name: str) -> Section | ImportError:
+    try:
+        module = importlib.import_module(f"{__name__}.{name}")
+    except ImportError as error:
+        return error
+    return module.SECTION
+
+
+def available_sections() -> tuple[Section, ...]:
+    """The sections whose capability imports, in reading order."""
+    loaded = (_load(name) for name in SECTION_MODULES)
+    return tuple(item for item in loaded if isinstance(item, Section))
+
+
+def missing_sections() -> dict[str, str]:
+    """Sections left out because their capability does not import, with the reason."""
+    missing = {}
+    for name in SECTION_MODULES:
+        item = _load(name)
+        if isinstance(item, ImportError):
+            missing[name] = f"{item.__class__.__name__}: {item}"
+    return missing

@@ -1,0 +1,298 @@
+"""Result objects of the simulation engine: one run, and a batch of runs."""
+
+from __future__ import annotations
+
+import html
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from pidob_design.atomic import atomic_write_text
+from pidob_design.design.schema import AXES
+from pidob_design.sim.metrics import Metrics
+
+__all__ = ["BatchResult", "SimulationResult", "read_only"]
+
+Array = NDArray[np.float64]
+
+TRACE_FIELDS: tuple[str, ...] = (
+    "attitude",
+    "rates",
+    "rate_estimate",
+    "disturbance",
+    "disturbance_estimate",
+    "estimation_error",
+    "lumped_disturbance",
+    "torque_command",
+    "torque",
+    "rate_tracking_error",
+    "rotor_speed",
+    "rotor_saturated",
+)
+
+
+def read_only(array: Any) -> Any:
+    """Return a read-only float/bool/int array view of ``array`` (None stays None)."""
+    if array is None:
+        return None
+    result = np.array(array)
+    result.setflags(write=False)
+    return result
+
+
+def _number(value: Any) -> Any:
+    if value is None:
+        return None
+    value = float(value)
+    return value if np.isfinite(value) else None
+
+
+def _column_names(name: str, width: int) -> list[str]:
+    if width == 3:
+        return [f"{name}_{axis}" for axis in AXES]
+    return [f"{name}_{index + 1}" for index in range(width)]
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """One closed-loop run: traces (read-only arrays), metrics and divergence report.
+
+    Attributes
+    ----------
+    design_name, controller, kinematics : str
+        Design, compensation ("composite", "none", "ideal") and kinematics.
+    epsilon : ndarray, shape (3,)
+        Observer mismatch ε of Ĵ = J (I + diag ε).
+    noise_seed : int
+        Seed of the sensor noise.
+    step : float
+        Integration step in s.
+    sample_rate : float or None
+        Controller rate in Hz (None: continuous time).
+    target : ndarray, shape (3,)
+        Desired attitude in rad.
+    time : ndarray, shape (points,)
+        Time in s.
+    attitude, rates, rate_estimate : ndarray, shape (points, 3)
+        Θ in rad, ω and ω̂ in rad/s.
+    disturbance, disturbance_estimate, estimation_error : ndarray, shape (points, 3)
+        True d, observer d̂ and e = d − d̂, rad/s².
+    lumped_disturbance : ndarray, shape (points, 3)
+        The lumped disturbance the observer actually sees (d plus the
+        observer's model error), rad/s².
+    torque_command, torque : ndarray, shape (points, 3)
+        Commanded and delivered torque in N·m.
+    rate_tracking_error : ndarray, shape (points, 3)
+        z2 = α_odd z1 − Θ̇ in rad/s (true state).
+    rotor_speed, rotor_saturated : ndarray, shape (points, 4), or None
+        Rotor speeds in rad/s and saturation flags (1.0 saturated), with an actuator model.
+    metrics : Metrics
+        Per-axis metrics (see :mod:`pidob_design.sim.metrics`).
+    diverged : bool
+    diverged_at : float or None
+        Time of divergence in s; the traces stop there.
+    diverged_axis : str or None
+        "roll", "pitch", "yaw" or "rotor".
+    divergence_reason : str or None
+    diverged_value : float or None
+        The offending state value at detection.
+    max_abs_pitch : float
+        Largest |θ| in rad (gimbal-lock margin with full kinematics).
+    gimbal_warning_at : float or None
+        First time |θ| passed 80° (``full`` kinematics).
+    notes : tuple of str
+        What was skipped or adjusted, in words.
+    """
+
+    design_name: str
+    controller: str
+    kinematics: str
+    epsilon: Array
+    noise_seed: int
+    step: float
+    sample_rate: float | None
+    target: Array
+    time: Array
+    attitude: Array
+    rates: Array
+    rate_estimate: Array
+    disturbance: Array
+    disturbance_estimate: Array
+    estimation_error: Array
+    lumped_disturbance: Array
+    torque_command: Array
+    torque: Array
+    rate_tracking_error: Array
+    metrics: Metrics
+    rotor_speed: Array | None = None
+    rotor_saturated: Array | None = None
+    diverged: bool = False
+    diverged_at: float | None = None
+    diverged_axis: str | None = None
+    divergence_reason: str | None = None
+    diverged_value: float | None = None
+    max_abs_pitch: float = 0.0
+    gimbal_warning_at: float | None = None
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def attitude_error(self) -> Array:
+        """x1ᵈ − x1 per axis in rad, shape (points, 3)."""
+        return self.target - self.attitude
+
+    def to_dict(self) -> dict[str, Any]:
+        """Metrics and run description, JSON-ready (the ``pidob simulate --json`` layout)."""
+        metrics = self.metrics.to_dict()
+        data: dict[str, Any] = {
+            "design": self.design_name,
+            "controller": self.controller,
+            "kinematics": self.kinematics,
+            "epsilon": [float(value) for value in self.epsilon],
+            "noise_seed": int(self.noise_seed),
+            "step": float(self.step),
+            "sample_rate": _number(self.sample_rate),
+            "duration": float(self.time[-1]),
+            "diverged": bool(self.diverged),
+            "diverged_at": _number(self.diverged_at),
+            "diverged_axis": self.diverged_axis,
+            "divergence_reason": self.divergence_reason,
+            "diverged_value": _number(self.diverged_value),
+            "attitude_at_end": [_number(value) for value in self.attitude[-1]],
+            "max_abs_pitch": float(self.max_abs_pitch),
+            "gimbal_warning_at": _number(self.gimbal_warning_at),
+        }
+        for axis in AXES:
+            data[axis] = metrics[axis]
+        for key in ("settling_band", "transient", "estimation_settling_time", "rotors"):
+            data[key] = metrics[key]
+        data["notes"] = list(self.notes)
+        return data
+
+    def trace_table(self) -> tuple[list[str], Array]:
+        """Return (column names, values) of every trace, time first."""
+        names, columns = ["time"], [self.time[:, None]]
+        for name in TRACE_FIELDS:
+            values = getattr(self, name)
+            if values is None:
+                continue
+            names += _column_names(name, values.shape[1])
+            columns.append(values)
+        return names, np.hstack(columns)
+
+    def to_csv(self, directory: str | Path) -> Path:
+        """Write ``traces.csv`` and ``metrics.json`` into ``directory`` (each atomically)."""
+        folder = Path(directory)
+        names, table = self.trace_table()
+        lines = [",".join(names)]
+        lines += [",".join(f"{value:.12g}" for value in row) for row in table]
+        atomic_write_text(folder / "traces.csv", "\n".join(lines) + "\n")
+        text = json.dumps(self.to_dict(), indent=2, allow_nan=False, ensure_ascii=False)
+        atomic_write_text(folder / "metrics.json", text + "\n")
+        return folder
+
+    def _repr_html_(self) -> str:
+        metrics = self.metrics.to_dict()
+        rows = []
+        for key in (
+            "settling_time",
+            "max_error_after_transient",
+            "rms_error",
+            "peak_torque",
+            "max_estimation_error_after_te",
+            "improvement",
+        ):
+            cells = "".join(
+                "<td>—</td>" if metrics[axis][key] is None else f"<td>{metrics[axis][key]:.4g}</td>"
+                for axis in AXES
+            )
+            rows.append(f"<tr><th>{html.escape(key)}</th>{cells}</tr>")
+        status = (
+            f"diverged at t = {self.diverged_at:.3f} s ({html.escape(str(self.diverged_axis))})"
+            if self.diverged
+            else "no divergence"
+        )
+        header = "".join(f"<th>{axis}</th>" for axis in AXES)
+        return (
+            f"<div><p><b>{html.escape(self.design_name)}</b>, controller "
+            f"{html.escape(self.controller)}, {status}</p><table><tr><th></th>{header}</tr>"
+            + "".join(rows)
+            + "</table></div>"
+        )
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Many closed-loop runs integrated together (one batched RK4).
+
+    Attributes
+    ----------
+    design_name, controller, kinematics : str
+    epsilon : ndarray, shape (samples, 3)
+    noise_seeds : ndarray of int, shape (samples,)
+    disturbance_scale, disturbance_bias : ndarray, shape (samples, 3)
+    step : float
+    sample_rate : float or None
+    metrics : Metrics
+        Arrays of shape (samples, 3) (rotor arrays (samples, 4)).
+    diverged : ndarray of bool, shape (samples,)
+    diverged_at : ndarray, shape (samples,)
+        NaN where a sample did not diverge.
+    diverged_axis : ndarray of int, shape (samples,)
+        0 roll, 1 pitch, 2 yaw, −1 none or rotor.
+    max_abs_pitch : ndarray, shape (samples,)
+    time : ndarray, shape (points,)
+        Times of the recorded traces (decimated by ``record_every``).
+    traces : dict of str to ndarray (samples, points, width)
+        The recorded channels (read-only); NaN after a sample diverged.
+    notes : tuple of str
+    """
+
+    design_name: str
+    controller: str
+    kinematics: str
+    epsilon: Array
+    noise_seeds: NDArray[np.int64]
+    disturbance_scale: Array
+    disturbance_bias: Array
+    step: float
+    sample_rate: float | None
+    metrics: Metrics
+    diverged: NDArray[np.bool_]
+    diverged_at: Array
+    diverged_axis: NDArray[np.int64]
+    max_abs_pitch: Array
+    time: Array
+    traces: dict[str, Array]
+    notes: tuple[str, ...] = ()
+
+    @property
+    def samples(self) -> int:
+        """Number of runs."""
+        return int(self.epsilon.shape[0])
+
+    def to_dict(self) -> dict[str, Any]:
+        """Per-sample inputs, metrics and divergence, JSON-ready."""
+        axis_names = [AXES[index] if index >= 0 else None for index in self.diverged_axis]
+        return {
+            "design": self.design_name,
+            "controller": self.controller,
+            "kinematics": self.kinematics,
+            "samples": self.samples,
+            "step": float(self.step),
+            "sample_rate": _number(self.sample_rate),
+            "epsilon": self.epsilon.tolist(),
+            "noise_seeds": [int(value) for value in self.noise_seeds],
+            "disturbance_scale": self.disturbance_scale.tolist(),
+            "disturbance_bias": self.disturbance_bias.tolist(),
+            "diverged": [bool(value) for value in self.diverged],
+            "diverged_at": [_number(value) for value in self.diverged_at],
+            "diverged_axis": [
+                name if flag else None for name, flag in zip(axis_names, self.diverged, strict=True)
+            ],
+            "metrics": self.metrics.to_dict(),
+            "notes": list(self.notes),
+        }

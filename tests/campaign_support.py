@@ -1,0 +1,70 @@
+"""Tiny campaign files for the campaign tests: a 2 × 2 grid of short runs of the paper design.
+
+The runs are the paper scenario shortened to 0.6 s (transient 0.3 s) at a 2 ms step, so a chunk
+costs a few hundredths of a second and the real engine can be used everywhere.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+TINY_CAMPAIGN = """\
+name = "{name}"
+description = "tiny test campaign"
+design = "paper"
+overrides = ["simulation.duration=0.6", "simulation.transient=0.3", "simulation.step=0.002"]
+
+[[axes]]
+key = "observer.k1"
+values = [8.0, 12.0]
+
+[[axes]]
+key = "observer.k2"
+values = [80.0, 120.0]
+
+[random]
+samples = {samples}
+seed = 11
+chunk_size = {chunk_size}
+streams = "{streams}"
+epsilon = [-0.2, 0.2]
+{extra_random}
+[[metrics]]
+name = "max_error_after_transient"
+axis = "all"
+upper = {limit}
+
+[[metrics]]
+name = "rms_error"
+axis = "roll"
+
+[[metrics]]
+name = "settling_time"
+"""
+
+
+def write_tiny_campaign(
+    folder: Path,
+    *,
+    name: str = "tiny",
+    samples: int = 5,
+    chunk_size: int = 2,
+    streams: str = "common",
+    limit: float = 0.355,
+    extra_random: str = "",
+    filename: str = "tiny.toml",
+) -> Path:
+    """Write the tiny campaign into ``folder`` and return its path."""
+    path = folder / filename
+    path.write_text(
+        TINY_CAMPAIGN.format(
+            name=name,
+            samples=samples,
+            chunk_size=chunk_size,
+            streams=streams,
+            limit=limit,
+            extra_random=extra_random,
+        ),
+        encoding="utf-8",
+    )
+    return path

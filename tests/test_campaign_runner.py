@@ -1,0 +1,144 @@
+"""Campaign runs with the real engine: chunking and executor independence, resume, replay."""
+
+from __future__ import annotations
+
+import json
+import shlex
+
+import numpy as np
+import pytest
+
+from pidob_design.campaign import ProcessExecutor, load_campaign, plan_campaign, run_campaign
+from pidob_design.campaign.runner import run_chunk
+from pidob_design.design import load_design
+from pidob_design.design.schema import AXES
+from pidob_design.sim.engine import simulate
+from tests.campaign_support import write_tiny_campaign
+
+
+def assert_same_columns(first: dict, second: dict) -> None:
+    """Every column equal bit for bit (NaN where NaN)."""
+    assert set(first) == set(second)
+    for name in first:
+        np.testing.assert_array_equal(first[name], second[name], err_msg=name)
+
+
+@pytest.fixture(scope="module")
+def campaign_file(tmp_path_factory):
+    return write_tiny_campaign(tmp_path_factory.mktemp("campaign"), samples=5, chunk_size=2)
+
+
+@pytest.fixture(scope="module")
+def reference(campaign_file, tmp_path_factory):
+    """The campaign run in-process, chunks of two samples."""
+    return run_campaign(load_campaign(campaign_file), tmp_path_factory.mktemp("reference"))
+
+
+def test_plan_cuts_every_cell_into_chunks(campaign_file):
+    plan = plan_campaign(load_campaign(campaign_file))
+    assert [(t.cell, t.start, t.stop) for t in plan.tasks[:3]] == [(0, 0, 2), (0, 2, 4), (0, 4, 5)]
+    assert len(plan.tasks) == 4 * 3
+    # 4 cells × 5 samples × 0.6 s
+    assert plan.sample_seconds == pytest.approx(12.0, rel=1e-12)
+
+
+def test_result_is_written_and_plausible(reference, tmp_path):
+    assert reference.statistics.chunks_run == 12
+    assert reference.columns["cell"].size == 20
+    assert not reference.columns["diverged"].any()
+    # 0 < pass rate < 1 somewhere, so the limit discriminates (tiny campaign's limit 0.355 rad)
+    assert 0.0 < reference.pass_rate.mean() < 1.0
+
+
+@pytest.mark.parametrize("chunk_size", [1, 3, 5], ids=["one", "three", "whole-cell"])
+def test_results_do_not_depend_on_the_chunking(campaign_file, reference, tmp_path, chunk_size):
+    spec = load_campaign(campaign_file, [f"random.chunk_size={chunk_size}"])
+    result = run_campaign(spec, tmp_path)
+    assert_same_columns(result.columns, reference.columns)
+    np.testing.assert_array_equal(result.pass_rate, reference.pass_rate)
+
+
+def test_processes_give_the_same_results_as_local(campaign_file, reference, tmp_path):
+    with ProcessExecutor(2) as executor:
+        result = run_campaign(load_campaign(campaign_file), tmp_path, executor)
+    assert result.statistics.executor == "processes"
+    assert_same_columns(result.columns, reference.columns)
+
+
+class Interrupted(Exception):
+    pass
+
+
+def test_resume_after_an_interruption_runs_only_the_rest(campaign_file, reference, tmp_path):
+    spec = load_campaign(campaign_file)
+
+    def stop_after_five(done, total):
+        if done == 5:
+            raise Interrupted
+
+    with pytest.raises(Interrupted):
+        run_campaign(spec, tmp_path, progress=stop_after_five)
+    assert len(list((tmp_path / "chunks").glob("chunk-*.parquet"))) == 5
+    seen = []
+    result = run_campaign(spec, tmp_path, resume=True, progress=lambda d, t: seen.append(d))
+    assert seen[0] == 5 and seen[-1] == 12
+    assert result.statistics.chunks_reused == 5 and result.statistics.chunks_run == 7
+    assert_same_columns(result.columns, reference.columns)
+    stored = json.loads((tmp_path / "results.json").read_text())
+    expected = reference.to_dict()
+    for data in (stored, expected):
+        data.pop("statistics")
+    assert stored == expected
+
+
+def test_resume_of_a_finished_campaign_runs_nothing(campaign_file, reference, tmp_path):
+    spec = load_campaign(campaign_file)
+    run_campaign(spec, tmp_path)
+    again = run_campaign(spec, tmp_path, resume=True)
+    assert again.statistics.chunks_run == 0 and again.statistics.throughput is None
+    assert_same_columns(again.columns, reference.columns)
+
+
+def test_replay_command_reproduces_the_worst_sample(reference):
+    summary = reference.metrics[0]
+    cell = int(np.argmax(summary.worst))
+    record = summary.worst_records[cell]
+    arguments = shlex.split(record.replay)
+    overrides = [arguments[i + 1] for i, item in enumerate(arguments) if item == "--set"]
+    design = load_design(arguments[2], overrides)
+    # pidob simulate runs the design's "with mismatch" case with ε = mismatch.epsilon
+    run = simulate(design, epsilon="design", baseline=False)
+    late = run.metrics.max_error_after_transient.max()
+    assert late == summary.worst[cell]
+    row = cell * reference.spec.random.samples + record.sample
+    for axis, name in enumerate(AXES):
+        # the single run reduces RMS sums in another order: equal to a few ulp
+        np.testing.assert_allclose(
+            run.metrics.rms_error[axis], reference.columns[f"rms_error.{name}"][row],
+            rtol=1e-14, atol=0,
+        )
+
+
+def test_independent_streams_differ_between_cells(campaign_file, reference, tmp_path):
+    epsilon = reference.columns["epsilon.roll"].reshape(4, 5)
+    assert all(np.array_equal(epsilon[0], row) for row in epsilon)
+    spec = load_campaign(campaign_file, ['random.streams="independent"', "random.samples=2"])
+    result = run_campaign(spec, tmp_path)
+    independent = result.columns["epsilon.roll"].reshape(4, 2)
+    assert len({tuple(row) for row in independent}) == 4
+
+
+def test_disturbance_dispersion_reaches_the_engine(campaign_file):
+    spec = load_campaign(
+        campaign_file,
+        ["random.disturbance_scale=[0.5, 1.5]", "random.disturbance_bias=[-0.2, 0.2]"],
+    )
+    plan = plan_campaign(spec)
+    dispersed = run_chunk(plan.tasks[0])
+    nominal = run_chunk(plan_campaign(load_campaign(campaign_file)).tasks[0])
+    np.testing.assert_array_equal(dispersed["epsilon.roll"], nominal["epsilon.roll"])
+    assert {"disturbance_scale.roll", "disturbance_bias.yaw"} <= set(dispersed)
+    assert not np.array_equal(
+        dispersed["max_estimation_error_after_te.roll"],
+        nominal["max_estimation_error_after_te.roll"],
+    )

@@ -1,0 +1,81 @@
+"""Per-sample random streams: equal to the SeedSequence.spawn tree and independent of chunking."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pidob_design.campaign.sampling import FACTORS, draw_samples, sample_seed_sequence
+
+SEED = 20240611
+
+
+def _state(sequence: np.random.SeedSequence) -> np.ndarray:
+    return sequence.generate_state(4, np.uint64)
+
+
+@pytest.mark.parametrize("sample", [0, 3, 99], ids=["first", "middle", "last"])
+def test_common_stream_is_the_spawn_child(sample):
+    spawned = np.random.SeedSequence(SEED).spawn(100)[sample]
+    np.testing.assert_array_equal(_state(sample_seed_sequence(SEED, sample)), _state(spawned))
+
+
+@pytest.mark.parametrize(("cell", "sample"), [(0, 0), (7, 42)], ids=["origin", "inner"])
+def test_independent_stream_is_the_grandchild(cell, sample):
+    spawned = np.random.SeedSequence(SEED).spawn(10)[cell].spawn(50)[sample]
+    built = sample_seed_sequence(SEED, sample, cell=cell)
+    np.testing.assert_array_equal(_state(built), _state(spawned))
+
+
+def _draws(start, stop, **options):
+    return draw_samples(
+        SEED,
+        start,
+        stop,
+        epsilon=(-0.2, 0.2),
+        disturbance_scale=(0.8, 1.2),
+        disturbance_bias=(-0.1, 0.1),
+        **options,
+    )
+
+
+@pytest.mark.parametrize("cuts", [(0, 3, 10), (0, 1, 2, 9, 10), (0, 10)], ids=["3+7", "uneven", "one"])
+def test_any_cut_of_the_samples_draws_the_same_numbers(cuts):
+    whole = _draws(0, 10)
+    parts = [_draws(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+    for name in ("sample", "epsilon", "noise_seed", "disturbance_scale", "disturbance_bias"):
+        joined = np.concatenate([getattr(part, name) for part in parts])
+        np.testing.assert_array_equal(joined, getattr(whole, name), err_msg=name)
+
+
+def test_factors_have_their_own_streams():
+    with_dispersion = _draws(0, 8)
+    without = draw_samples(SEED, 0, 8, epsilon=(-0.2, 0.2))
+    np.testing.assert_array_equal(with_dispersion.epsilon, without.epsilon)
+    np.testing.assert_array_equal(with_dispersion.noise_seed, without.noise_seed)
+    assert without.disturbance_scale is None and without.disturbance_bias is None
+    assert FACTORS[0] == "epsilon"
+
+
+def test_draws_are_uniform_on_their_intervals_and_seeds_fit_toml():
+    draws = _draws(0, 2000)
+    for values, (low, high) in (
+        (draws.epsilon, (-0.2, 0.2)),
+        (draws.disturbance_scale, (0.8, 1.2)),
+        (draws.disturbance_bias, (-0.1, 0.1)),
+    ):
+        assert values.min() >= low and values.max() < high
+        # mean of U(a, b) is (a+b)/2 with standard error (b−a)/√12/√6000 ≈ 1.5e-3 (b−a = 0.4)
+        np.testing.assert_allclose(values.mean(), (low + high) / 2, rtol=0, atol=0.006)
+    assert draws.noise_seed.min() >= 0
+    assert draws.noise_seed.max() < 2**63
+    assert np.unique(draws.noise_seed).size == draws.noise_seed.size
+
+
+def test_common_streams_repeat_across_cells_and_independent_ones_do_not():
+    common = draw_samples(SEED, 0, 4, epsilon=(-0.2, 0.2))
+    cell_a = draw_samples(SEED, 0, 4, epsilon=(-0.2, 0.2), cell=0)
+    cell_b = draw_samples(SEED, 0, 4, epsilon=(-0.2, 0.2), cell=1)
+    assert not np.array_equal(cell_a.epsilon, cell_b.epsilon)
+    assert not np.array_equal(common.epsilon, cell_a.epsilon)
+    np.testing.assert_array_equal(draw_samples(SEED, 0, 4, epsilon=(-0.2, 0.2)).epsilon, common.epsilon)

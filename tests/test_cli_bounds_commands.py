@@ -1,0 +1,46 @@
+"""``pidob bounds``: JSON layout, human table and one-line errors.
+
+References: BRIEF §3.5 (‖h‖₁ ≈ 0.1713 per unit bζ) and §3.7 (z2(0) = −3 for roll).
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from pidob_design.cli import main
+from tests.conftest import run_cli
+
+
+def test_json_per_axis(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bounds", "paper", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    roll = data["axes"]["roll"]
+    assert roll["exact"] == pytest.approx(2.2 * 0.1713137435, rel=1e-9)
+    assert roll["ellipsoid"] > roll["exact"] and roll["lyapunov"] > roll["ellipsoid"]
+    assert roll["conservativeness"]["ellipsoid"] == pytest.approx(1.068, rel=0, abs=1e-3)
+    assert roll["t_e"] > 0 and roll["attitude_bound"] == pytest.approx(
+        roll["exact"] / 15, rel=1e-12
+    )
+    switching = roll["switching"]
+    assert switching["z2_initial"] == -3.0 and switching["initial_state_inside"] is False
+    assert switching["beta_margin"] == pytest.approx(1 - roll["exact"], rel=1e-12)
+    assert switching["roa_z2"] == pytest.approx((1 - roll["exact"]) / 5, rel=1e-12)
+
+
+def test_human_table_and_overrides(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bounds", "--set", "disturbance.rate_bound=[1, 1, 1]"]) == 0
+    out = capsys.readouterr().out
+    lines = out.splitlines()
+    assert lines[0].startswith("bounds for design 'paper'")
+    row = next(line for line in lines if line.startswith("|e| exact"))
+    assert row.split()[-3:] == ["0.1713", "0.1713", "0.1713"]
+    assert "verdicts:" in out and "FAIL" in out and "PASS" in out
+
+
+def test_bad_override_is_one_line_exit_2() -> None:
+    result = run_cli("bounds", "--set", "observer.k1=abc")
+    assert result.returncode == 2
+    assert result.stderr.startswith("error: ") and len(result.stderr.strip().splitlines()) == 1
+    assert "observer.k1" in result.stderr

@@ -1,0 +1,116 @@
+"""The bounds chain of a design and its verdicts (issue 5, BRIEF §3.5–3.7).
+
+References: BRIEF §3.5 (‖h‖₁ ≈ 0.1713, ellipsoid 0.183, textbook 9.3–10.3 per unit bζ for
+k1 = 10, k2 = 100); BRIEF §3.6 (‖e → z1‖₁ = 1/15 for roll); BRIEF §3.7 (z2(0) = −3 for roll
+from the paper's initial state; outside the region of attraction for β1 = 1); the hand
+derived bζ = 2ε_r + 0.2 = 2.2 rad/s³ for roll over the default envelope ε_r = 1 rad/s.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from pidob_design.design import load_design
+from pidob_design.lti.bounds import BoundsReport, compute_bounds
+
+
+@pytest.fixture(scope="module")
+def paper_report() -> BoundsReport:
+    return compute_bounds(load_design("paper"))
+
+
+def test_paper_chain_per_axis(paper_report: BoundsReport) -> None:
+    roll = paper_report.axis("roll")
+    assert roll.observer.rate.value == pytest.approx(2.2, rel=1e-15)
+    assert roll.observer.exact.error_gain == pytest.approx(0.1713, rel=0, abs=5e-5)
+    assert roll.observer.ellipsoid.error_gain == pytest.approx(0.183, rel=0, abs=5e-4)
+    assert 9.3 <= roll.observer.lyapunov.error_gain <= 10.3
+    assert roll.observer.exact.error == pytest.approx(2.2 * 0.171313743527, rel=1e-10)
+    assert roll.attitude_bound == pytest.approx(roll.observer.exact.error / 15.0, rel=1e-13)
+    assert roll.switching.z2_initial == pytest.approx(-3.0, rel=0, abs=1e-15)
+    assert not roll.switching.initial_state_inside
+    assert roll.switching.diverges
+    yaw = paper_report.axis("yaw")
+    assert yaw.observer.exact.error == 0.0 and yaw.attitude_bound == 0.0
+    assert yaw.switching.initial_state_inside
+
+
+def test_json_layout_is_finite_and_complete(paper_report: BoundsReport) -> None:
+    data = paper_report.to_dict()
+    text = json.dumps(data, allow_nan=False)
+    assert "NaN" not in text and "Infinity" not in text
+    assert set(data["axes"]) == {"roll", "pitch", "yaw"}
+    for axis in data["axes"].values():
+        for key in ("exact", "ellipsoid", "lyapunov", "conservativeness", "t_e", "attitude_bound"):
+            assert key in axis
+        assert {"beta_margin", "roa_z2", "initial_state_inside"} <= set(axis["switching"])
+    assert data["axes"]["yaw"]["t_e"] is None  # bζ = 0: no finite time for a relative bound
+    assert data["empirical"] is None
+    assert "<table>" in paper_report._repr_html_()
+
+
+def test_verdicts_have_numbers_and_margins(paper_report: BoundsReport) -> None:
+    names = {item.name: item for item in paper_report.verdicts}
+    ordered = names["roll: bounds ordered Lyapunov ≥ ellipsoid ≥ exact"]
+    assert ordered.passed and ordered.margin == pytest.approx(0.068, rel=0, abs=1e-3)
+    roa = names["roll: proof's switching law (not in use): z2(0) inside region of attraction"]
+    assert not roa.passed and roa.value == pytest.approx(3.0, rel=1e-15)
+    assert roa.margin == pytest.approx(roa.limit - 3.0, rel=1e-14)
+    gain = names["roll: proof's switching law (not in use): gain β > b_e"]
+    assert gain.passed and gain.margin == pytest.approx(1.0 - 2.2 * 0.171313743527, rel=1e-9)
+    assert names["yaw: backstepping error dynamics stable (α1 > 0, α2 > α1)"].margin == 2.0
+
+
+def test_requirements_become_verdicts() -> None:
+    design = load_design(
+        "paper",
+        [
+            "requirements.max_estimation_error_bound=0.3",
+            "requirements.max_attitude_error_bound=0.02",
+            "controller.law=switching",
+        ],
+    )
+    report = compute_bounds(design)
+    names = {item.name: item for item in report.verdicts}
+    roll_error = names["roll: |e| bound ≤ max_estimation_error_bound"]
+    assert not roll_error.passed and roll_error.limit == 0.3
+    assert names["pitch: |e| bound ≤ max_estimation_error_bound"].passed
+    # the switching law from z2(0) = −3 guarantees nothing: no attitude bound
+    assert not names["roll: attitude bound ≤ max_attitude_error_bound"].passed
+    assert math.isnan(report.axis("roll").attitude_bound)
+    assert names["roll: switching law: gain β > b_e"].passed
+    assert not report.passed
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        ["observer.k1=-1", "observer.k2=0"],
+        ["controller.alpha=[5, 4, 5, 5, 4, 6]"],
+        ["controller.alpha=[-1, 4, 5, 8, 4, 6]"],
+        ["controller.law=switching", "controller.beta=[0.1, 0.1, 0.1]"],
+    ],
+    ids=["unstable-observer", "alpha2-below-alpha1", "negative-alpha1", "beta-too-small"],
+)
+def test_bad_designs_are_flagged_with_finite_json(overrides: list[str]) -> None:
+    report = compute_bounds(load_design("paper", overrides))
+    json.dumps(report.to_dict(), allow_nan=False)
+    failed = [item.name for item in report.verdicts if not item.passed]
+    assert any(name.startswith("roll:") for name in failed)
+    assert not report.passed
+
+
+def test_empirical_rate_is_a_separate_labelled_set() -> None:
+    report = compute_bounds(
+        load_design("paper"), empirical_rate=[3.0, 2.0, 0.5], empirical_method="test rates"
+    )
+    assert report.empirical is not None
+    roll = report.empirical[0]
+    assert roll.observer.rate.source == "empirical"
+    assert roll.observer.exact.error == pytest.approx(3.0 * 0.171313743527, rel=1e-10)
+    data = report.to_dict()
+    assert data["empirical"]["label"].startswith("empirical")
+    assert report.axis("roll").observer.rate.source == "model"  # the guaranteed set is unchanged

@@ -1,0 +1,262 @@
+"""Tests of pidob_design.sim.engine: the paper's numbers, accuracy, divergence, embedding API."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from pidob_design.design import load_design
+from pidob_design.errors import UsageError
+from pidob_design.sim import (
+    BacksteppingLaw,
+    CompositeController,
+    PIDisturbanceObserver,
+    mismatch_epsilon,
+    simulate,
+    simulate_batch,
+)
+from pidob_design.sim.actuators import build_mixer
+from pidob_design.sim.closedloop import ClosedLoopModel
+from pidob_design.sim.disturbances import DisturbanceModel
+from pidob_design.sim.integrator import rk4_step
+from pidob_design.sim.plant import angular_acceleration
+
+SHORT = ["simulation.duration=2.0", "simulation.transient=1.0"]
+
+
+@pytest.fixture(scope="module")
+def paper_run():
+    """The paper scenario, 10 s, composite controller, with the no-compensation baseline."""
+    return simulate(load_design("paper"))
+
+
+def test_paper_late_error_brief_3_9(paper_run) -> None:
+    # BRIEF §3.9: late (t > 5 s) attitude error ≈ 5e-2 rad without compensation, 1–3e-3 rad
+    # with it; §3.6: the cascade bound b_e/15 gives ≈ 1.3e-3 rad on roll.
+    late = paper_run.metrics.max_error_after_transient
+    baseline = paper_run.metrics.baseline_max_error_after_transient
+    assert not paper_run.diverged
+    assert np.all((late[:2] > 1e-3) & (late[:2] < 3e-3)), late
+    np.testing.assert_allclose(late[0], 1.3e-3, rtol=0.05)
+    assert np.all((baseline[:2] > 3e-2) & (baseline[:2] < 7e-2)), baseline
+    assert np.all(paper_run.metrics.improvement[:2] > 15.0)
+    np.testing.assert_allclose(paper_run.metrics.settling_time[:2], 1.55, atol=0.05)
+
+
+def test_matches_dop853_reference(paper_run) -> None:
+    # The fixed-step RK4 at the default 1e-3 s against solve_ivp DOP853 at rtol 1e-10 on the
+    # same right-hand side: ≤ 1e-6 rad (measured ≈ 1e-11 rad).
+    design = load_design("paper")
+    model = ClosedLoopModel(design, "composite", np.zeros((1, 3)))
+    reference = solve_ivp(
+        model.ode_function(),
+        (0.0, 10.0),
+        model.initial_state()[0],
+        method="DOP853",
+        rtol=1e-10,
+        atol=1e-12,
+        t_eval=paper_run.time,
+    )
+    np.testing.assert_allclose(paper_run.attitude, reference.y[0:3].T, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(
+        paper_run.disturbance_estimate, reference.y[9:12].T, rtol=0, atol=1e-6
+    )
+
+
+def test_full_kinematics_matches_dop853() -> None:
+    design = load_design("paper", ['simulation.kinematics="full"', *SHORT])
+    result = simulate(design, epsilon=[0.1, -0.1, 0.2], baseline=False)
+    model = ClosedLoopModel(design, "composite", np.array([[0.1, -0.1, 0.2]]))
+    reference = solve_ivp(
+        model.ode_function(),
+        (0.0, 2.0),
+        model.initial_state()[0],
+        method="DOP853",
+        rtol=1e-10,
+        atol=1e-12,
+        t_eval=result.time,
+    )
+    np.testing.assert_allclose(result.attitude, reference.y[0:3].T, rtol=0, atol=1e-6)
+
+
+def test_switching_law_diverges_from_paper_state() -> None:
+    # BRIEF §3.7: with β1 = 1 and z2(0) = −3, |z2| > (β1 − b_e)/α1 and the loop diverges;
+    # z2 then grows as e^{α1 t} (α1 = 5), so |φ| gains a factor e^5 per second.
+    result = simulate(load_design("paper", ['controller.law="switching"']), baseline=False)
+    assert result.diverged
+    assert result.diverged_axis == "roll"
+    assert 4.3 < result.diverged_at < 4.8, result.diverged_at
+    roll = np.abs(result.attitude[:, 0])
+    ratio = roll[np.searchsorted(result.time, 4.0)] / roll[np.searchsorted(result.time, 3.0)]
+    np.testing.assert_allclose(ratio, np.exp(5.0), rtol=0.02)
+    assert roll[-1] > 1e9
+    np.testing.assert_allclose(result.time[-1], result.diverged_at, rtol=1e-12)
+    assert result.to_dict()["diverged"] is True
+    assert result.to_dict()["roll"]["max_error_after_transient"] is None
+
+
+def test_chattering_of_pure_sign_and_its_boundary_layer() -> None:
+    # β = 20 > α1 |z2(0)| + |e| keeps the paper's start inside the region of attraction; the
+    # pure sign then chatters at the step size, the boundary layer does not.
+    common = [
+        'controller.law="switching"',
+        "controller.beta=20.0",
+        "simulation.duration=4.0",
+        "simulation.transient=2.0",
+    ]
+    sign = simulate(load_design("paper", common), baseline=False)
+    layer = simulate(
+        load_design(
+            "paper",
+            [*common, 'controller.switching="boundary-layer"', "controller.boundary_layer=0.05"],
+        ),
+        baseline=False,
+    )
+    assert not sign.diverged and not layer.diverged
+    assert sign.metrics.chattering_rate[2] > 100.0
+    assert np.all(layer.metrics.chattering_rate < 5.0)
+    assert np.all(layer.metrics.max_error_after_transient < 1e-3)
+
+
+def test_batch_equals_single_runs() -> None:
+    design = load_design(
+        "paper", [*SHORT, "simulation.noise.gyro=0.01", "simulation.noise.attitude=0.002"]
+    )
+    epsilon = np.array([[0.0, 0.0, 0.0], [0.2, -0.1, 0.15], [-0.2, 0.1, -0.05]])
+    seeds = [3, 4, 5]
+    batch = simulate_batch(design, epsilon, seeds, record=("attitude", "torque"), record_every=1)
+    for index in range(3):
+        single = simulate(design, epsilon=epsilon[index], noise_seed=seeds[index], baseline=False)
+        np.testing.assert_allclose(
+            batch.traces["attitude"][index], single.attitude, rtol=1e-12, atol=1e-15
+        )
+        np.testing.assert_allclose(
+            batch.metrics.max_error_after_transient[index],
+            single.metrics.max_error_after_transient,
+            rtol=1e-12,
+        )
+    again = simulate_batch(design, epsilon, seeds, record=("attitude",), record_every=1)
+    np.testing.assert_array_equal(again.traces["attitude"], batch.traces["attitude"])
+    other = simulate_batch(design, epsilon, [6, 7, 8], record=("attitude",), record_every=1)
+    assert not np.allclose(other.traces["attitude"], batch.traces["attitude"], rtol=0, atol=1e-9)
+
+
+def test_engine_equals_plain_loop_of_embedding_objects() -> None:
+    # A flight-software style loop: sensors → CompositeController.update → ZOH torque → plant
+    # (RK4 substeps), with mismatch and noise; the engine must reproduce it exactly.
+    design = load_design(
+        "paper",
+        [
+            *SHORT,
+            "simulation.sample_rate=100.0",
+            "simulation.noise.gyro=0.005",
+            "simulation.noise.attitude=0.001",
+        ],
+    )
+    epsilon = np.array([0.15, -0.1, 0.05])
+    engine = simulate(design, epsilon=epsilon, noise_seed=42, baseline=False)
+    law = BacksteppingLaw.from_design(design)
+    inertia = np.asarray(design.vehicle.inertia)
+    observer = PIDisturbanceObserver(
+        design.observer.k1, design.observer.k2, inertia * (1 + epsilon)
+    )
+    controller = CompositeController(law, observer)
+    disturbance = DisturbanceModel(design.disturbance)
+    noise = np.random.default_rng(42)
+    scale = np.array([0.001] * 3 + [0.005] * 3)
+    attitude, rates = np.array([0.5, 0.5, 0.0]), np.array([0.5, 0.5, 0.0])
+    period, substeps = 0.01, 10
+    step = period / substeps
+    time, rolls = 0.0, [attitude.copy()]
+
+    def plant(t: float, state: np.ndarray, torque: np.ndarray) -> np.ndarray:
+        d = disturbance(t, state[None, 0:3], state[None, 3:6])[0]
+        return np.concatenate((state[3:6], angular_acceleration(state[3:6], torque, d, inertia)))
+
+    state = np.concatenate((attitude, rates))
+    for _ in range(200):
+        sample = noise.standard_normal(6) * scale
+        torque = controller.update(state[3:6] + sample[3:6], state[0:3] + sample[0:3], period)
+        for _ in range(substeps):
+            state = rk4_step(lambda t, x: plant(t, x, torque), time, state, step)
+            time += step
+            rolls.append(state[0:3].copy())
+    np.testing.assert_allclose(engine.attitude, np.array(rolls), rtol=0, atol=1e-12)
+
+
+def test_gimbal_lock_is_detected() -> None:
+    design = load_design(
+        "paper",
+        [
+            'simulation.kinematics="full"',
+            "simulation.initial_attitude=[0.0, 1.55, 0.0]",
+            "simulation.initial_rates=[0.0, 3.0, 0.0]",
+            *SHORT,
+        ],
+    )
+    result = simulate(design, baseline=False)
+    assert result.diverged and result.diverged_axis == "pitch"
+    assert "gimbal" in result.divergence_reason
+    assert result.gimbal_warning_at is not None and result.gimbal_warning_at <= result.diverged_at
+    assert any("80°" in note for note in result.notes)
+
+
+def test_actuator_saturation_and_rotor_metrics() -> None:
+    design = load_design("paper", [*SHORT, "vehicle.mass=1.5", "vehicle.rotor.speed_max=600.0"])
+    result = simulate(design, baseline=False)
+    mixer, _ = build_mixer(design.vehicle)
+    assert result.rotor_speed is not None
+    assert result.rotor_speed.max() <= 600.0 + 1e-9
+    np.testing.assert_allclose(result.metrics.peak_rotor_speed, result.rotor_speed.max(axis=0))
+    assert result.metrics.time_saturated.max() > 0.0
+    np.testing.assert_allclose(
+        result.torque, mixer.allocate(result.torque_command).torque, rtol=0, atol=1e-12
+    )
+    assert result.to_dict()["rotors"]["available"] is True
+    paper = simulate(load_design("paper", SHORT), baseline=False)
+    assert paper.rotor_speed is None and any("vehicle.mass" in note for note in paper.notes)
+
+
+def test_results_are_read_only_and_exportable(paper_run, tmp_path) -> None:
+    with pytest.raises(ValueError, match="read-only"):
+        paper_run.attitude[0, 0] = 1.0
+    paper_run.to_csv(tmp_path)
+    header = (tmp_path / "traces.csv").read_text().splitlines()[0].split(",")
+    assert header[:4] == ["time", "attitude_roll", "attitude_pitch", "attitude_yaw"]
+    data = json.loads((tmp_path / "metrics.json").read_text())
+    assert set(data) >= {"diverged", "diverged_at", "roll", "pitch", "yaw"}
+    assert set(data["roll"]) >= {
+        "settling_time",
+        "max_error_after_transient",
+        "rms_error",
+        "peak_torque",
+        "max_estimation_error_after_te",
+    }
+    assert "<table>" in paper_run._repr_html_()
+
+
+def test_mismatch_epsilon_rule() -> None:
+    fixed = load_design("paper", ["mismatch.epsilon=[0.1, 0.2, -0.1]"])
+    np.testing.assert_array_equal(mismatch_epsilon(fixed), [0.1, 0.2, -0.1])
+    drawn = mismatch_epsilon(load_design("paper"))
+    assert np.all(np.abs(drawn) <= 0.2)
+    np.testing.assert_array_equal(drawn, mismatch_epsilon(load_design("paper")))
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (lambda d: simulate(d, "magic"), "controller"),
+        (lambda d: simulate(d, epsilon=[-1.5, 0, 0]), "epsilon"),
+        (lambda d: simulate(d, epsilon="random"), "epsilon"),
+        (lambda d: simulate_batch(d, np.zeros((2, 2))), "epsilon"),
+        (lambda d: simulate_batch(d, np.zeros((1, 3)), record=("nothing",)), "record"),
+    ],
+    ids=["controller", "epsilon-range", "epsilon-word", "epsilon-shape", "record"],
+)
+def test_bad_arguments_name_themselves(call, message: str) -> None:
+    with pytest.raises(UsageError, match=message):
+        call(load_design("paper", SHORT))
