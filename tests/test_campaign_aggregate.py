@@ -104,11 +104,14 @@ def test_replay_command_rebuilds_the_sample_exactly(campaign):
     assert arguments[:3] == ["pidob", "simulate", "paper"]
     overrides = [arguments[i + 1] for i, item in enumerate(arguments) if item == "--set"]
     design = load_design("paper", overrides)
+    assert design.observer.k1 == (12.0, 12.0, 12.0) and design.observer.k2 == (120.0,) * 3
+    at = arguments.index("--epsilon")
+    epsilon = [float(text) for text in arguments[at + 1 : at + 4]]
+    seed = int(arguments[arguments.index("--noise-seed") + 1])
     row = 3 * SAMPLES + record.sample
     columns = result.columns
-    assert design.mismatch.epsilon == tuple(columns[f"epsilon.{a}"][row] for a in AXES)
-    assert design.simulation.seed == columns["noise_seed"][row]
-    assert design.observer.k1 == (12.0, 12.0, 12.0) and design.observer.k2 == (120.0,) * 3
+    assert epsilon == [columns[f"epsilon.{a}"][row] for a in AXES]
+    assert seed == columns["noise_seed"][row]
     assert record.replay_exact
 
 

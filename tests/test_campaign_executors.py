@@ -141,4 +141,4 @@ def test_cli_runs_on_an_existing_scheduler(cluster, campaign_file, reference, tm
 def test_an_unreachable_scheduler_is_a_usage_error():
     pytest.importorskip("distributed")
     with pytest.raises(UsageError, match="cannot connect"):
-        DaskExecutor("tcp://127.0.0.1:9")
+        DaskExecutor("tcp://127.0.0.1:9", connect_timeout="1s")

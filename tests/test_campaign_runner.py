@@ -10,9 +10,8 @@ import pytest
 
 from pidob_design.campaign import ProcessExecutor, load_campaign, plan_campaign, run_campaign
 from pidob_design.campaign.runner import run_chunk
-from pidob_design.design import load_design
+from pidob_design.cli import main
 from pidob_design.design.schema import AXES
-from pidob_design.sim.engine import simulate
 from tests.campaign_support import write_tiny_campaign
 
 
@@ -65,8 +64,8 @@ def test_processes_give_the_same_results_as_local(campaign_file, reference, tmp_
     assert_same_columns(result.columns, reference.columns)
 
 
-class Interrupted(Exception):
-    pass
+class SimulatedInterruptError(Exception):
+    """Stands in for Ctrl-C in the middle of a campaign."""
 
 
 def test_resume_after_an_interruption_runs_only_the_rest(campaign_file, reference, tmp_path):
@@ -74,9 +73,9 @@ def test_resume_after_an_interruption_runs_only_the_rest(campaign_file, referenc
 
     def stop_after_five(done, total):
         if done == 5:
-            raise Interrupted
+            raise SimulatedInterruptError
 
-    with pytest.raises(Interrupted):
+    with pytest.raises(SimulatedInterruptError):
         run_campaign(spec, tmp_path, progress=stop_after_five)
     assert len(list((tmp_path / "chunks").glob("chunk-*.parquet"))) == 5
     seen = []
@@ -99,23 +98,24 @@ def test_resume_of_a_finished_campaign_runs_nothing(campaign_file, reference, tm
     assert_same_columns(again.columns, reference.columns)
 
 
-def test_replay_command_reproduces_the_worst_sample(reference):
+def test_replay_command_reproduces_the_worst_sample(reference, capsys):
     summary = reference.metrics[0]
     cell = int(np.argmax(summary.worst))
     record = summary.worst_records[cell]
     arguments = shlex.split(record.replay)
-    overrides = [arguments[i + 1] for i, item in enumerate(arguments) if item == "--set"]
-    design = load_design(arguments[2], overrides)
-    # pidob simulate runs the design's "with mismatch" case with ε = mismatch.epsilon
-    run = simulate(design, epsilon="design", baseline=False)
-    late = run.metrics.max_error_after_transient.max()
+    assert arguments[:2] == ["pidob", "simulate"]
+    assert main([*arguments[1:], "--no-baseline", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    late = max(data[axis]["max_error_after_transient"] for axis in AXES)
     assert late == summary.worst[cell]
     row = cell * reference.spec.random.samples + record.sample
-    for axis, name in enumerate(AXES):
-        # the single run reduces RMS sums in another order: equal to a few ulp
+    for name in AXES:
+        # the single run sums the RMS over time in another order: equal to a few ulp
         np.testing.assert_allclose(
-            run.metrics.rms_error[axis], reference.columns[f"rms_error.{name}"][row],
-            rtol=1e-14, atol=0,
+            data[name]["rms_error"],
+            reference.columns[f"rms_error.{name}"][row],
+            rtol=1e-14,
+            atol=0,
         )
 
 

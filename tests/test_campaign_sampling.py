@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -39,10 +41,12 @@ def _draws(start, stop, **options):
     )
 
 
-@pytest.mark.parametrize("cuts", [(0, 3, 10), (0, 1, 2, 9, 10), (0, 10)], ids=["3+7", "uneven", "one"])
+@pytest.mark.parametrize(
+    "cuts", [(0, 3, 10), (0, 1, 2, 9, 10), (0, 10)], ids=["3+7", "uneven", "one"]
+)
 def test_any_cut_of_the_samples_draws_the_same_numbers(cuts):
     whole = _draws(0, 10)
-    parts = [_draws(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+    parts = [_draws(a, b) for a, b in itertools.pairwise(cuts)]
     for name in ("sample", "epsilon", "noise_seed", "disturbance_scale", "disturbance_bias"):
         joined = np.concatenate([getattr(part, name) for part in parts])
         np.testing.assert_array_equal(joined, getattr(whole, name), err_msg=name)
@@ -78,4 +82,6 @@ def test_common_streams_repeat_across_cells_and_independent_ones_do_not():
     cell_b = draw_samples(SEED, 0, 4, epsilon=(-0.2, 0.2), cell=1)
     assert not np.array_equal(cell_a.epsilon, cell_b.epsilon)
     assert not np.array_equal(common.epsilon, cell_a.epsilon)
-    np.testing.assert_array_equal(draw_samples(SEED, 0, 4, epsilon=(-0.2, 0.2)).epsilon, common.epsilon)
+    np.testing.assert_array_equal(
+        draw_samples(SEED, 0, 4, epsilon=(-0.2, 0.2)).epsilon, common.epsilon
+    )

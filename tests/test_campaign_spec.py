@@ -66,7 +66,10 @@ def test_overrides_of_campaign_entries(tmp_path):
 def test_rho_times_law_axes_over_any_design_key(tmp_path):
     path = write_tiny_campaign(tmp_path)
     text = path.read_text()
-    text = text.replace('key = "observer.k1"\nvalues = [8.0, 12.0]', 'key = "observer.scaling.rho"\nvalues = [1.0, 2.0]')
+    text = text.replace(
+        'key = "observer.k1"\nvalues = [8.0, 12.0]',
+        'key = "observer.scaling.rho"\nvalues = [1.0, 2.0]',
+    )
     text = text.replace(
         'key = "observer.k2"\nvalues = [80.0, 120.0]',
         'key = "observer.scaling.law"\nvalues = ["linear", "high-gain", "bandwidth"]',
@@ -118,10 +121,28 @@ def _line_of(text: str, fragment: str) -> int:
     ("old", "new", "key", "message", "fragment"),
     [
         ("samples = 5", "samples = 0", "random.samples", "must be at least 1", "samples = 0"),
-        ('streams = "common"', 'streams = "shared"', "random.streams", "expected one of", "streams"),
+        (
+            'streams = "common"',
+            'streams = "shared"',
+            "random.streams",
+            "expected one of",
+            "streams",
+        ),
         ("seed = 11", "seed = 11\nwobble = 1", "random.wobble", "unknown key", "wobble"),
-        ("epsilon = [-0.2, 0.2]", "epsilon = [0.2, -0.2]", "random.epsilon", "min 0.2 > max", "epsilon"),
-        ('name = "max_error_after_transient"', 'name = "max_error"', "metrics[0].name", "expected one of", "max_error\""),
+        (
+            "epsilon = [-0.2, 0.2]",
+            "epsilon = [0.2, -0.2]",
+            "random.epsilon",
+            "min 0.2 > max",
+            "epsilon",
+        ),
+        (
+            'name = "max_error_after_transient"',
+            'name = "max_error"',
+            "metrics[0].name",
+            "expected one of",
+            'max_error"',
+        ),
         ('axis = "roll"', 'axis = "x"', "metrics[1].axis", "expected one of", 'axis = "x"'),
         ("values = [8.0, 12.0]", "values = []", "axes[0].values", "non-empty array", "values = []"),
         ("upper = 0.355", "upper = 0.355\nlower = 0.1", "metrics[0].lower", "only one of", "lower"),
@@ -180,6 +201,10 @@ def test_fingerprint_follows_designs_and_seeds_not_metrics(tmp_path):
     reference = base.fingerprint(base.cells())
     relimited = load_campaign(path, ["report.best_cells=2"])
     assert relimited.fingerprint(relimited.cells()) == reference
-    for override in ("random.seed=12", "random.chunk_size=3", 'overrides=["simulation.duration=0.5", "simulation.transient=0.3"]'):
+    for override in (
+        "random.seed=12",
+        "random.chunk_size=3",
+        'overrides=["simulation.duration=0.5", "simulation.transient=0.3"]',
+    ):
         other = load_campaign(path, [override])
         assert other.fingerprint(other.cells()) != reference, override

@@ -10,7 +10,6 @@ import json
 import pytest
 
 from pidob_design.cli import main
-from tests.conftest import run_cli
 
 
 def test_json_per_axis(capsys: pytest.CaptureFixture[str]) -> None:
@@ -39,8 +38,8 @@ def test_human_table_and_overrides(capsys: pytest.CaptureFixture[str]) -> None:
     assert "verdicts:" in out and "FAIL" in out and "PASS" in out
 
 
-def test_bad_override_is_one_line_exit_2() -> None:
-    result = run_cli("bounds", "--set", "observer.k1=abc")
-    assert result.returncode == 2
-    assert result.stderr.startswith("error: ") and len(result.stderr.strip().splitlines()) == 1
-    assert "observer.k1" in result.stderr
+def test_bad_override_is_one_line_exit_2(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bounds", "--set", "observer.k1=abc"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and len(err.strip().splitlines()) == 1
+    assert "observer.k1" in err

@@ -17,12 +17,15 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import control
 import numpy as np
 import pytest
+import scipy.signal
 
 from pidob_design.design import load_design, scaled_gains
 from pidob_design.explorer import build_explorer_page
 from pidob_design.lti.observer_analysis import analyze_observer
+from pidob_design.lti.observer_metrics import evaluate_gains
 from pidob_design.lti.peak_gain import backstepping_l1_norm
 
 playwright_api = pytest.importorskip("playwright.sync_api")
@@ -65,8 +68,20 @@ GAIN_PAIRS = _gain_pairs()
 def _analyze_command(pairs: list[tuple[str, float, float]]) -> list[str]:
     k1 = ", ".join(repr(k1) for _, k1, _ in pairs)
     k2 = ", ".join(repr(k2) for _, _, k2 in pairs)
-    return [sys.executable, "-m", "pidob_design", "analyze", "paper", "--set",
-            f"observer.k1=[{k1}]", "--set", f"observer.k2=[{k2}]", "--ts", repr(TS), "--json"]  # fmt: skip
+    return [
+        sys.executable,
+        "-m",
+        "pidob_design",
+        "analyze",
+        "paper",
+        "--set",
+        f"observer.k1=[{k1}]",
+        "--set",
+        f"observer.k2=[{k2}]",
+        "--ts",
+        repr(TS),
+        "--json",
+    ]
 
 
 @pytest.fixture(scope="module")
@@ -74,8 +89,9 @@ def cli_references():
     """Start `pidob analyze --json` for the six pairs (three axes per run) in the background."""
     batches = [GAIN_PAIRS[:3], GAIN_PAIRS[3:]]
     processes = [
-        subprocess.Popen(_analyze_command(batch), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True)  # fmt: skip
+        subprocess.Popen(
+            _analyze_command(batch), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
         for batch in batches
     ]
     cache: dict[str, tuple[str, dict]] = {}
@@ -158,7 +174,7 @@ def _set_slider(page, quantity: str, value: float, axis: str | None = None) -> N
         selector += f'[data-axis="{axis}"]'
     page.eval_on_selector(
         selector,
-        "(el, v) => { el.value = String(v); el.dispatchEvent(new Event('input', {bubbles: true})); }",
+        "(el, v) => { el.value = String(v); el.dispatchEvent(new Event('input', {bubbles: 1})) }",
         math.log10(value),
     )
 
@@ -175,12 +191,14 @@ def _readouts(page, axis: str) -> dict:
     return page.evaluate(
         """(axis) => {
             const result = {};
-            for (const cell of document.querySelectorAll(`td[data-quantity][data-axis="${axis}"]`)) {
+            const cells = document.querySelectorAll(`td[data-quantity][data-axis="${axis}"]`);
+            for (const cell of cells) {
                 if (cell.dataset.quantity !== "requirement") {
                     result[cell.dataset.quantity] = JSON.parse(cell.dataset.value);
                 }
             }
-            const euler = document.querySelector(`td[data-quantity="discrete_stable"][data-axis="${axis}"]`);
+            const euler = document.querySelector(
+                `td[data-quantity="discrete_stable"][data-axis="${axis}"]`);
             result.euler_spectral_radius = JSON.parse(euler.dataset.spectralRadius);
             return result;
         }""",
@@ -204,9 +222,18 @@ def _assert_poles_equal(page_poles, reference_poles) -> None:
     np.testing.assert_allclose(page_values, reference, rtol=0.0, atol=POLE_RTOL * scale)
 
 
-SCALAR_READOUTS = ("wn", "zeta", "bandwidth", "rejection_bandwidth", "ramp_error",
-                   "noise_peak_gain", "noise_peak_frequency", "peak_gain_zeta_to_e",
-                   "settling_time", "separation_ratio")  # fmt: skip
+SCALAR_READOUTS = (
+    "wn",
+    "zeta",
+    "bandwidth",
+    "rejection_bandwidth",
+    "ramp_error",
+    "noise_peak_gain",
+    "noise_peak_frequency",
+    "peak_gain_zeta_to_e",
+    "settling_time",
+    "separation_ratio",
+)
 
 
 def _assert_matches_analysis(readouts: dict, reference: dict, b_zeta: float, axis: int) -> None:
@@ -233,8 +260,12 @@ def _assert_matches_analysis(readouts: dict, reference: dict, b_zeta: float, axi
 def _assert_verdicts(page, axis_name: str, reference: dict) -> None:
     """Each requirement's pass/fail follows the design's limits applied to the reference."""
     requirements = load_design("paper").requirements
-    limits = {"min_observer_bandwidth": ("bandwidth", "min"), "max_ramp_error": ("ramp_error", "max"),
-              "max_noise_peak_gain": ("noise_peak_gain", "max"), "min_damping_ratio": ("zeta", "min")}  # fmt: skip
+    limits = {
+        "min_observer_bandwidth": ("bandwidth", "min"),
+        "max_ramp_error": ("ramp_error", "max"),
+        "max_noise_peak_gain": ("noise_peak_gain", "max"),
+        "min_damping_ratio": ("zeta", "min"),
+    }
     verdicts = _verdicts(page, axis_name)
     for name, (quantity, sense) in limits.items():
         limit = getattr(requirements, name)
@@ -245,7 +276,9 @@ def _assert_verdicts(page, axis_name: str, reference: dict) -> None:
 
 
 def test_clean_load(session):
-    problems = [item for item in session.console_at_load if item[0] in ("error", "warning", "pageerror")]
+    problems = [
+        item for item in session.console_at_load if item[0] in ("error", "warning", "pageerror")
+    ]
     assert problems == []
     assert session.page.title() == "k1/k2 explorer · paper"
 
@@ -293,7 +326,7 @@ def test_per_axis_number_inputs_match_pidob_analyze(session, cli_references):
     _reload(page)
     page.uncheck("#link-axes")
     _fill_number(page, "ts", TS)
-    for (label, k1, k2), axis in zip(GAIN_PAIRS[:3], ("roll", "pitch", "yaw"), strict=True):
+    for (_, k1, k2), axis in zip(GAIN_PAIRS[:3], ("roll", "pitch", "yaw"), strict=True):
         _fill_number(page, "b_zeta", B_ZETA, axis)
         _fill_number(page, "k1", k1, axis)
         _fill_number(page, "k2", k2, axis)
@@ -346,17 +379,20 @@ def test_javascript_locus_matches_the_engine_locus(session):
         """() => {
             const M = window.PidobMath;
             const data = window.PidobExplorer.data;
+            const order = (a, b) => a[0] - b[0] || a[1] - b[1];
             let worst = 0;
             for (const [law, axes] of Object.entries(data.loci)) {
                 for (const [axis, locus] of Object.entries(axes)) {
                     const index = data.axes.indexOf(axis);
                     locus.rho.forEach((rho, i) => {
-                        const [k1, k2] = M.scaledGains(law, rho, data.gains.k1_base[index], data.gains.k2_base[index]);
-                        const js = M.observerPoles(k1, k2).map(([re, im]) => [re, im]).sort((a, b) => a[0] - b[0] || a[1] - b[1]);
-                        const engine = locus.poles[i].slice().sort((a, b) => a[0] - b[0] || a[1] - b[1]);
+                        const [k1, k2] = M.scaledGains(
+                            law, rho, data.gains.k1_base[index], data.gains.k2_base[index]);
+                        const js = M.observerPoles(k1, k2).sort(order);
+                        const engine = locus.poles[i].slice().sort(order);
                         const scale = Math.max(...engine.map(([re, im]) => Math.hypot(re, im)));
                         js.forEach(([re, im], j) => {
-                            worst = Math.max(worst, Math.hypot(re - engine[j][0], im - engine[j][1]) / scale);
+                            const gap = Math.hypot(re - engine[j][0], im - engine[j][1]);
+                            worst = Math.max(worst, gap / scale);
                         });
                     });
                 }
@@ -364,8 +400,73 @@ def test_javascript_locus_matches_the_engine_locus(session):
             return worst;
         }"""
     )
-    # the embedded poles carry 12 significant digits
-    assert worst < 1e-11
+    # the bandwidth law keeps a double pole and the linear locus passes one (see POLE_RTOL)
+    assert worst < POLE_RTOL
+
+
+def _wide_gain_set() -> tuple[np.ndarray, np.ndarray]:
+    """Seeded gains over 1e-6…1e6 with ζ from 1e-3 to 1e2, plus ζ = 1 exactly."""
+    rng = np.random.default_rng(7)
+    wn = 10.0 ** rng.uniform(-3.0, 3.0, 200)
+    zeta = 10.0 ** rng.uniform(-3.0, 2.0, 200)
+    k1 = np.concatenate([2.0 * zeta * wn, [2.0, 20.0, 2e-3, 2e3]])
+    k2 = np.concatenate([wn * wn, [1.0, 100.0, 1e-6, 1e6]])  # the last four: ζ = 1 exactly
+    return k1, k2
+
+
+def test_javascript_closed_forms_match_the_engine_over_a_wide_range(session):
+    """PidobMath.analyseAxis against the vectorised engine (what `pidob analyze` evaluates)."""
+    k1, k2 = _wide_gain_set()
+    page_results = session.page.evaluate(
+        """([k1, k2]) => k1.map((value, i) => window.PidobMath.analyseAxis(
+            value, k2[i], {ts: 1e-3, bZeta: 1, controllerBandwidth: 2.0}))""",
+        [k1.tolist(), k2.tolist()],
+    )
+    engine = evaluate_gains(k1, k2)
+    names = {
+        "wn": "natural_frequency",
+        "zeta": "damping_ratio",
+        "bandwidth": "bandwidth",
+        "rejection_bandwidth": "rejection_bandwidth",
+        "ramp_error": "ramp_error",
+        "noise_peak_gain": "noise_peak_gain",
+        "noise_peak_frequency": "noise_peak_frequency",
+        "peak_gain_zeta_to_e": "peak_gain_zeta_to_e",
+        "settling_time": "settling_time",
+        "euler_max_period": "euler_stability_limit",
+    }
+    for page_name, engine_name in names.items():
+        values = np.array([result[page_name] for result in page_results], dtype=float)
+        np.testing.assert_allclose(
+            values, getattr(engine, engine_name), rtol=RTOL, atol=0.0, err_msg=page_name
+        )
+    for result, reference in zip(page_results, engine.poles, strict=True):
+        _assert_poles_equal(result["poles"], [[pole.real, pole.imag] for pole in reference])
+
+
+def test_javascript_responses_match_python_control(session):
+    """Bode magnitudes and the step and ramp responses drawn by the page, for ζ < 1, = 1, > 1."""
+    times = np.linspace(0.0, 3.0, 3001)
+    omega = np.logspace(-2, 3, 41)
+    for k1, k2 in ((4.0, 100.0), (20.0, 100.0), (60.0, 100.0)):
+        page = session.page.evaluate(
+            """([k1, k2, t, w]) => { const M = window.PidobMath; return {
+                step: M.stepResponse(k1, k2, t), ramp: M.rampResponse(k1, k2, t),
+                d: w.map((x) => M.disturbanceToEstimateMagnitude(k1, k2, x)),
+                n: w.map((x) => M.noiseToEstimateMagnitude(k1, k2, x)) }; }""",
+            [k1, k2, times.tolist(), omega.tolist()],
+        )
+        d_to_dhat = control.tf([k2], [1.0, k1, k2])
+        noise_to_dhat = control.tf([k2, 0.0], [1.0, k1, k2])
+        # python-control: exact (ZOH) for the step input, exact (FOH) for the ramp input
+        step = control.forced_response(d_to_dhat, times, np.ones_like(times)).outputs
+        ramp = scipy.signal.lsim((d_to_dhat.num[0][0], d_to_dhat.den[0][0]), times, times)[1]
+        np.testing.assert_allclose(page["step"], step, rtol=0.0, atol=1e-9)
+        np.testing.assert_allclose(page["ramp"], ramp, rtol=0.0, atol=1e-9)
+        magnitude_d = np.abs(d_to_dhat(1j * omega))
+        magnitude_n = np.abs(noise_to_dhat(1j * omega))
+        np.testing.assert_allclose(page["d"], magnitude_d, rtol=1e-12, atol=0.0)
+        np.testing.assert_allclose(page["n"], magnitude_n, rtol=1e-12, atol=0.0)
 
 
 def _map_over(page):
@@ -373,16 +474,26 @@ def _map_over(page):
 
 
 def _click_map(page, fx: float, fy: float) -> tuple[float, float]:
-    """Click the map at a fraction of its plot area; return the (k1, k2) under the click."""
+    """Click the map at a fraction of its plot area; return the (k1, k2) the click chose.
+
+    The page records the gains it read off the real click event; they must lie within two
+    pixels of the requested point.
+    """
     over = _map_over(page)
     box = over.bounding_box()
     x, y = fx * box["width"], fy * box["height"]
-    expected = page.evaluate(
-        "([x, y]) => { const u = PidobCharts.charts().map; return [u.posToVal(x, 'x'), u.posToVal(y, 'y')]; }",
+    near = page.evaluate(
+        """([x, y]) => { const u = PidobCharts.charts().map;
+            return [[u.posToVal(x - 2, 'x'), u.posToVal(x + 2, 'x')],
+                    [u.posToVal(y + 2, 'y'), u.posToVal(y - 2, 'y')]]; }""",
         [x, y],
     )
     over.click(position={"x": x, "y": y})
-    return expected[0], expected[1]
+    root = page.locator('[data-chart="map"] .uplot')
+    k1 = float(root.get_attribute("data-click-k1"))
+    k2 = float(root.get_attribute("data-click-k2"))
+    assert near[0][0] < k1 < near[0][1] and near[1][0] < k2 < near[1][1]
+    return k1, k2
 
 
 def test_clicking_the_map_sets_the_gains(session):
@@ -405,7 +516,9 @@ def test_clicking_the_map_sets_the_gains(session):
         )
     marker = page.locator('[data-chart="map"] .uplot')
     assert float(marker.get_attribute("data-current-k1")) == pytest.approx(k1, rel=1e-12, abs=0)
-    sliders = float(page.input_value('input[data-quantity="k2"][data-role="slider"][data-axis="yaw"]'))
+    sliders = float(
+        page.input_value('input[data-quantity="k2"][data-role="slider"][data-axis="yaw"]')
+    )
     assert 10.0**sliders == pytest.approx(k2, rel=1e-9, abs=0.0)
 
 
@@ -423,7 +536,9 @@ def test_clicking_the_map_under_a_scaling_law_keeps_rho(session):
     roll = _readouts(page, "roll")  # unlinked: roll keeps ρ·k1⁰ = 20, ρ²·k2⁰ = 400
     assert (roll["gain_k1"], roll["gain_k2"]) == (20.0, 400.0)
     assert page.input_value('input[data-quantity="rho"][data-role="number"]') == "2"
-    base_k2 = float(page.input_value('input[data-quantity="k2"][data-role="number"][data-axis="pitch"]'))
+    base_k2 = float(
+        page.input_value('input[data-quantity="k2"][data-role="number"][data-axis="pitch"]')
+    )
     assert base_k2 == pytest.approx(k2 / 4.0, rel=1e-5, abs=0.0)  # the field shows 6 digits
 
 

@@ -24,9 +24,9 @@ from pidob_design.design import load_design
 from pidob_design.design.schema import AXES
 from pidob_design.explorer import UPLOT_VERSION, build_explorer_page, explore, explorer_payload
 from pidob_design.explorer.payload import MAP_POINTS, map_ranges
+from pidob_design.lti.design_map import gain_grid
 from pidob_design.lti.observer_analysis import controller_bandwidth
 from pidob_design.lti.peak_gain import backstepping_l1_norm
-from pidob_design.lti.design_map import gain_grid
 from pidob_design.lti.sweep import rho_sweep
 
 VENDOR = Path(__file__).resolve().parent.parent / "pidob_design" / "explorer" / "vendor"
@@ -54,8 +54,10 @@ def paper_page():
 
 @pytest.fixture(scope="module")
 def hostile_design():
-    return load_design("paper", (f"name={json.dumps(HOSTILE_NAME)}",
-                                 f"description={json.dumps(HOSTILE_DESCRIPTION)}"))  # fmt: skip
+    return load_design(
+        "paper",
+        (f"name={json.dumps(HOSTILE_NAME)}", f"description={json.dumps(HOSTILE_DESCRIPTION)}"),
+    )
 
 
 def test_page_is_one_self_contained_document(paper_page):
@@ -115,8 +117,12 @@ def test_map_grid_is_the_sweep_engine_grid(paper_page):
     k1_values = np.logspace(k1_low, k1_high, MAP_POINTS)
     k2_values = np.logspace(k2_low, k2_high, MAP_POINTS)
     grid = gain_grid(k1_values, k2_values, design.requirements)
-    by_metric = {"bandwidth": "min_observer_bandwidth", "ramp_error": "max_ramp_error",
-                 "noise_peak_gain": "max_noise_peak_gain", "damping_ratio": "min_damping_ratio"}  # fmt: skip
+    by_metric = {
+        "bandwidth": "min_observer_bandwidth",
+        "ramp_error": "max_ramp_error",
+        "noise_peak_gain": "max_noise_peak_gain",
+        "damping_ratio": "min_damping_ratio",
+    }
     assert set(grid_data["metrics"]) == set(by_metric)
     for metric, requirement in by_metric.items():
         # the page stores k2-major float32 values: entry j * n1 + i is (k1_i, k2_j)
@@ -152,9 +158,13 @@ def test_design_without_scaling_starts_linear_at_rho_one(paper_page):
 def test_scaled_design_starts_from_its_base_gains():
     design = load_design(
         "paper",
-        ("observer.scaling.law='high-gain'", "observer.scaling.rho=2.0",
-         "observer.scaling.k1_base=[5.0, 5.0, 4.0]", "observer.scaling.k2_base=[25.0, 25.0, 16.0]"),
-    )  # fmt: skip
+        (
+            "observer.scaling.law='high-gain'",
+            "observer.scaling.rho=2.0",
+            "observer.scaling.k1_base=[5.0, 5.0, 4.0]",
+            "observer.scaling.k2_base=[25.0, 25.0, 16.0]",
+        ),
+    )
     payload = explorer_payload(design)
     assert payload["gains"]["law"] == "high-gain"
     assert payload["gains"]["rho"] == 2.0
@@ -179,9 +189,13 @@ def test_explore_accepts_names_and_designs():
 
 
 def test_package_root_imports_the_explorer_lazily():
-    code = "import sys, pidob_design\nprint('pidob_design.explorer' in sys.modules, 'jinja2' in sys.modules)"
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                            timeout=120, check=True)  # fmt: skip
+    code = (
+        "import sys, pidob_design\n"
+        "print('pidob_design.explorer' in sys.modules, 'jinja2' in sys.modules)"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True
+    )
     assert result.stdout.split() == ["False", "False"]
     assert pidob_design.explore is explore
 
@@ -220,11 +234,20 @@ def test_every_axis_has_its_inputs_and_readouts(paper_page):
     for axis in AXES:
         for quantity in ("k1", "k2"):
             for role in ("slider", "number"):
-                assert f'data-quantity="{quantity}" data-axis="{axis}" data-role="{role}"' in document
+                assert (
+                    f'data-quantity="{quantity}" data-axis="{axis}" data-role="{role}"' in document
+                )
         for quantity in ("b_zeta",):
             assert f'data-quantity="{quantity}" data-axis="{axis}"' in document
-        for readout in ("wn", "zeta", "bandwidth", "ramp_error", "noise_peak_gain",
-                        "error_bound", "poles"):  # fmt: skip
+        for readout in (
+            "wn",
+            "zeta",
+            "bandwidth",
+            "ramp_error",
+            "noise_peak_gain",
+            "error_bound",
+            "poles",
+        ):
             assert f'<td data-quantity="{readout}" data-axis="{axis}">' in document
     for quantity in ("rho", "ts"):
         assert f'data-quantity="{quantity}" data-role="number"' in document

@@ -114,3 +114,33 @@ def test_empirical_rate_is_a_separate_labelled_set() -> None:
     data = report.to_dict()
     assert data["empirical"]["label"].startswith("empirical")
     assert report.axis("roll").observer.rate.source == "model"  # the guaranteed set is unchanged
+
+
+def test_switching_law_inside_its_region_gives_the_layer_bound() -> None:
+    design = load_design(
+        "paper",
+        [
+            "controller.law=switching",
+            "controller.beta=[20, 20, 20]",
+            "controller.switching=saturation",
+            "controller.boundary_layer=0.5",
+        ],
+    )
+    roll = compute_bounds(design).axis("roll")
+    switching = roll.switching
+    assert switching.active and switching.initial_state_inside_transient
+    b_e = roll.observer.exact.error
+    # saturated law inside the layer: |z2| ≤ b_e w/(β − α1 w), |z1| ≤ that/α1
+    expected = b_e * 0.5 / (20.0 - 5.0 * 0.5) / 5.0
+    assert roll.attitude_bound == pytest.approx(expected, rel=1e-12)
+    assert "region of attraction" in roll.attitude_bound_method
+
+
+def test_envelope_reaching_gimbal_lock_has_no_bound() -> None:
+    design = load_design(
+        "paper", ["simulation.kinematics=full", "disturbance.envelope_attitude=1.6"]
+    )
+    report = compute_bounds(design)
+    assert report.axis("roll").observer.rate.source == "unavailable"
+    assert report.to_dict()["axes"]["roll"]["exact"] is None
+    assert not next(v for v in report.verdicts if v.name == "roll: a-priori bound on ζ = ḋ").passed

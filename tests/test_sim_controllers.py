@@ -76,7 +76,7 @@ def test_full_kinematics_z_dynamics(law: BacksteppingLaw, rng: np.random.Generat
         return euler_rates(attitude + attitude_rate * t, rates + acceleration * t, "full")
 
     attitude_acceleration = (euler_rate_at(step) - euler_rate_at(-step)) / (2 * step)
-    z1, z2 = full.tracking_errors(attitude, rates)
+    _, z2 = full.tracking_errors(attitude, rates)
     alpha_odd, alpha_even = np.asarray(full.alpha_odd), np.asarray(full.alpha_even)
     z2_rate = -alpha_odd * attitude_rate - attitude_acceleration
     mapped_error = euler_rates(attitude, disturbance - estimate, "full")  # W e

@@ -181,7 +181,7 @@ def test_engine_equals_plain_loop_of_embedding_objects() -> None:
         sample = noise.standard_normal(6) * scale
         torque = controller.update(state[3:6] + sample[3:6], state[0:3] + sample[0:3], period)
         for _ in range(substeps):
-            state = rk4_step(lambda t, x: plant(t, x, torque), time, state, step)
+            state = rk4_step(lambda t, x, held=torque: plant(t, x, held), time, state, step)
             time += step
             rolls.append(state[0:3].copy())
     np.testing.assert_allclose(engine.attitude, np.array(rolls), rtol=0, atol=1e-12)

@@ -119,8 +119,12 @@ def test_switching_law_dynamics_and_region():
     e = sp.Symbol("e_x", real=True)
     # BRIEF §3.7.
     assert sp.expand(switching.z2_rate - (alpha_odd * z2 - switching_gain * sp.sign(z2) - e)) == 0
-    assert sp.simplify(switching.attraction_radius - (switching_gain - error_bound) / alpha_odd) == 0
-    assert sp.simplify(switching.divergence_radius - (switching_gain + error_bound) / alpha_odd) == 0
+    assert (
+        sp.simplify(switching.attraction_radius - (switching_gain - error_bound) / alpha_odd) == 0
+    )
+    assert (
+        sp.simplify(switching.divergence_radius - (switching_gain + error_bound) / alpha_odd) == 0
+    )
 
 
 @pytest.mark.parametrize(

@@ -132,7 +132,9 @@ def test_transfer_functions_match_python_control_state_space(derivation, name):
 def test_noise_enters_through_gains_and_gyroscopic_jacobian(derivation):
     model = observer_model()
     hover = derivation.noise_input
-    assert sp.Matrix(hover[3:, :]) == -sp.diag(*[model.per_axis_gain_symbols(i)[1] for i in range(3)])
+    assert sp.Matrix(hover[3:, :]) == -sp.diag(
+        *[model.per_axis_gain_symbols(i)[1] for i in range(3)]
+    )
     general = derivation.noise_input_general
     # Off-diagonal gyroscopic terms vanish only at ω = 0 (hover), where the 2×2 TF holds.
     assert general[0, 1] != 0
@@ -154,19 +156,22 @@ def test_noise_peak_and_bandwidth_closed_forms(derivation):
         assert float(sp.N(gain - BANDWIDTH_LEVEL, 30)) == pytest.approx(0, abs=1e-25)
         reference = control.bandwidth(control.tf([b], [1, a, b]))
         assert float(omega) == pytest.approx(reference, rel=1e-7)
-    assert sp.simplify(
-        derivation.bandwidth_in_level.subs(bandwidth_level, 1 / BANDWIDTH_LEVEL)
-        - derivation.bandwidth
-    ) == 0
+    assert (
+        sp.simplify(
+            derivation.bandwidth_in_level.subs(bandwidth_level, 1 / BANDWIDTH_LEVEL)
+            - derivation.bandwidth
+        )
+        == 0
+    )
 
 
 def test_ramp_steady_error(derivation):
     # BRIEF §3.3: a ramp of slope a leaves e_ss = a k1/k2; python-control dcgain of ζ → e.
     assert sp.simplify(derivation.ramp_steady_error - derivation.ramp_slope * k1 / k2) == 0
     gain = control.dcgain(control.tf([1, 10], [1, 10, 100]))
-    assert float(derivation.ramp_steady_error.subs({k1: 10, k2: 100, derivation.ramp_slope: 2})) == (
-        pytest.approx(2 * gain, rel=1e-14)
-    )
+    assert float(
+        derivation.ramp_steady_error.subs({k1: 10, k2: 100, derivation.ramp_slope: 2})
+    ) == (pytest.approx(2 * gain, rel=1e-14))
 
 
 def test_to_dict_is_json_and_keeps_order(derivation):

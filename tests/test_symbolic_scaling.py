@@ -60,7 +60,10 @@ def test_linear_law_limits_and_numbers():
     slow = poles[..., 1].real
     errors = np.abs(slow + K2_BASE / K1_BASE)
     assert np.all(np.diff(errors) < 0) and errors[-1] < 1e-4
-    np.testing.assert_allclose(poles[..., 0].real / rho, -K1_BASE, rtol=1e-4)
+    # Fast pole = −k1 − slow pole (Vieta), so λ_fast/ρ = −k1⁰ + O(1/ρ): growth rate −k1⁰.
+    assert law.growth_rates == (-base_gain_1, 0)
+    np.testing.assert_allclose(poles[..., 0].real, -k1 - slow, rtol=1e-12)
+    assert poles[-1, 0].real / rho[-1] == pytest.approx(-K1_BASE, rel=1e-5)
     np.testing.assert_allclose(bridge.observer_ramp_error(k1, k2), K1_BASE / K2_BASE, rtol=1e-14)
     # The d → d̂ bandwidth saturates at (k2⁰/k1⁰)·√(10^0.3 − 1) (python-control at ρ = 1e4).
     limit = float(law.bandwidth_limit.subs(BASE))

@@ -148,6 +148,8 @@ class DaskExecutor(_Closing):
         Ignored with ``scheduler``.
     client : distributed.Client, optional
         Use this client (for example one already open in a notebook); it is not closed.
+    connect_timeout : str
+        How long to try reaching ``scheduler``, as a dask time string.
     """
 
     name = "dask"
@@ -158,6 +160,7 @@ class DaskExecutor(_Closing):
         workers: int | None = None,
         *,
         client: Any = None,
+        connect_timeout: str = "10s",
     ) -> None:
         try:
             import dask
@@ -173,7 +176,7 @@ class DaskExecutor(_Closing):
             self._client = client
         elif scheduler is not None:
             try:
-                self._client = distributed.Client(scheduler, timeout="10s")
+                self._client = distributed.Client(scheduler, timeout=connect_timeout)
             except (OSError, TimeoutError) as error:
                 raise UsageError(f"--scheduler {scheduler}: cannot connect ({error})") from None
         else:

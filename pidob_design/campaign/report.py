@@ -69,6 +69,8 @@ def _axis_value_text(value: Any) -> str:
         return format_number(value, 4)
     if isinstance(value, str):
         return value
+    if isinstance(value, list) and all(isinstance(item, int | float) for item in value):
+        return "[" + ", ".join(format_number(item, 4) for item in value) + "]"
     return format_toml_value(value)
 
 
@@ -135,7 +137,7 @@ def _heatmap(
         else:
             axis.set_yticks([])
         if title:
-            axis.set_title(title)
+            axis.set_title(textwrap.fill(title, 40 // columns + 12), fontsize=7.5)
         if nx <= _ANNOTATE_LIMIT and ny <= _ANNOTATE_LIMIT:
             _annotate(axis, shown[cells], image, percent)
     for axis in list(axes.flat)[len(panels) :]:
@@ -154,7 +156,7 @@ def _annotate(axis: Any, grid: NDArray[np.float64], image: Any, percent: bool) -
         for iy in range(grid.shape[1]):
             value = grid[ix, iy]
             if not np.isfinite(value):
-                text, dark = "div.", True
+                text, dark = "∞", True
             else:
                 text = f"{value:.0f}" if percent else format_number(value, 2)
                 red, green, blue, _ = image.cmap(image.norm(value))
@@ -196,7 +198,7 @@ def campaign_figures(result: CampaignResult) -> dict[str, Figure]:
                 key=f"worst-{number}",
                 caption=(
                     f"Worst case of {metric.title} per grid cell ({worst} value over its "
-                    f"{samples} samples; grey: a sample diverged or never settled)."
+                    f"{samples} samples; grey, ∞: a sample diverged or never settled)."
                 ),
                 label=f"worst {metric.title}",
                 colours="magma_r" if metric.lower_is_better else "magma",

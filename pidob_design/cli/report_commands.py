@@ -10,7 +10,7 @@ from types import FrameType
 from pidob_design.cli.common import print_json
 from pidob_design.design import Design, load_design
 from pidob_design.errors import UsageError
-from pidob_design.report import build_comparison, build_report, stderr_progress
+from pidob_design.report import build_comparison, build_reports, stderr_progress
 
 __all__ = ["register"]
 
@@ -18,6 +18,16 @@ __all__ = ["register"]
 def _terminate(signum: int, frame: FrameType | None) -> None:
     """Turn SIGTERM into an exception, so the staging folder of a report is removed."""
     raise KeyboardInterrupt
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
 
 
 def _load_all(references: list[str], overrides: list[str]) -> list[Design]:
@@ -40,11 +50,11 @@ def report(arguments: argparse.Namespace) -> int:
     designs = _load_all(arguments.designs, arguments.overrides)
     _check_unique(designs)
     progress = None if arguments.quiet else stderr_progress
-    outputs = []
-    for design in designs:
-        output = build_report(design, arguments.out, progress=progress, pdf=not arguments.no_pdf)
-        outputs.append(output)
-        if not arguments.json:
+    outputs = build_reports(
+        designs, arguments.out, progress=progress, pdf=not arguments.no_pdf, jobs=arguments.jobs
+    )
+    if not arguments.json:
+        for output in outputs:
             print(f"wrote {output.folder}/index.html ({output.total_seconds:.1f} s)")
     if arguments.json:
         print_json(
@@ -115,6 +125,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "designs", metavar="DESIGN", nargs="+", help="design files (.toml) or preset names"
+    )
+    parser.add_argument(
+        "--jobs",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="build up to N reports in parallel (default: one per CPU)",
     )
     _common(parser)
     parser.set_defaults(handler=report)

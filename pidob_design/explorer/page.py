@@ -45,7 +45,13 @@ _READOUTS: tuple[tuple[str, str, str, str, bool], ...] = (
     ("poles", "poles", "rad/s", "roots of s² + k1 s + k2", True),
     ("wn", "ωn", "rad/s", "natural frequency √k2", False),
     ("zeta", "ζ", "", "damping ratio k1/(2√k2)", False),
-    ("settling_time", "2 % settling time of e", "s", "last time |e| = 2 % after a step in d", False),
+    (
+        "settling_time",
+        "2 % settling time of e",
+        "s",
+        "last time |e| = 2 % after a step in d",
+        False,
+    ),
     ("bandwidth", "d → d̂ bandwidth (−3 dB)", "rad/s", "python-control's definition", True),
     ("rejection_bandwidth", "rejection bandwidth |e/d|", "rad/s", "|e/d| reaches −3 dB", False),
     ("ramp_error", "ramp error per unit slope", "s", "k1/k2", False),
@@ -61,7 +67,13 @@ _READOUTS: tuple[tuple[str, str, str, str, bool], ...] = (
         False,
     ),
     ("separation_ratio", "separation ratio", "", "observer over backstepping bandwidth", True),
-    ("discrete_stable", "forward Euler at Tₛ", "", "|1 + Tₛλ| < 1 for both poles", False),
+    (
+        "discrete_stable",
+        "Euler |z|max at Tₛ",
+        "",
+        "stable when |1 + Tₛλ| < 1 for both poles",
+        False,
+    ),
     ("euler_max_period", "largest stable Tₛ (Euler)", "s", "min of −2 Re λ/|λ|²", False),
 )
 
@@ -176,8 +188,20 @@ def build_explorer_page(design: Design) -> ExplorerPage:
     payload = explorer_payload(design)
     (k1_low, k1_high), (k2_low, k2_high) = map_ranges(design)
     gains = [
-        {"key": "k1", "label": "k1⁰", "unit": "1/s", "log_min": k1_low - 0.5, "log_max": k1_high + 0.5},
-        {"key": "k2", "label": "k2⁰", "unit": "1/s²", "log_min": k2_low - 1.0, "log_max": k2_high + 1.0},
+        {
+            "key": "k1",
+            "label": "k1⁰",
+            "unit": "1/s",
+            "log_min": k1_low - 0.5,
+            "log_max": k1_high + 0.5,
+        },
+        {
+            "key": "k2",
+            "label": "k2⁰",
+            "unit": "1/s²",
+            "log_min": k2_low - 1.0,
+            "log_max": k2_high + 1.0,
+        },
     ]
     b_zeta_note, ts_note = _notes(payload)
     template = _environment().get_template("explorer.html.j2")
@@ -195,10 +219,14 @@ def build_explorer_page(design: Design) -> ExplorerPage:
             for key, label, unit, help_text, group in _READOUTS
         ],
         requirements=[
-            {"key": item["key"], "label": item["label"], "limit_text": item["limit_text"],
-             "color": item["color"]}
+            {
+                "key": item["key"],
+                "label": item["label"],
+                "limit_text": item["limit_text"],
+                "color": item["color"],
+            }
             for item in payload["requirements"]
-        ],  # fmt: skip
+        ],
         b_zeta_note=b_zeta_note,
         ts_note=ts_note,
         engine_name=ENGINE_NAME,

@@ -18,9 +18,9 @@ from typing import Any
 import numpy as np
 
 from pidob_design.design.schema import AXES, SCALING_LAWS, Design
+from pidob_design.lti.design_map import gain_grid
 from pidob_design.lti.observer_analysis import controller_bandwidth
 from pidob_design.lti.peak_gain import backstepping_l1_norm
-from pidob_design.lti.design_map import gain_grid
 from pidob_design.lti.rate_bound import disturbance_rate_bound
 from pidob_design.lti.sweep import design_base_gains, rho_sweep
 
@@ -54,7 +54,7 @@ _PALETTE: tuple[str, ...] = (
 
 @dataclass(frozen=True)
 class RequirementView:
-    """How the page shows and checks one requirement of :class:`~pidob_design.design.schema.Requirements`.
+    """How the page shows and checks one requirement (a field of ``design.requirements``).
 
     Attributes
     ----------

@@ -33,6 +33,7 @@ __all__ = [
     "ObserverAnalysis",
     "analyze_observer",
     "controller_bandwidth",
+    "format_value",
 ]
 
 TRANSFER_FUNCTIONS: tuple[str, ...] = ("d_to_dhat", "d_to_e", "zeta_to_e", "noise_to_dhat")
@@ -53,7 +54,9 @@ def controller_bandwidth(alpha_odd: float, alpha_even: float) -> float | None:
     """−3 dB bandwidth of the backstepping loop e → z1 = −1/((s + α1)(s + α2 − α1)), rad/s.
 
     The loop is normalised by its DC gain, so it is c0/(s² + c1 s + c0) with the bridge's
-    coefficients c1 = α2, c0 = α1(α2 − α1) (BRIEF §3.6).
+    coefficients c1 = α2, c0 = α1(α2 − α1) (BRIEF §3.6). This is the constant-gain law of the
+    paper's simulation; under the switching law α2 = β/|z2| the loop is not linear and this
+    figure describes the α2 given in the design only.
 
     Returns
     -------

@@ -163,7 +163,7 @@ class ObserverBounds:
     lyapunov: MethodBound
     ellipsoid_decay: float
     ellipsoid_residual: float
-    lyapunov_weight: FloatArray = field(repr=False)
+    lyapunov_weight: FloatArray = field(repr=False, compare=False)
     lyapunov_residual: float
     initial_error: tuple[float, float]
     settling_tolerance: float

@@ -258,6 +258,41 @@ def _propagate_impulse_response(
     return states[:count]
 
 
+def _refine_zero(
+    A: FloatArray, base: FloatArray, row: FloatArray, span: float, norm_A: float
+) -> FloatArray:
+    """Return x(t*) = e^{A δ*} base where row·x changes sign for δ* in (0, span).
+
+    For ‖A‖·span ≤ 4 the exponential is a Taylor polynomial in δ (truncated below 1e-18
+    relative), so the root of the scalar polynomial row·x(δ) is found by Brent's method
+    cheaply; otherwise each evaluation is a matrix exponential.
+    """
+    scale = norm_A * span
+    if scale <= 4.0:
+        terms = [base]
+        order, remainder = 0, 1.0
+        while remainder > 1e-18 or order < 4:
+            order += 1
+            terms.append(A @ terms[-1] / order)
+            remainder = remainder * scale / order
+        vectors = np.asarray(terms)  # vectors[j] = A^j base / j!
+        coefficients = (vectors @ row)[::-1]
+        zero = scipy.optimize.brentq(
+            lambda delta: float(np.polyval(coefficients, delta)),
+            0.0,
+            span,
+            xtol=1e-16 * max(span, 1e-300),
+            rtol=4 * np.finfo(float).eps,
+        )
+        return np.asarray(np.polyval(vectors[::-1], zero), dtype=float)
+
+    def value(delta: float) -> float:
+        return float(row @ (scipy.linalg.expm(A * delta) @ base))
+
+    zero = scipy.optimize.brentq(value, 0.0, span, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+    return scipy.linalg.expm(A * zero) @ base
+
+
 def impulse_response_l1_norm(
     A: ArrayLike,
     B: ArrayLike,
@@ -309,6 +344,7 @@ def impulse_response_l1_norm(
     times = np.linspace(0.0, horizon, count)
     states = _propagate_impulse_response(A, B, times[1] - times[0], count)
     integral_map = np.linalg.solve(A.T, C_rows.T).T  # C A⁻¹
+    norm_A = float(np.linalg.norm(A, 2))
     norms = np.empty(C_rows.shape[0])
     for row, (output_row, integral_row) in enumerate(zip(C_rows, integral_map, strict=True)):
         response = states @ output_row
@@ -317,20 +353,9 @@ def impulse_response_l1_norm(
         following = nonzero[1:][response[nonzero[:-1]] * response[nonzero[1:]] < 0.0]
         points = [B]
         for left, right in zip(changes, following, strict=True):
-            base = states[left]
-
-            def value(
-                time: float,
-                base: FloatArray = base,
-                start: float = times[left],
-                output: FloatArray = output_row,
-            ) -> float:
-                return float(output @ (scipy.linalg.expm(A * (time - start)) @ base))
-
-            zero = scipy.optimize.brentq(
-                value, times[left], times[right], xtol=1e-15, rtol=4 * np.finfo(float).eps
+            points.append(
+                _refine_zero(A, states[left], output_row, times[right] - times[left], norm_A)
             )
-            points.append(scipy.linalg.expm(A * (zero - times[left])) @ base)
         points.append(np.zeros_like(B))
         primitive = np.asarray(points) @ integral_row
         norms[row] = float(np.sum(np.abs(np.diff(primitive))))

@@ -234,12 +234,16 @@ def _euler_rate_limits(kinematics: str, attitude: float, rate: float) -> FloatAr
 
 def _paper_components(kinematics: str, attitude: float, rate: float) -> list[RateComponent]:
     """Rate bounds of eq. 15 over the envelope, per axis."""
+    if kinematics == "full" and attitude >= 0.5 * np.pi:
+        method = (
+            f"envelope |θ| ≤ {attitude:g} rad reaches ±π/2, where the ZYX Euler rates are unbounded"
+        )
+        unavailable = RateComponent("paper eq. 15", None, "unavailable", method)
+        return [unavailable, unavailable, RateComponent("paper eq. 15", 0.0, "exact", "ḋ = 0")]
     if kinematics == "full":
         # φ̇ + θ̇ = p + q(sin φ tan θ + cos φ) + r(cos φ tan θ − sin φ); the (q, r)
         # coefficient vector has norm 1/|cos θ|, so |φ̇ + θ̇| ≤ ε_r (1 + √2/cos ε_θ).
-        total_rate = (
-            rate * (1.0 + np.sqrt(2.0) / np.cos(attitude)) if attitude < 0.5 * np.pi else np.inf
-        )
+        total_rate = rate * (1.0 + np.sqrt(2.0) / np.cos(attitude))
         kind, how = "bound", "guaranteed bound with full ZYX kinematics, |cos| ≤ 1"
     else:
         total_rate = 2.0 * rate

@@ -6,6 +6,20 @@ one side-by-side report of two designs. Sections whose capability is not install
 out (:func:`pidob_design.report.sections.missing_sections` says which and why).
 """
 
-from pidob_design.report.builder import ReportOutput, StageTiming, build_report, stderr_progress
+from pidob_design.report.builder import (
+    ReportOutput,
+    StageTiming,
+    build_report,
+    build_reports,
+    stderr_progress,
+)
+from pidob_design.report.comparison import build_comparison
 
-__all__ = ["ReportOutput", "StageTiming", "build_report", "stderr_progress"]
+__all__ = [
+    "ReportOutput",
+    "StageTiming",
+    "build_comparison",
+    "build_report",
+    "build_reports",
+    "stderr_progress",
+]

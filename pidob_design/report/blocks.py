@@ -19,6 +19,7 @@ __all__ = [
     "BulletList",
     "Callout",
     "Cell",
+    "Columns",
     "Detail",
     "EquationBlock",
     "FigureBlock",
@@ -148,6 +149,14 @@ class Detail:
     status: Status | None = None
     anchor: str = ""
     kind: str = field(default="detail", init=False)
+
+
+@dataclass(frozen=True)
+class Columns:
+    """Blocks set side by side on screen and in print (two designs next to each other)."""
+
+    columns: tuple[tuple[str, tuple[Block, ...]], ...]
+    kind: str = field(default="columns", init=False)
 
 
 @dataclass(frozen=True)

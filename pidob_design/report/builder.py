@@ -15,8 +15,13 @@ The stages run in this order, each timed and announced by one progress line:
 
 from __future__ import annotations
 
+import multiprocessing
+import os
+import queue as queue_module
+import signal
 import sys
 import time
+import traceback
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
@@ -26,6 +31,7 @@ from typing import Any
 
 from pidob_design.atomic import atomic_directory
 from pidob_design.design import Design
+from pidob_design.errors import PidobError
 from pidob_design.report import results as results_io
 from pidob_design.report.blocks import SectionContext
 from pidob_design.report.context import RenderContext
@@ -46,6 +52,7 @@ __all__ = [
     "StageTiming",
     "Stopwatch",
     "build_report",
+    "build_reports",
     "compute_report",
     "draw_figures",
     "render_report_html",
@@ -328,3 +335,98 @@ def build_report(
         sections=tuple(item.key for item in computed.sections),
         timings=tuple(stopwatch.timings),
     )
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
+def _worker(
+    design: Design,
+    out: str | Path,
+    progress: ProgressCallback | None,
+    pdf: bool,
+    index: int,
+    queue: multiprocessing.Queue,
+) -> None:
+    """Build one report in a forked process and send back the outcome."""
+    signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        output = build_report(design, out, progress=progress, pdf=pdf)
+    except KeyboardInterrupt:
+        queue.put((index, "interrupted", ""))
+    except PidobError as error:
+        queue.put((index, "error", str(error)))
+    except BaseException:
+        queue.put((index, "crash", traceback.format_exc()))
+    else:
+        queue.put((index, "ok", output))
+
+
+def build_reports(
+    designs: Sequence[Design],
+    out: str | Path = "reports",
+    *,
+    progress: ProgressCallback | None = None,
+    pdf: bool = True,
+    jobs: int | None = None,
+) -> list[ReportOutput]:
+    """Build the reports of several designs, in parallel worker processes when possible.
+
+    Each design is built as by :func:`build_report` (its folder is replaced atomically). With
+    more than one design and ``jobs`` > 1 the builds run in forked processes, ``jobs`` at a
+    time (default: the number of CPUs); elsewhere, or with ``jobs=1``, one after the other.
+
+    Raises
+    ------
+    PidobError
+        If a build fails on bad input (the other reports may already be written).
+    RuntimeError
+        If a worker fails unexpectedly (its traceback is in the message).
+    """
+    jobs = min(len(designs), jobs or os.cpu_count() or 1)
+    if jobs <= 1 or "fork" not in multiprocessing.get_all_start_methods():
+        return [build_report(design, out, progress=progress, pdf=pdf) for design in designs]
+    context = multiprocessing.get_context("fork")
+    queue = context.Queue()
+    pending = list(enumerate(designs))
+    running: dict[int, multiprocessing.Process] = {}
+    outputs: dict[int, ReportOutput] = {}
+    try:
+        while pending or running:
+            while pending and len(running) < jobs:
+                index, design = pending.pop(0)
+                process = context.Process(
+                    target=_worker, args=(design, out, progress, pdf, index, queue), daemon=True
+                )
+                process.start()
+                running[index] = process
+            try:
+                index, status, payload = queue.get(timeout=1.0)
+            except queue_module.Empty:
+                dead = [key for key, process in running.items() if not process.is_alive()]
+                if dead:  # exited without reporting (killed): give a late message a chance
+                    try:
+                        index, status, payload = queue.get(timeout=1.0)
+                    except queue_module.Empty:
+                        code = running[dead[0]].exitcode
+                        raise RuntimeError(
+                            f"report of {designs[dead[0]].name!r} died (exit code {code})"
+                        ) from None
+                else:
+                    continue
+            running.pop(index).join()
+            if status == "ok":
+                outputs[index] = payload
+            elif status == "error":
+                raise PidobError(payload)
+            elif status == "interrupted":
+                raise KeyboardInterrupt
+            else:
+                raise RuntimeError(f"report of {designs[index].name!r} failed:\n{payload}")
+    finally:
+        for process in running.values():
+            process.terminate()
+        for process in running.values():
+            process.join()
+    return [outputs[index] for index in range(len(designs))]

@@ -11,7 +11,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
-__all__ = ["REQUIREMENTS", "RequirementInfo", "check_item", "requirement_check", "worst_axis"]
+__all__ = [
+    "REQUIREMENTS",
+    "RequirementInfo",
+    "check_item",
+    "requirement_check",
+    "requirement_checks",
+    "worst_axis",
+]
 
 Direction = Literal["max", "min"]
 
@@ -142,3 +149,18 @@ def requirement_check(
         basis=info.basis,
         note=note,
     )
+
+
+def requirement_checks(
+    values: dict[str, list[float | None]],
+    requirements: dict[str, float],
+    axes: Sequence[str],
+    *,
+    source: str,
+) -> list[dict[str, Any]]:
+    """Verdicts of the active ``requirements`` that ``values`` (name → per-axis) can decide."""
+    return [
+        requirement_check(name, values[name], limit, axes, source=source)
+        for name, limit in requirements.items()
+        if name in values
+    ]

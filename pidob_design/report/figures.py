@@ -156,7 +156,8 @@ def finish(
     with matplotlib.rc_context(_STYLE):
         svg_buffer, png_buffer = io.BytesIO(), io.BytesIO()
         figure.savefig(svg_buffer, format="svg", metadata={"Date": None, "Creator": None})
-        figure.savefig(png_buffer, format="png", dpi=170, metadata={"Software": None})
+        figure.set_layout_engine("none")  # keep the positions the first draw laid out
+        figure.savefig(png_buffer, format="png", dpi=150, metadata={"Software": None})
     figure.clear()
     return Figure(
         key=key,

@@ -159,10 +159,9 @@ class _Recorder:
         count = self.position
         if count == 0:
             return
-        part = {
-            name: np.ascontiguousarray(self.buffers[name][:, :count].transpose(2, 1, 0))
-            for name in self.wanted
-        }
+        # (samples, count, width) views of channel-major buffers: the reductions over the time
+        # axis then run with the samples contiguous, faster than on a C-ordered copy
+        part = {name: self.buffers[name][:, :count].transpose(2, 1, 0) for name in self.wanted}
         self.accumulator.update(
             self.times[self.start : self.start + count],
             self.target - part["attitude"],

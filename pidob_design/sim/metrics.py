@@ -256,26 +256,29 @@ class MetricAccumulator:
                 any_outside, np.where(at_end, np.nan, following), self.settle_time
             )
             self.pending = any_outside & at_end
-        late = times >= self.transient
+        late = slice(int(np.searchsorted(times, self.transient)), None)
         squared = attitude_error**2
         self.square_sum += squared.sum(axis=1)
         self.count += times.size
-        if late.any():
+        if times[late].size:
             if self.first_late_time is None:
                 self.first_late_time = float(times[late][0])
             self.max_late = np.maximum(self.max_late, magnitude[:, late].max(axis=1))
             self.square_sum_late += squared[:, late].sum(axis=1)
-            self.count_late += int(late.sum())
+            self.count_late += times[late].size
             signs = np.sign(rate_error[:, late])
             if self.previous_sign is not None:
                 signs = np.concatenate((self.previous_sign[:, None], signs), axis=1)
             self.sign_changes += (signs[:, 1:] * signs[:, :-1] < 0).sum(axis=1)
             self.previous_sign = signs[:, -1]
-        self.peak_torque = np.maximum(self.peak_torque, np.abs(torque).max(axis=1))
-        estimating = times >= self.estimation_start
-        if estimating.any():
+        self.peak_torque = np.maximum(
+            self.peak_torque, np.maximum(torque.max(axis=1), -torque.min(axis=1))
+        )
+        estimating = slice(int(np.searchsorted(times, self.estimation_start)), None)
+        if times[estimating].size:
+            error = estimation_error[:, estimating]
             self.max_estimation = np.maximum(
-                self.max_estimation, np.abs(estimation_error[:, estimating]).max(axis=1)
+                self.max_estimation, np.maximum(error.max(axis=1), -error.min(axis=1))
             )
         if self.rotors:
             self.peak_speed = np.maximum(self.peak_speed, rotor_speed.max(axis=1))

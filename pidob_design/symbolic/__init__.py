@@ -12,10 +12,12 @@ backstepping
     z-dynamics of the composite law (eqs. 8–13), stability, Lyapunov derivative, switching law.
 bridge
     The one path from these expressions to numbers (``sympy.lambdify``).
-audit
-    The paper's claims as structured items with computed verdicts.
+paper_claims, audit_items, audit
+    The paper's claims as data, the result types, and the audit that computes each verdict.
 latex
     LaTeX strings of the derived expressions for the report.
+summary
+    JSON-safe derivation summary and audit for a design (the ``derive``/``audit`` payloads).
 
 Derivations are cached (``functools.lru_cache``); the first call costs about a second.
 """

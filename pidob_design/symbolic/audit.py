@@ -34,7 +34,7 @@ from pidob_design.symbolic.backstepping import (
     switching_gain,
     switching_law_dynamics,
 )
-from pidob_design.symbolic.mismatch import inertia_mismatch
+from pidob_design.symbolic.mismatch import paper_torque_gain, relative_inertia_errors
 from pidob_design.symbolic.observer import gain_1, gain_2, laplace_variable, observer_error_dynamics
 from pidob_design.symbolic.paper_claims import (
     PAPER_CLAIMS,
@@ -370,7 +370,7 @@ def _backstepping_items(
         float(
             sp.N(
                 sp.sympify(claims.switching_gain_law).subs(
-                    {claim_z2: z_initial[1], switching_gain: beta[0]}
+                    {claim_z2: z_initial[1], switching_gain: beta[0], alpha_odd: alpha[0]}
                 )
             )
         )
@@ -433,9 +433,8 @@ def _document_items(
     ]
 
     lower, upper = claims.mismatch_interval
-    mismatch = inertia_mismatch()
-    gain = mismatch.paper_torque_gain[0, 0] * sp.Symbol("I_xx", positive=True)
-    epsilon = mismatch.relative_error[0]
+    gain = paper_torque_gain()[0, 0] * sp.Symbol("I_xx", positive=True)
+    epsilon = relative_inertia_errors()[0]
     relative = [float(gain.subs(epsilon, v)) for v in (-0.2, 0.2, -0.5, 0.5)]
     valid = lower < upper
     items.append(

@@ -9,21 +9,34 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
+import sympy as sp
 
-__all__ = ["VERDICTS", "AuditItem", "AuditReport", "format_number", "format_numbers"]
+__all__ = ["VERDICTS", "AuditItem", "AuditReport", "format_number", "format_numbers", "json_safe"]
 
 VERDICTS: tuple[str, str, str] = ("holds", "fails", "ambiguous")
 
 
-def _json_value(value: Any) -> Any:
+def json_safe(value: Any) -> Any:
+    """Convert numbers, arrays and sympy objects to JSON: complex as [re, im], ±inf/nan as text.
+
+    Symbolic (non-numeric) sympy expressions become their string form.
+    """
+    if isinstance(value, sp.Basic):
+        if not value.is_number:
+            return str(value)
+        value = float(value) if value.is_extended_real else complex(value)
     if isinstance(value, Mapping):
-        return {str(k): _json_value(v) for k, v in value.items()}
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
     if isinstance(value, list | tuple | np.ndarray):
-        return [_json_value(v) for v in value]
+        return [json_safe(v) for v in value]
     if isinstance(value, bool | str) or value is None:
         return value
+    if isinstance(value, np.bool_):
+        return bool(value)
     if isinstance(value, complex | np.complexfloating):
-        return [_json_value(value.real), _json_value(value.imag)]
+        return [json_safe(value.real), json_safe(value.imag)]
     if isinstance(value, int | np.integer):
         return int(value)
     number = float(value)
@@ -72,7 +85,7 @@ class AuditItem:
             "derived": self.derived,
             "verdict": self.verdict,
             "evidence": self.evidence,
-            "values": _json_value(dict(self.values)),
+            "values": json_safe(dict(self.values)),
         }
 
 

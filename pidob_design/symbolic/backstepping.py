@@ -18,7 +18,7 @@ from typing import Any
 
 import sympy as sp
 
-from pidob_design.symbolic.observer import laplace_variable, observer_model
+from pidob_design.symbolic.observer import laplace_variable, observer_model, rational_cancel
 
 __all__ = [
     "BacksteppingDerivation",
@@ -193,7 +193,7 @@ def backstepping_error_dynamics() -> BacksteppingDerivation:
     omega_subs = dict(zip(model.omega, rate, strict=True))  # Euler rates = body rates
     plant = model.plant_rate.subs(omega_subs).subs(dict(zip(model.torque, law, strict=True)))
     gyroscopic_residual = sp.ImmutableMatrix(
-        sp.simplify(
+        rational_cancel(
             plant
             - sp.ImmutableMatrix(
                 [
@@ -230,7 +230,7 @@ def backstepping_error_dynamics() -> BacksteppingDerivation:
             model.disturbance_hat[i]: model.disturbance[i] - error,
         }
         axis_rates.append(
-            sp.ImmutableMatrix([sp.expand(sp.simplify(v.subs(in_errors).subs(back))) for v in raw])
+            sp.ImmutableMatrix([sp.expand(sp.cancel(v.subs(in_errors).subs(back))) for v in raw])
         )
 
     generic = {gains[0][0]: alpha_odd, gains[0][1]: alpha_even}
@@ -251,7 +251,7 @@ def backstepping_error_dynamics() -> BacksteppingDerivation:
     set_point = rates.subs(acceleration, 0)
     A_z = sp.ImmutableMatrix(set_point.jacobian(state))
     B_z = sp.ImmutableMatrix(set_point.jacobian(sp.Matrix([error])))
-    rest = sp.simplify(set_point - A_z * state - B_z * error)
+    rest = (set_point - A_z * state - B_z * error).applyfunc(sp.expand)
     if rest != sp.zeros(2, 1):  # pragma: no cover - a derivation bug
         raise ArithmeticError(f"z-dynamics not linear in (z, e): rest {rest}")
 

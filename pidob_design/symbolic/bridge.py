@@ -112,7 +112,7 @@ def observer_poles(k1: ArrayLike, k2: ArrayLike) -> ComplexArray:
     k1 : array_like
         Proportional gain in 1/s.
     k2 : array_like
-        Integral gain in 1/s².
+        Integral gain in 1/s² (k1 and k2 not both zero).
 
     Returns
     -------

@@ -21,13 +21,18 @@ import sympy as sp
 
 from pidob_design.symbolic.observer import (
     AXIS_LABELS,
-    _time,
     observer_error_dynamics,
     observer_model,
     rational_cancel,
+    time_derivative,
 )
 
-__all__ = ["MismatchDerivation", "inertia_mismatch"]
+__all__ = [
+    "MismatchDerivation",
+    "inertia_mismatch",
+    "paper_torque_gain",
+    "relative_inertia_errors",
+]
 
 
 @dataclass(frozen=True)
@@ -84,15 +89,16 @@ class MismatchDerivation:
         }
 
 
-@lru_cache(maxsize=1)
-def inertia_mismatch() -> MismatchDerivation:
-    """Derive the lumped disturbance, its derivative and the eq. 16 special case.
+@dataclass(frozen=True)
+class _LumpedTerms:
+    lumped: sp.ImmutableMatrix
+    gyroscopic: sp.ImmutableMatrix
+    torque_gain: sp.ImmutableMatrix
 
-    Examples
-    --------
-    >>> inertia_mismatch().nominal_lumped_disturbance.T
-    Matrix([[d_x, d_y, d_z]])
-    """
+
+@lru_cache(maxsize=1)
+def _lumped_terms() -> _LumpedTerms:
+    """d_lumped, its gyroscopic error and ∂d_lumped/∂τ from the observer's mismatch residual."""
     model = observer_model()
     observer = observer_error_dynamics()
     residual = observer.mismatch_residual[:3, 0]
@@ -104,27 +110,52 @@ def inertia_mismatch() -> MismatchDerivation:
     lumped = sp.ImmutableMatrix(model.disturbance + gyroscopic + torque_gain * model.torque)
     if not rational_cancel(lumped - model.disturbance - sp.Matrix(residual)).is_zero_matrix:
         raise ArithmeticError("residual is not affine in τ")  # pragma: no cover
+    return _LumpedTerms(lumped=lumped, gyroscopic=gyroscopic, torque_gain=torque_gain)
+
+
+def relative_inertia_errors() -> sp.ImmutableMatrix:
+    """Symbols ε = (ε_1, ε_2, ε_3) of paper eq. 16, Ĵ = J(I + diag ε)."""
+    return sp.ImmutableMatrix([sp.Symbol(f"epsilon_{i + 1}", real=True) for i in range(3)])
+
+
+def _paper_substitution() -> dict[sp.Symbol, sp.Expr]:
+    model = observer_model()
+    relative = relative_inertia_errors()
+    return {model.inertia_model[i, i]: model.inertia[i, i] * (1 + relative[i]) for i in range(3)}
+
+
+@lru_cache(maxsize=1)
+def paper_torque_gain() -> sp.ImmutableMatrix:
+    """J⁻¹ − Ĵ⁻¹ under eq. 16, diag(ε_i / (I_ii (1 + ε_i))), without the full derivation."""
+    torque_gain = _lumped_terms().torque_gain
+    return rational_cancel(torque_gain.subs(_paper_substitution())).applyfunc(sp.factor)
+
+
+@lru_cache(maxsize=1)
+def inertia_mismatch() -> MismatchDerivation:
+    """Derive the lumped disturbance, its derivative and the eq. 16 special case.
+
+    Examples
+    --------
+    >>> inertia_mismatch().nominal_lumped_disturbance.T
+    Matrix([[d_x, d_y, d_z]])
+    """
+    model = observer_model()
+    observer = observer_error_dynamics()
+    terms = _lumped_terms()
+    lumped, gyroscopic, torque_gain = terms.lumped, terms.gyroscopic, terms.torque_gain
     nominal = {hat: true for hat, true in zip(model.inertia_model, model.inertia, strict=True)}
     nominal_lumped = rational_cancel(lumped.subs(nominal))
 
     torque_rate = sp.ImmutableMatrix(
         [sp.Symbol(f"taudot_{axis}", real=True) for axis in AXIS_LABELS]
     )
-    functions = {
-        symbol: sp.Function(symbol.name)(_time)
-        for symbol in (*model.omega, *model.torque, *model.disturbance)
+    rates = {
+        **dict(zip(model.omega, model.plant_rate, strict=True)),
+        **dict(zip(model.torque, torque_rate, strict=True)),
+        **dict(zip(model.disturbance, model.disturbance_rate, strict=True)),  # eq. 2
     }
-    back = {f: s for s, f in functions.items()}
-    rates = {}
-    for symbol, rate in (
-        *zip(model.omega, model.plant_rate, strict=True),
-        *zip(model.torque, torque_rate, strict=True),
-        *zip(model.disturbance, model.disturbance_rate, strict=True),
-    ):
-        rates[sp.Derivative(functions[symbol], _time)] = rate
-    lumped_rate = sp.ImmutableMatrix(
-        rational_cancel(lumped.subs(functions).diff(_time).subs(rates).subs(back))
-    )
+    lumped_rate = rational_cancel(time_derivative(lumped, rates))
     torque_rate_gain = rational_cancel(lumped_rate.jacobian(torque_rate)).applyfunc(sp.factor)
 
     # With e = d_lumped − d̂ the error dynamics keep A and B and take ζ_lumped as input:
@@ -148,8 +179,7 @@ def inertia_mismatch() -> MismatchDerivation:
     if lumped_residual != sp.zeros(6, 1):  # pragma: no cover - a derivation bug
         raise ArithmeticError(f"lumped error dynamics differ from (A, B): {lumped_residual}")
 
-    relative = sp.ImmutableMatrix([sp.Symbol(f"epsilon_{i + 1}", real=True) for i in range(3)])
-    paper = {model.inertia_model[i, i]: model.inertia[i, i] * (1 + relative[i]) for i in range(3)}
+    paper = _paper_substitution()
     return MismatchDerivation(
         lumped_disturbance=lumped,
         gyroscopic_error=gyroscopic,
@@ -159,11 +189,11 @@ def inertia_mismatch() -> MismatchDerivation:
         lumped_disturbance_rate=lumped_rate,
         torque_rate_gain=torque_rate_gain,
         lumped_residual=lumped_residual,
-        relative_error=relative,
-        paper_torque_gain=rational_cancel(torque_gain.subs(paper)).applyfunc(sp.factor),
+        relative_error=relative_inertia_errors(),
+        paper_torque_gain=paper_torque_gain(),
         paper_lumped_disturbance=sp.ImmutableMatrix(
             model.disturbance
             + gyroscopic.subs(paper).applyfunc(sp.factor)
-            + rational_cancel(torque_gain.subs(paper)).applyfunc(sp.factor) * model.torque
+            + paper_torque_gain() * model.torque
         ),
     )

@@ -38,6 +38,7 @@ __all__ = [
     "observer_error_dynamics",
     "observer_model",
     "rational_cancel",
+    "time_derivative",
 ]
 
 AXIS_LABELS: tuple[str, str, str] = ("x", "y", "z")
@@ -57,8 +58,6 @@ gain_1 = sp.Symbol("k_1", positive=True)
 """Per-axis proportional observer gain k1 in 1/s."""
 gain_2 = sp.Symbol("k_2", positive=True)
 """Per-axis integral observer gain k2 in 1/s²."""
-
-_time = sp.Symbol("t", real=True)
 
 
 def _vector(stem: str, **assumptions: Any) -> sp.ImmutableMatrix:
@@ -355,37 +354,37 @@ def descending_string(polynomial: sp.Poly) -> str:
     return text or "0"
 
 
-def _time_dependent(vector: sp.MatrixBase) -> tuple[dict[sp.Symbol, sp.Expr], sp.ImmutableMatrix]:
-    functions = {symbol: sp.Function(symbol.name)(_time) for symbol in vector}
-    return functions, sp.ImmutableMatrix([functions[symbol] for symbol in vector])
+def time_derivative(
+    expression: sp.MatrixBase, rates: Mapping[sp.Symbol, sp.Expr]
+) -> sp.ImmutableMatrix:
+    """d/dt of ``expression`` by the chain rule, Σ_v ∂expression/∂v · v̇, with v̇ = ``rates[v]``.
+
+    Every symbol that changes in time must be a key of ``rates``; the others are constants.
+    """
+    matrix = sp.Matrix(expression)
+    variables = list(rates)
+    return sp.ImmutableMatrix(matrix.jacobian(variables) * sp.Matrix([rates[v] for v in variables]))
 
 
 def _error_rates(model: ObserverModel) -> tuple[sp.ImmutableMatrix, sp.ImmutableMatrix]:
     """η̇ and ė from eqs. 1–3, by differentiating η = ω − ω̂ and e = d − d̂ in time."""
-    rates: dict[sp.Expr, sp.Expr] = {}
-    as_functions: dict[sp.Symbol, sp.Expr] = {}
+    rates: dict[sp.Symbol, sp.Expr] = {}
     for vector, rate in (
         (model.omega, model.plant_rate),
         (model.omega_hat, model.observer_rate),
         (model.disturbance, model.disturbance_rate),  # eq. 2: ḋ = ζ
         (model.disturbance_hat, model.estimate_rate),
     ):
-        functions, _ = _time_dependent(vector)
-        as_functions.update(functions)
-        for symbol, rate_i in zip(vector, rate, strict=True):
-            rates[sp.Derivative(functions[symbol], _time)] = rate_i
-    back = {function: symbol for symbol, function in as_functions.items()}
-    eta = (model.omega - model.omega_hat).subs(as_functions)
-    error = (model.disturbance - model.disturbance_hat).subs(as_functions)
-    eta_rate = sp.ImmutableMatrix(eta.diff(_time).subs(rates).subs(back))
-    error_rate = sp.ImmutableMatrix(error.diff(_time).subs(rates).subs(back))
+        rates.update(zip(vector, rate, strict=True))
+    eta_rate = time_derivative(model.omega - model.omega_hat, rates)
+    error_rate = time_derivative(model.disturbance - model.disturbance_hat, rates)
     return eta_rate, error_rate
 
 
 def _identify_block(block: sp.MatrixBase, candidates: Mapping[str, sp.MatrixBase]) -> sp.Expr:
     for label, candidate in candidates.items():
         for sign in (1, -1):
-            if (block - sign * candidate).applyfunc(sp.cancel).is_zero_matrix:
+            if (block - sign * candidate).applyfunc(sp.expand).is_zero_matrix:
                 return sign * sp.Symbol(label)
     raise ValueError("block of A is not one of the recognised blocks")  # pragma: no cover
 
@@ -471,12 +470,10 @@ def observer_error_dynamics() -> ObserverDerivation:
     eigenvalues = (roots[0], roots[1])
 
     omega_n, damping = sp.symbols("omega_n zeta", positive=True)
-    matched = sp.solve(
-        sp.Poly(char_poly.as_expr() - (s**2 + 2 * damping * omega_n * s + omega_n**2), s).coeffs(),
-        [omega_n, damping],
-        dict=True,
-    )
-    natural_frequency, damping_ratio = matched[0][omega_n], matched[0][damping]
+    # Match s² + c1 s + c0 with s² + 2ζωn s + ωn² (ωn, ζ > 0), one coefficient at a time.
+    _, c1, c0 = char_poly.all_coeffs()
+    natural_frequency = sp.solve(sp.Eq(omega_n**2, c0), omega_n)[0]
+    damping_ratio = sp.solve(sp.Eq(2 * damping * natural_frequency, c1), damping)[0]
 
     resolvent = (s * sp.eye(2) - A_axis).inv()
     error_row = sp.Matrix([[0, 1]])
@@ -500,7 +497,9 @@ def observer_error_dynamics() -> ObserverDerivation:
             noise_to_dhat.subs(s, sp.I * frequency) * noise_to_dhat.subs(s, -sp.I * frequency)
         ).subs(frequency, sp.sqrt(squared))
     )
-    stationary = sp.solve(sp.diff(noise_gain_squared, squared), squared)
+    stationary = list(
+        sp.roots(sp.Poly(sp.numer(sp.together(sp.diff(noise_gain_squared, squared))), squared))
+    )
     peak_u = _single_positive(stationary)
     noise_peak_frequency = sp.sqrt(peak_u)
     noise_peak_gain = sp.simplify(sp.sqrt(noise_gain_squared.subs(squared, peak_u)))
@@ -512,7 +511,7 @@ def observer_error_dynamics() -> ObserverDerivation:
     )
     level = bandwidth_level
     crossing = sp.Poly(sp.numer(sp.together(tracking_gain_squared - 1 / level)), squared)
-    bandwidth_in_level = sp.sqrt(_single_positive(sp.solve(crossing, squared)))
+    bandwidth_in_level = sp.sqrt(_single_positive(list(sp.roots(crossing))))
     bandwidth = bandwidth_in_level.subs(level, 1 / BANDWIDTH_LEVEL)
     bandwidth_stable = _stable_positive_root(
         sp.Poly(crossing.as_expr().subs(level, 1 / BANDWIDTH_LEVEL), squared), bandwidth**2

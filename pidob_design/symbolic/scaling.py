@@ -24,6 +24,7 @@ from pidob_design.symbolic.observer import gain_1, gain_2, observer_error_dynami
 
 __all__ = [
     "SCALING_LAWS",
+    "RescaledDynamics",
     "ScalingLawDerivation",
     "base_gain_1",
     "base_gain_2",
@@ -131,7 +132,7 @@ class ScalingLawDerivation:
 
 
 def _limit(expression: sp.Expr) -> sp.Expr:
-    return sp.simplify(sp.limit(expression, scale, sp.oo))
+    return sp.limit(expression, scale, sp.oo)
 
 
 @lru_cache(maxsize=8)
@@ -178,7 +179,7 @@ def scaling_law(law: str) -> ScalingLawDerivation:
         ramp_steady_error_limit=_limit(ramp),
         bandwidth=bandwidth,
         bandwidth_growth_rate=bandwidth_growth,
-        bandwidth_limit=sp.oo if bandwidth_growth != 0 else _limit(bandwidth),
+        bandwidth_limit=sp.oo if bandwidth_growth != 0 else sp.simplify(_limit(bandwidth)),
     )
 
 
@@ -205,6 +206,15 @@ class RescaledDynamics:
     B_over_rho: sp.ImmutableMatrix
     A_limit: sp.ImmutableMatrix
     A_limit_eigenvalues: tuple[sp.Expr, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return a JSON-safe dictionary with the expressions as strings."""
+        return {
+            "A_over_rho": [[str(v) for v in row] for row in self.A_over_rho.tolist()],
+            "B_over_rho": [[str(v) for v in row] for row in self.B_over_rho.tolist()],
+            "A_limit": [[str(v) for v in row] for row in self.A_limit.tolist()],
+            "A_limit_eigenvalues": [str(v) for v in self.A_limit_eigenvalues],
+        }
 
 
 @lru_cache(maxsize=1)

@@ -157,7 +157,7 @@
       if (cell) {
         cell.dataset.value = JSON.stringify(result.euler_stable);
         cell.dataset.spectralRadius = JSON.stringify(radius);
-        cell.textContent = `${result.euler_stable ? "stable" : "unstable"} (|z| ${formatNumber(radius)})`;
+        cell.textContent = `${formatNumber(radius)} ${result.euler_stable ? "✓" : "✗ unstable"}`;
         cell.classList.toggle("flag-pass", result.euler_stable);
         cell.classList.toggle("flag-fail", !result.euler_stable);
       }

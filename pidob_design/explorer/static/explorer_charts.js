@@ -13,6 +13,7 @@
   const FONT = "11px system-ui, sans-serif";
   const LABEL_FONT = "12px system-ui, sans-serif";
   const HEIGHT = 320;
+  const MAP_HEIGHT = 400;
 
   let data = null;
   let charts = {};
@@ -45,7 +46,8 @@
   }
 
   function sizeOf(element) {
-    return { width: Math.max(280, Math.floor(element.clientWidth)), height: HEIGHT };
+    const height = element.dataset.chart === "map" ? MAP_HEIGHT : HEIGHT;
+    return { width: Math.max(280, Math.floor(element.clientWidth)), height: height };
   }
 
   /** Decade ticks of a log axis between ``min`` and ``max``. */
@@ -378,6 +380,8 @@
       const k1 = u.posToVal(event.clientX - rect.left, "x");
       const k2 = u.posToVal(event.clientY - rect.top, "y");
       if (k1 > 0 && k2 > 0 && Number.isFinite(k1) && Number.isFinite(k2)) {
+        u.root.dataset.clickK1 = String(k1);
+        u.root.dataset.clickK2 = String(k2);
         setEffectiveGains(mapAxisIndex, k1, k2);
       }
     });

@@ -25,7 +25,7 @@ from pidob_design.report.blocks import (
     Status,
     Subsection,
 )
-from pidob_design.report.checks import check_item, requirement_check
+from pidob_design.report.checks import check_item, requirement_checks
 from pidob_design.report.context import RenderContext
 from pidob_design.report.figures import AXIS_COLOURS, AXIS_NAMES, Figure, finish, new_figure
 from pidob_design.report.formatting import format_number, format_quantity
@@ -96,16 +96,15 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
     axes = data["axes"]
     switching_active = design.controller.law == "switching"
     checks = group_verdicts(data["verdicts"], switching_active)
-    requirements = design.requirements.active()
-    for name, key in (
-        ("max_estimation_error_bound", "exact"),
-        ("max_attitude_error_bound", "attitude_bound"),
-    ):
-        if name in requirements:
-            values = [axes[axis][key] for axis in AXIS_NAMES]
-            checks.append(
-                requirement_check(name, values, requirements[name], AXIS_NAMES, source="bounds")
-            )
+    values = {
+        name: [axes[axis][key] for axis in AXIS_NAMES]
+        for name, key in (
+            ("max_estimation_error_bound", "exact"),
+            ("max_attitude_error_bound", "attitude_bound"),
+        )
+    }
+    checks += requirement_checks(values, design.requirements.active(), AXIS_NAMES, source="bounds")
+    data["requirement_values"] = values
     exact = [axes[axis]["exact"] for axis in AXIS_NAMES]
     data["checks"] = checks
     data["switching_active"] = switching_active

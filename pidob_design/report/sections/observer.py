@@ -16,7 +16,7 @@ from markupsafe import Markup
 
 from pidob_design.lti.observer_analysis import ObserverAnalysis, analyze_observer
 from pidob_design.report.blocks import Cell, Paragraph, SectionContext, Status, Subsection
-from pidob_design.report.checks import check_item, requirement_check
+from pidob_design.report.checks import check_item, requirement_checks
 from pidob_design.report.context import RenderContext
 from pidob_design.report.figures import (
     AXIS_COLOURS,
@@ -104,11 +104,12 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
             source="observer",
         )
     ]
-    for name, limit in design.requirements.active().items():
-        if name in _REQUIREMENT_KEYS:
-            key = _REQUIREMENT_KEYS[name]
-            values = [axes[axis][key] for axis in AXIS_NAMES]
-            checks.append(requirement_check(name, values, limit, AXIS_NAMES, source="observer"))
+    values = {
+        name: [axes[axis][key] for axis in AXIS_NAMES] for name, key in _REQUIREMENT_KEYS.items()
+    }
+    checks += requirement_checks(
+        values, design.requirements.active(), AXIS_NAMES, source="observer"
+    )
     discrete_ok = all(axes[axis]["discrete"]["euler"]["stable"] for axis in AXIS_NAMES)
     checks.append(
         check_item(
@@ -132,6 +133,7 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
         "analysis": data,
         "discrete_basis": "controller sample rate" if sampled else "integration step",
         "loop_poles": {axis: poles.tolist() for axis, poles in loop_poles.items()},
+        "requirement_values": values,
         "checks": checks,
     }
     artifacts = ObserverArtifacts(

@@ -30,7 +30,7 @@ from pidob_design.report.formatting import (
 )
 from pidob_design.report.sections import Section, SectionInputs, SectionOutcome, available_sections
 
-__all__ = ["SECTION", "parameter_rows", "verdict_status"]
+__all__ = ["SECTION", "overall_verdict", "parameter_rows", "verdict_status"]
 
 
 def compute(inputs: SectionInputs) -> SectionOutcome:
@@ -222,7 +222,7 @@ def _checks_table(summary: Mapping[str, Any], context: RenderContext):
     )
 
 
-def _overall(summary: Mapping[str, Any]) -> Callout:
+def overall_verdict(summary: Mapping[str, Any]) -> Callout:
     failed, passed = summary["requirements_failed"], summary["requirements_passed"]
     missing = summary["requirements_not_evaluated"]
     total = failed + passed + missing
@@ -252,7 +252,7 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
     for section in available_sections():
         if section.key in present and section.findings is not None:
             findings.extend(section.findings(results))
-    blocks: list[Any] = [_overall(summary)]
+    blocks: list[Any] = [overall_verdict(summary)]
     verdicts: list[Any] = []
     if summary["requirements"]:
         verdicts.append(_verdict_table(summary, context))

@@ -25,7 +25,7 @@ from pidob_design.report.blocks import (
     Status,
     Subsection,
 )
-from pidob_design.report.checks import check_item, requirement_check
+from pidob_design.report.checks import check_item, requirement_checks
 from pidob_design.report.context import RenderContext
 from pidob_design.report.figures import AXIS_NAMES
 from pidob_design.report.formatting import format_number, format_quantity
@@ -131,14 +131,11 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
         ),
     ]
     requirements = design.requirements.active()
-    for name, key in _SIM_REQUIREMENTS.items():
-        if name in requirements:
-            values = [nominal_data[axis][key] for axis in AXIS_NAMES]
-            checks.append(
-                requirement_check(
-                    name, values, requirements[name], AXIS_NAMES, source="verification"
-                )
-            )
+    values = {
+        name: [nominal_data[axis][key] for axis in AXIS_NAMES]
+        for name, key in _SIM_REQUIREMENTS.items()
+    }
+    checks += requirement_checks(values, requirements, AXIS_NAMES, source="verification")
     montecarlo_data = montecarlo.to_dict()
     if "max_attitude_error" in requirements:
         p95 = [montecarlo_data[axis]["max_error_after_transient"]["p95"] for axis in AXIS_NAMES]
@@ -215,6 +212,7 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
         "montecarlo_envelope": envelope.to_dict(),
         "switching_demo": switching_data,
         "bound_comparison": comparison,
+        "requirement_values": values,
         "checks": checks,
     }
     artifacts = VerificationArtifacts(nominal, paper, montecarlo, envelope, switching)

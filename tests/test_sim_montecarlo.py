@@ -1,0 +1,116 @@
+"""Tests of pidob_design.sim.montecarlo: reproducible seeded campaigns, envelopes, worst case."""
+
+from __future__ import annotations
+
+import io
+import json
+
+import numpy as np
+import pytest
+
+from pidob_design.design import load_design
+from pidob_design.errors import UsageError
+from pidob_design.sim import draw_samples, run_montecarlo, simulate
+from pidob_design.sim.disturbances import DisturbanceParameters
+from pidob_design.sim.montecarlo import ProgressBar
+
+SHORT = [
+    "simulation.duration=3.0",
+    "simulation.transient=2.0",
+    "simulation.noise.gyro=0.005",
+]
+
+
+@pytest.fixture(scope="module")
+def design():
+    return load_design("paper", SHORT)
+
+
+@pytest.fixture(scope="module")
+def campaign(design):
+    return run_montecarlo(design, 12, 7, disturbance_scale=(0.8, 1.2), disturbance_bias=(-0.1, 0.1))
+
+
+def test_same_seed_same_numbers(design, campaign) -> None:
+    again = run_montecarlo(
+        design, 12, 7, disturbance_scale=(0.8, 1.2), disturbance_bias=(-0.1, 0.1), batch_size=5
+    )
+    np.testing.assert_array_equal(again.samples.epsilon, campaign.samples.epsilon)
+    np.testing.assert_array_equal(again.samples.noise_seeds, campaign.samples.noise_seeds)
+    np.testing.assert_allclose(
+        again.metrics.max_error_after_transient,
+        campaign.metrics.max_error_after_transient,
+        rtol=1e-12,
+    )
+    assert again.to_dict() == campaign.to_dict()  # batch size changes nothing
+    other = run_montecarlo(design, 12, 8)
+    assert not np.array_equal(other.samples.epsilon, campaign.samples.epsilon)
+
+
+def test_draws_are_prefix_stable_and_in_range() -> None:
+    small, large = draw_samples(5, 3, (-0.2, 0.2)), draw_samples(50, 3, (-0.2, 0.2))
+    np.testing.assert_array_equal(small.epsilon, large.epsilon[:5])
+    np.testing.assert_array_equal(small.noise_seeds, large.noise_seeds[:5])
+    assert np.all(np.abs(large.epsilon) <= 0.2)
+    assert len(set(large.noise_seeds.tolist())) == 50
+    np.testing.assert_array_equal(large.disturbance_scale, 1.0)
+
+
+def test_worst_case_reruns_alone(design, campaign) -> None:
+    worst = campaign.worst
+    late = np.asarray(campaign.metrics.max_error_after_transient)
+    np.testing.assert_allclose(worst.max_error_after_transient, late.max(), rtol=1e-15)
+    rerun = simulate(
+        design,
+        epsilon=worst.epsilon,
+        noise_seed=worst.noise_seed,
+        disturbance_parameters=DisturbanceParameters(
+            worst.disturbance_scale[None, :].copy(), worst.disturbance_bias[None, :].copy()
+        ),
+        baseline=False,
+    )
+    np.testing.assert_allclose(
+        rerun.metrics.max_error_after_transient, late[worst.sample], rtol=1e-10
+    )
+
+
+def test_envelopes_bracket_the_median(campaign) -> None:
+    envelope = campaign.attitude_envelope
+    assert envelope.shape == (5, campaign.time.size, 3)
+    assert np.all(envelope[0] <= envelope[2] + 1e-15) and np.all(envelope[2] <= envelope[4] + 1e-15)
+    data = campaign.to_dict()
+    assert data["samples"] == 12 and data["diverged_count"] == 0
+    assert data["worst_case"]["sample"] == campaign.worst.sample
+    assert set(data["roll"]["max_error_after_transient"]) == {"p0", "p5", "p50", "p95", "p100"}
+    json.dumps(data, allow_nan=False)
+
+
+def test_diverging_samples_are_counted() -> None:
+    design = load_design("paper", [*SHORT, 'controller.law="switching"', "controller.beta=1.0"])
+    result = run_montecarlo(design, 3, 1)
+    assert result.diverged.all()
+    assert result.worst is None
+    assert result.to_dict()["diverged_count"] == 3
+
+
+def test_progress_bar_only_on_a_terminal() -> None:
+    quiet = io.StringIO()
+    ProgressBar("x", quiet)(0.5)
+    assert quiet.getvalue() == ""
+
+    class Terminal(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    loud = Terminal()
+    bar = ProgressBar("montecarlo", loud)
+    bar(0.5)
+    bar(1.0)
+    assert "50%" in loud.getvalue() and loud.getvalue().endswith("\n")
+
+
+def test_bad_counts() -> None:
+    with pytest.raises(UsageError, match="samples"):
+        draw_samples(0, 1, (-0.2, 0.2))
+    with pytest.raises(UsageError, match="epsilon_interval"):
+        draw_samples(2, 1, (0.3, 0.2))
