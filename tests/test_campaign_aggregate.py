@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pidob_design.campaign.aggregate import RunStatistics, aggregate_campaign
-from pidob_design.campaign.spec import load_campaign
+from pidob_design.campaign.loader import load_campaign
 from pidob_design.design import load_design
 from pidob_design.design.schema import AXES
 from pidob_design.errors import UsageError

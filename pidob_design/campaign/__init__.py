@@ -1,11 +1,12 @@
 """Campaigns at scale: Monte Carlo and gain-grid studies, local or on dask.distributed.
 
 A campaign file names a base design, the design keys to vary over a grid, the random factors
-drawn per sample, and the metrics with their limits (:mod:`~pidob_design.campaign.spec`). It is
-cut into chunks of samples of one grid cell (:mod:`~pidob_design.campaign.runner`), run by an
-executor (:mod:`~pidob_design.campaign.executors`), stored chunk by chunk as Parquet
-(:mod:`~pidob_design.campaign.store`) and aggregated per cell
-(:mod:`~pidob_design.campaign.aggregate`).
+drawn per sample, and the metrics with their limits (schema :mod:`~pidob_design.campaign.spec`,
+read by :mod:`~pidob_design.campaign.loader`). It is cut into chunks of samples of one grid
+cell (:mod:`~pidob_design.campaign.runner`), run by an executor
+(:mod:`~pidob_design.campaign.executors`), stored chunk by chunk as Parquet
+(:mod:`~pidob_design.campaign.store`), aggregated per cell
+(:mod:`~pidob_design.campaign.aggregate`) and reported (:mod:`~pidob_design.campaign.report`).
 
 Examples
 --------
@@ -22,8 +23,9 @@ from pidob_design.campaign.executors import (
     ProcessExecutor,
     make_executor,
 )
+from pidob_design.campaign.loader import load_campaign
 from pidob_design.campaign.runner import CampaignPlan, plan_campaign, run_campaign
-from pidob_design.campaign.spec import CampaignSpec, load_campaign
+from pidob_design.campaign.spec import CampaignSpec
 
 __all__ = [
     "EXECUTOR_NAMES",

@@ -29,7 +29,6 @@ from pidob_design.design import design_from_dict
 from pidob_design.design.schema import AXES
 from pidob_design.sim.disturbances import DisturbanceParameters
 from pidob_design.sim.engine import simulate_batch
-from pidob_design.sim.metrics import Metrics
 from pidob_design.sim.results import BatchResult
 
 __all__ = [
@@ -99,8 +98,9 @@ class ChunkTask:
 
 
 def _columns_of(
-    task: ChunkTask, draws: SampleDraws, metrics: Metrics, batch: BatchResult, count: int
+    task: ChunkTask, draws: SampleDraws, batch: BatchResult, count: int
 ) -> dict[str, NDArray]:
+    """One column per input, flag and metric component; rows beyond ``count`` are dropped."""
     columns: dict[str, NDArray] = {
         "cell": np.full(count, task.cell, dtype=np.int64),
         "sample": draws.sample,
@@ -118,7 +118,7 @@ def _columns_of(
     columns["diverged"] = np.asarray(batch.diverged[:count], dtype=bool)
     columns["diverged_at"] = np.asarray(batch.diverged_at[:count], dtype=float)
     for name, per_axis in ENGINE_METRICS.items():
-        values = getattr(metrics, name)
+        values = getattr(batch.metrics, name)
         if values is None:
             continue
         values = np.asarray(values, dtype=float)[:count].reshape(count, -1)
@@ -165,7 +165,7 @@ def run_chunk(task: ChunkTask) -> dict[str, NDArray]:
         record=(),
         baseline=task.baseline,
     )
-    return _columns_of(task, draws, batch.metrics, batch, count)
+    return _columns_of(task, draws, batch, count)
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,7 @@ Layout of a campaign folder::
 
 Why Parquet rather than NPZ: a campaign's raw results are a table (one row per closed-loop run,
 a column per metric and axis) that grows to tens of millions of rows. Parquet is columnar and
-typed (``uint64`` seeds, ``bool`` flags, ``float64`` metrics stored bit-exactly), compressed,
+typed (``int64`` seeds, ``bool`` flags, ``float64`` metrics stored bit-exactly), compressed,
 carries key–value metadata in each file (the campaign fingerprint and the chunk's cell and
 sample range, so that ``--resume`` can verify every file it reuses), and the folder of chunk
 files is one dataset for pandas, polars, DuckDB, Spark or ``pyarrow.dataset`` without any

@@ -18,7 +18,16 @@ from pidob_design.errors import PidobError
 
 __all__ = ["COMMAND_MODULES", "build_parser", "main"]
 
-COMMAND_MODULES: tuple[str, ...] = ("design_commands", "analysis_commands", "campaign_commands", "bounds_commands", "explorer_commands", "simulation_commands", "report_commands")
+COMMAND_MODULES: tuple[str, ...] = (
+    "design_commands",
+    "symbolic_commands",
+    "analysis_commands",
+    "campaign_commands",
+    "bounds_commands",
+    "explorer_commands",
+    "simulation_commands",
+    "report_commands",
+)
 
 
 class _Parser(argparse.ArgumentParser):

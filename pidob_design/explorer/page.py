@@ -161,6 +161,7 @@ class ExplorerPage:
         document = html.escape(self.html, quote=True)
         return (
             f'<iframe title="{title}" srcdoc="{document}" sandbox="allow-scripts" '
+            'allow="clipboard-write" '
             'style="width: 100%; height: 1500px; border: 1px solid #e2e8f0; border-radius: 6px;">'
             "</iframe>"
         )

@@ -39,9 +39,11 @@ from pidob_design.report.figures import Figure, report_style
 from pidob_design.report.pdf import html_to_pdf
 from pidob_design.report.render import Document, render_html
 from pidob_design.report.sections import (
+    Companion,
     Section,
     SectionInputs,
     SectionOutcome,
+    available_companions,
     available_sections,
 )
 
@@ -119,6 +121,8 @@ class ComputedReport:
         ``results.json`` exactly as written.
     results : dict
         ``results_text`` parsed back: the only source of rendered numbers.
+    companion_files : Mapping[str, bytes]
+        Companion pages (file name → contents), such as ``explorer.html``.
     """
 
     design: Design
@@ -126,6 +130,7 @@ class ComputedReport:
     outcomes: Mapping[str, SectionOutcome]
     results_text: str
     results: dict[str, Any]
+    companion_files: Mapping[str, bytes] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -165,6 +170,7 @@ def compute_report(
     *,
     now: datetime | None = None,
     sections: Sequence[Section] | None = None,
+    companions: Sequence[Companion] | None = None,
 ) -> ComputedReport:
     """Compute every available section and produce ``results.json``.
 
@@ -177,8 +183,11 @@ def compute_report(
         Generation time recorded in the provenance (default: now).
     sections : sequence of Section, optional
         Override the registry (tests); default :func:`available_sections`.
+    companions : sequence of Companion, optional
+        Override the companion pages; default :func:`available_companions`.
     """
     present = tuple(sections) if sections is not None else available_sections()
+    pages = tuple(companions) if companions is not None else available_companions()
     order = [item for item in present if not item.compute_last] + [
         item for item in present if item.compute_last
     ]
@@ -187,6 +196,10 @@ def compute_report(
         with stopwatch.stage(section.stage or section.key):
             inputs = SectionInputs(design=design, outcomes=dict(outcomes), now=now)
             outcomes[section.key] = section.compute(inputs)
+    companion_files: dict[str, bytes] = {}
+    for companion in pages:
+        with stopwatch.stage(companion.key):
+            companion_files[companion.filename] = companion.build(design)
     with stopwatch.stage("results.json"):
         document: dict[str, Any] = {
             "schema": results_io.RESULTS_SCHEMA,
@@ -197,12 +210,16 @@ def compute_report(
                 "parameters": design.to_dict(),
             },
             "sections": [item.key for item in present],
+            "companions": {
+                companion.key: {"label": companion.label, "file": companion.filename}
+                for companion in pages
+            },
         }
         for section in present:
             document[section.key] = outcomes[section.key].results
         text = results_io.dumps(document)
         parsed = results_io.loads(text)
-    return ComputedReport(design, present, outcomes, text, parsed)
+    return ComputedReport(design, present, outcomes, text, parsed, companion_files)
 
 
 def draw_figures(computed: ComputedReport, stopwatch: Stopwatch) -> dict[str, Figure]:
@@ -246,8 +263,7 @@ def render_report_html(computed: ComputedReport, figures: Mapping[str, Figure]) 
         ]
     slug = results["design"]["slug"]
     links = [("PDF", f"{slug}.pdf"), ("results.json", "results.json")]
-    if "explorer" in results.get("attachments", {}):
-        links.append(("Interactive explorer", "explorer.html"))
+    links += [(item["label"], item["file"]) for item in results["companions"].values()]
     document = Document(
         title=f"Design review: {results['design']['name']}",
         heading=results["design"]["name"],
@@ -309,6 +325,7 @@ def build_report(
     computed = compute_report(design, stopwatch, now=now)
     figures = draw_figures(computed, stopwatch)
     files: dict[str, bytes] = {"results.json": computed.results_text.encode("utf-8")}
+    files.update(computed.companion_files)
     for figure in figures.values():
         files[f"figures/{figure.key}.svg"] = figure.svg
         files[f"figures/{figure.key}.png"] = figure.png

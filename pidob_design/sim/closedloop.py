@@ -210,13 +210,6 @@ class ClosedLoopModel:
             state[:, 12:16] = self.mixer.hover_speed
         return state
 
-    def _compensated(self, t: float, state: Array, estimate: Array) -> Array:
-        if self.compensation == "composite":
-            return estimate
-        if self.compensation == "none":
-            return np.zeros_like(estimate)
-        return self.disturbance(t, state[:, 0:3], state[:, 3:6])
-
     def tick(self, t: float, state: Array, held: HeldInputs) -> None:
         """Run one controller tick at time ``t`` (sampled loops): update ``held`` and ``state``."""
         controller = self.controller
@@ -227,8 +220,8 @@ class ClosedLoopModel:
         true = None
         if self.compensation == "ideal":
             true = self.disturbance(t, state[:, 0:3], state[:, 3:6])
-        period = self.design.simulation.sample_rate
-        command = controller.update(measured_rates, measured_attitude, 1.0 / period, true)
+        period = 1.0 / self.design.simulation.sample_rate
+        command = controller.update(measured_rates, measured_attitude, period, true)
         held.torque_command = command
         if self.mixer is not None:
             allocation = self.mixer.allocate(command)

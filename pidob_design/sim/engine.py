@@ -87,23 +87,26 @@ def _resolve_epsilon(design: Design, epsilon: ArrayLike | str | None) -> Array:
 
 
 class _NoiseSource:
-    """Per-sample white noise, each sample from its own generator, drawn in blocks."""
+    """Per-sample white noise, each sample from its own generator, drawn in blocks.
+
+    Sample i's draws are the consecutive ``standard_normal(6)`` values of
+    ``default_rng(seed_i)`` whatever the block size; the buffer is (block, 6, samples) so that
+    each draw is a Fortran-ordered (samples, 6) array like the state blocks.
+    """
 
     def __init__(self, seeds: Sequence[int], attitude_std: float, gyro_std: float) -> None:
         self.generators = [np.random.default_rng(int(seed)) for seed in seeds]
-        self.scale = np.array([attitude_std] * 3 + [gyro_std] * 3)
+        self.scale = np.array([attitude_std] * 3 + [gyro_std] * 3)[:, None]
         self.block = 256
-        self.buffer = np.empty((len(self.generators), 0, 6))
+        self.buffer = np.empty((0, 6, len(self.generators)))
         self.position = 0
 
     def draw(self) -> tuple[Array, Array]:
-        if self.position >= self.buffer.shape[1]:
-            self.buffer = (
-                np.stack([item.standard_normal((self.block, 6)) for item in self.generators])
-                * self.scale
-            )
+        if self.position >= self.buffer.shape[0]:
+            draws = [item.standard_normal((self.block, 6)) for item in self.generators]
+            self.buffer = np.stack(draws, axis=-1) * self.scale
             self.position = 0
-        values = self.buffer[:, self.position]
+        values = self.buffer[self.position].T
         self.position += 1
         return values[:, 0:3], values[:, 3:6]
 

@@ -69,10 +69,12 @@ def _campaign(folder: Path, *, duration: float, samples: int, chunk_size: int) -
     return path
 
 
-def _measure(executor, plan, warm_plan, folder: Path) -> tuple[float, dict]:
+def _measure(executor, began: float, plan, warm_plan, folder: Path) -> tuple:
+    """Warm the executor up (its workers import the package), then time the campaign."""
     run_campaign(warm_plan, folder / f"warm-{executor.name}", executor)
+    started = time.perf_counter() - began
     result = run_campaign(plan, folder / executor.name, executor)
-    return result.statistics.wall_time, result.columns
+    return executor.name, executor.workers, started, result.statistics.wall_time, result.columns
 
 
 def _chunk_sizes(folder: Path) -> None:
@@ -95,7 +97,7 @@ def main() -> None:
     """Time the same campaign on the three executors and print throughputs and ratios."""
     with tempfile.TemporaryDirectory(prefix="pidob-bench-campaign-") as name:
         folder = Path(name)
-        spec = load_campaign(_campaign(folder, duration=3.0, samples=100, chunk_size=50))
+        spec = load_campaign(_campaign(folder, duration=3.0, samples=200, chunk_size=100))
         plan = plan_campaign(spec)
         warm_plan = plan_campaign(
             load_campaign(
@@ -109,22 +111,16 @@ def main() -> None:
             f"{spec.random.chunk_size}"
         )
         rows = []
-        start = time.perf_counter()
-        local = LocalExecutor()
-        rows.append(
-            ("local", 1, time.perf_counter() - start, *_measure(local, plan, warm_plan, folder))
-        )
-        start = time.perf_counter()
+        began = time.perf_counter()
+        rows.append(_measure(LocalExecutor(), began, plan, warm_plan, folder))
+        began = time.perf_counter()
         with ProcessExecutor(WORKERS) as pool:
-            started = time.perf_counter() - start
-            rows.append(("processes", WORKERS, started, *_measure(pool, plan, warm_plan, folder)))
-        start = time.perf_counter()
+            rows.append(_measure(pool, began, plan, warm_plan, folder))
         logging.getLogger("distributed").setLevel(logging.ERROR)
+        began = time.perf_counter()
         with DaskExecutor(workers=WORKERS) as cluster:
-            started = time.perf_counter() - start
-            rows.append(("dask", WORKERS, started, *_measure(cluster, plan, warm_plan, folder)))
-        local_wall = rows[0][3]
-        reference = rows[0][4]
+            rows.append(_measure(cluster, began, plan, warm_plan, folder))
+        local_wall, reference = rows[0][3], rows[0][4]
         for executor, workers, started, wall, columns in rows:
             identical = all(
                 np.array_equal(columns[key], reference[key], equal_nan=True) for key in reference
@@ -133,10 +129,10 @@ def main() -> None:
             overhead = (wall - local_wall / workers) / len(plan.tasks)
             print(
                 f"   {executor:9s} ({workers} worker{'s' if workers > 1 else ' '}): "
-                f"{sample_seconds / wall:7.0f} sample-s/s, wall {wall:6.2f} s "
-                f"(start-up {started:4.1f} s); vs local ×{speedup:4.2f}, efficiency "
-                f"{speedup / workers:4.0%}, overhead {1e3 * overhead:6.1f} ms/chunk; "
-                f"identical to local: {'yes' if identical else 'NO'}"
+                f"{sample_seconds / wall:6.0f} sample-s/s, wall {wall:6.2f} s "
+                f"(start-up + warm-up {started:4.1f} s); ×{speedup:4.2f} vs local, "
+                f"efficiency {speedup / workers:4.0%}, overhead {1e3 * overhead:6.1f} ms/chunk;"
+                f" identical to local: {'yes' if identical else 'NO'}"
             )
         dask_wall = rows[2][3]
         print(

@@ -399,7 +399,9 @@
       status.textContent = message;
       status.dataset.copied = "true";
     };
-    if (navigator.clipboard && window.isSecureContext) {
+    const policy = document.permissionsPolicy || document.featurePolicy;
+    const allowed = !policy || policy.allowsFeature("clipboard-write");
+    if (navigator.clipboard && window.isSecureContext && allowed) {
       navigator.clipboard.writeText(text).then(
         () => done("Copied the [observer] block to the clipboard."),
         () => {

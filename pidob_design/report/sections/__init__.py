@@ -30,10 +30,13 @@ from pidob_design.report.context import RenderContext
 from pidob_design.report.figures import Figure
 
 __all__ = [
+    "COMPANION_MODULES",
     "SECTION_MODULES",
+    "Companion",
     "Section",
     "SectionInputs",
     "SectionOutcome",
+    "available_companions",
     "available_sections",
     "missing_sections",
 ]
@@ -50,6 +53,9 @@ SECTION_MODULES: tuple[str, ...] = (
     "provenance",
 )
 """Section modules in reading order (the report numbers the ones present consecutively)."""
+
+COMPANION_MODULES: tuple[str, ...] = ("explorer",)
+"""Modules of companion pages written next to the report and linked from it."""
 
 
 @dataclass(frozen=True)
@@ -126,12 +132,40 @@ class Section:
     findings: Callable[[Mapping[str, Any]], list[Any]] | None = None
 
 
-def _load(name: str) -> Section | ImportError:
+@dataclass(frozen=True)
+class Companion:
+    """A page written next to the report (such as the interactive explorer) and linked.
+
+    Attributes
+    ----------
+    key : str
+        Identifier, recorded in ``results.json`` under ``companions``.
+    label : str
+        Link text.
+    filename : str
+        File name inside the report folder.
+    build : callable
+        ``build(design) -> bytes``.
+    """
+
+    key: str
+    label: str
+    filename: str
+    build: Callable[[Design], bytes]
+
+
+def _load(name: str, attribute: str = "SECTION") -> Any:
     try:
         module = importlib.import_module(f"{__name__}.{name}")
     except ImportError as error:
         return error
-    return module.SECTION
+    return getattr(module, attribute)
+
+
+def available_companions() -> tuple[Companion, ...]:
+    """The companion pages whose capability imports."""
+    loaded = (_load(name, "COMPANION") for name in COMPANION_MODULES)
+    return tuple(item for item in loaded if isinstance(item, Companion))
 
 
 def available_sections() -> tuple[Section, ...]:
@@ -141,10 +175,12 @@ def available_sections() -> tuple[Section, ...]:
 
 
 def missing_sections() -> dict[str, str]:
-    """Sections left out because their capability does not import, with the reason."""
+    """Sections and companions left out because their capability does not import, and why."""
     missing = {}
-    for name in SECTION_MODULES:
-        item = _load(name)
+    for name, attribute in [(name, "SECTION") for name in SECTION_MODULES] + [
+        (name, "COMPANION") for name in COMPANION_MODULES
+    ]:
+        item = _load(name, attribute)
         if isinstance(item, ImportError):
             missing[name] = f"{item.__class__.__name__}: {item}"
     return missing

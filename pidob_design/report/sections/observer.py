@@ -329,6 +329,22 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
         notes="Forward Euler maps λ to 1 + Ts·λ; the zero-order-hold (exact) discretisation maps "
         "it to exp(λ·Ts) and is stable for every Ts when the continuous observer is.",
     )
+    explorer = results["companions"].get("explorer")
+    if explorer:
+        overview_blocks = (
+            overview,
+            table,
+            poles,
+            separation,
+            Paragraph(
+                Markup(
+                    'To try other gains, open the offline <a href="{}">{}</a> ({}) next to '
+                    "this report: it recomputes these figures live."
+                ).format(explorer["file"], explorer["label"].lower(), explorer["file"])
+            ),
+        )
+    else:
+        overview_blocks = (overview, table, poles, separation)
     return SectionContext(
         key="observer",
         title="Observer analysis",
@@ -337,7 +353,7 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
         blocks=(
             Subsection(
                 "Poles, bandwidth and figures of merit",
-                (overview, table, poles, separation),
+                overview_blocks,
                 anchor="sec-observer-poles",
             ),
             Subsection(
