@@ -19,6 +19,7 @@ from pidob_design.campaign import (
     make_executor,
     run_campaign,
 )
+from pidob_design.campaign.executors import in_flight
 from pidob_design.cli import main
 from pidob_design.errors import UsageError
 from tests.campaign_support import write_tiny_campaign
@@ -39,7 +40,9 @@ def test_bad_executor_arguments_are_usage_errors(name, options, message):
 
 
 def test_local_runs_in_order_and_processes_return_every_result():
-    tasks = list(range(-3, 5))
+    # more tasks than the in-flight window (8 for 2 workers), so the pool is refilled
+    tasks = list(range(-20, 30))
+    assert in_flight(2) == 8 and in_flight(16) == 64
     with LocalExecutor() as local:
         assert list(local.run(operator.neg, tasks)) == [(t, -t) for t in tasks]
     with ProcessExecutor(2) as pool:

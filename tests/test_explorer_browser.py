@@ -382,8 +382,9 @@ def test_javascript_locus_matches_the_engine_locus(session):
             const order = (a, b) => a[0] - b[0] || a[1] - b[1];
             let worst = 0;
             for (const [law, axes] of Object.entries(data.loci)) {
-                for (const [axis, locus] of Object.entries(axes)) {
+                for (const [axis, entry] of Object.entries(axes)) {
                     const index = data.axes.indexOf(axis);
+                    const locus = entry.same_as ? axes[entry.same_as] : entry;
                     locus.rho.forEach((rho, i) => {
                         const [k1, k2] = M.scaledGains(
                             law, rho, data.gains.k1_base[index], data.gains.k2_base[index]);

@@ -66,7 +66,7 @@ def test_page_is_one_self_contained_document(paper_page):
     # nothing is loaded from elsewhere: no src/href attributes at all, no CSS url()
     assert not re.search(r"<(script|link|img|iframe)[^>]*\s(src|href)\s*=", document, re.I)
     assert "url(" not in document
-    assert document.count("<script") == 5  # data, uPlot, math, charts, app
+    assert document.count("<script") == 7  # data, uPlot, math, chart kit, map, charts, app
 
 
 def test_embedded_payload_is_the_builder_output(paper_page):
@@ -84,7 +84,7 @@ def test_user_text_is_escaped(hostile_design):
     assert "<img src=x" not in document
     assert "<b>bold</b>" not in document
     assert 'alert("name")</script>' not in document
-    assert document.count("</script>") == 5
+    assert document.count("</script>") == 7
     assert str(markupsafe.escape(HOSTILE_NAME)) in document
     payload = _embedded_payload(document)
     assert payload["design"]["name"] == HOSTILE_NAME
@@ -147,6 +147,9 @@ def test_design_loci_are_rho_sweeps(paper_page, law):
     np.testing.assert_allclose(poles[..., 0] + 1j * poles[..., 1], reference, rtol=1e-11, atol=0)
     if law == "linear":  # the double pole ρ = 4k2⁰/k1⁰² = 4 is on the grid (BRIEF §3.4)
         assert 4.0 in locus["rho"]
+    # pitch and yaw have the paper's base gains too: stored once
+    loci = _embedded_payload(paper_page.html)["loci"][law]
+    assert loci["pitch"] == loci["yaw"] == {"same_as": "roll"}
 
 
 def test_design_without_scaling_starts_linear_at_rho_one(paper_page):

@@ -260,3 +260,31 @@ def test_mismatch_epsilon_rule() -> None:
 def test_bad_arguments_name_themselves(call, message: str) -> None:
     with pytest.raises(UsageError, match=message):
         call(load_design("paper", SHORT))
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [[], ["vehicle.mass=1.5", "vehicle.rotor.speed_max=700.0"]],
+    ids=["torque-lag", "rotor-lag"],
+)
+def test_motor_lag_is_first_order(overrides: list[str]) -> None:
+    # Delivered torque (no actuator model) or rotor speeds (with one) follow ẋ = (x_cmd − x)/T.
+    lag = 0.02
+    design = load_design("paper", [*SHORT, f"vehicle.rotor.motor_time_constant={lag}", *overrides])
+    result = simulate(design, baseline=False)
+    step = result.step
+    if result.rotor_speed is None:
+        delivered, command = result.torque, result.torque_command
+        assert any("motor lag" in note for note in result.notes)
+    else:
+        mixer, _ = build_mixer(design.vehicle)
+        delivered = result.rotor_speed
+        command = mixer.allocate(result.torque_command).speed
+        assert result.rotor_speed.max() <= 700.0 + 1e-9
+    rate = (delivered[2:] - delivered[:-2]) / (2 * step)
+    np.testing.assert_allclose(
+        rate[100:],
+        ((command - delivered) / lag)[1:-1][100:],
+        rtol=0,
+        atol=2e-3 * np.abs(rate).max(),
+    )

@@ -19,6 +19,7 @@ library or dask provide.
 from __future__ import annotations
 
 import concurrent.futures
+import itertools
 import logging
 import multiprocessing
 import os
@@ -35,6 +36,7 @@ __all__ = [
     "Executor",
     "LocalExecutor",
     "ProcessExecutor",
+    "in_flight",
     "make_executor",
 ]
 
@@ -108,24 +110,37 @@ class ProcessExecutor(_Closing):
     def run(
         self, function: Callable[[Task], Result], tasks: Sequence[Task]
     ) -> Iterator[tuple[Task, Result]]:
-        """Submit every task and yield results as they complete.
+        """Keep :func:`in_flight` tasks submitted and yield results as they complete.
 
         Raises
         ------
         UsageError
             If a worker process died (completed chunks are already stored; ``--resume``).
         """
-        futures = {self._pool.submit(function, task): task for task in tasks}
+        waiting = iter(tasks)
+        futures: dict[concurrent.futures.Future, Task] = {}
+
+        def submit() -> None:
+            for task in itertools.islice(waiting, in_flight(self.workers) - len(futures)):
+                futures[self._pool.submit(function, task)] = task
+
+        submit()
         try:
-            for future in concurrent.futures.as_completed(futures):
-                task = futures.pop(future)
-                try:
-                    result = future.result()
-                except concurrent.futures.process.BrokenProcessPool:
-                    raise UsageError(
-                        "a worker process died; completed chunks are stored, rerun with --resume"
-                    ) from None
-                yield task, result
+            while futures:
+                done, _ = concurrent.futures.wait(
+                    futures, return_when=concurrent.futures.FIRST_COMPLETED
+                )
+                for future in done:
+                    task = futures.pop(future)
+                    try:
+                        result = future.result()
+                    except concurrent.futures.process.BrokenProcessPool:
+                        raise UsageError(
+                            "a worker process died; completed chunks are stored, "
+                            "rerun with --resume"
+                        ) from None
+                    yield task, result
+                submit()
         finally:
             for future in futures:
                 future.cancel()
@@ -199,21 +214,30 @@ class DaskExecutor(_Closing):
     def run(
         self, function: Callable[[Task], Result], tasks: Sequence[Task]
     ) -> Iterator[tuple[Task, Result]]:
-        """Submit every task and yield results as they complete (lost workers are retried)."""
+        """Keep :func:`in_flight` tasks on the cluster and yield results as they complete.
+
+        A chunk lost with its worker is rescheduled by dask on another one.
+        """
         token = uuid.uuid4().hex[:8]
-        futures = {}
-        for number, task in enumerate(tasks):
-            future = self._client.submit(
-                function, task, key=f"pidob-chunk-{number:06d}-{token}", pure=False
-            )
-            futures[future.key] = (future, task)
+        waiting = enumerate(tasks)
+        futures: dict[str, tuple[Any, Task]] = {}
+        completed = self._distributed.as_completed(with_results=True)
+        window = in_flight(max(self.workers, sum(self._client.nthreads().values())))
+
+        def submit() -> None:
+            for number, task in itertools.islice(waiting, max(0, window - len(futures))):
+                future = self._client.submit(
+                    function, task, key=f"pidob-chunk-{number:06d}-{token}", pure=False
+                )
+                futures[future.key] = (future, task)
+                completed.add(future)
+
+        submit()
         try:
-            completed = self._distributed.as_completed(
-                [future for future, _ in futures.values()], with_results=True
-            )
             for future, result in completed:
                 _, task = futures.pop(future.key)
                 yield task, result
+                submit()
         finally:
             remaining = [future for future, _ in futures.values()]
             if remaining:
@@ -225,6 +249,15 @@ class DaskExecutor(_Closing):
             self._client.close()
         if self._cluster is not None:
             self._cluster.close()
+
+
+def in_flight(workers: int) -> int:
+    """Tasks kept submitted at once: enough to keep every worker busy, bounded in memory.
+
+    Submitting a whole campaign (up to millions of chunks) at once would hold every task in
+    the client and the scheduler; four per worker keeps the queues full without that.
+    """
+    return max(8, 4 * workers)
 
 
 def _available_cpus() -> int:

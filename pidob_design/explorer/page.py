@@ -237,6 +237,8 @@ def build_explorer_page(design: Design) -> ExplorerPage:
         payload_json=_script_json(payload),
         uplot_js=_inline_script(_read("vendor/uPlot.iife.min.js"), "uPlot.iife.min.js"),
         math_js=_inline_script(_read("static/explorer_math.js"), "explorer_math.js"),
+        chart_kit_js=_inline_script(_read("static/explorer_chart_kit.js"), "explorer_chart_kit.js"),
+        map_js=_inline_script(_read("static/explorer_map.js"), "explorer_map.js"),
         charts_js=_inline_script(_read("static/explorer_charts.js"), "explorer_charts.js"),
         app_js=_inline_script(_read("static/explorer_app.js"), "explorer_app.js"),
     )

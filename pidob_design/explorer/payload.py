@@ -232,19 +232,28 @@ def _locus_rho(law: str, rho: float, k1_base: float, k2_base: float) -> np.ndarr
     return values
 
 
-def _design_loci(design: Design, rho: float) -> dict[str, dict[str, dict[str, list[Any]]]]:
+def _design_loci(design: Design, rho: float) -> dict[str, dict[str, dict[str, Any]]]:
     """ρ-locus of each axis's base gains under every law, from :func:`rho_sweep`.
 
     Returns ``{law: {axis: {"rho": [...], "poles": [[[re, im], [re, im]], ...]}}}``; an axis
-    whose base gains the law cannot scale (non-positive) is left out.
+    with the same base gains as an earlier one is ``{"same_as": "roll"}``, and an axis whose
+    base gains the law cannot scale (non-positive) is left out.
     """
     k1_base, k2_base = design_base_gains(design)
-    loci: dict[str, dict[str, dict[str, list[Any]]]] = {}
+    loci: dict[str, dict[str, dict[str, Any]]] = {}
     for law in SCALING_LAWS:
-        per_axis = {}
+        per_axis: dict[str, dict[str, Any]] = {}
         for index, axis in enumerate(AXES):
             k1, k2 = k1_base[index], k2_base[index]
             if not (k2 > 0.0 and (law == "bandwidth" or k1 > 0.0)):
+                continue
+            earlier = [
+                AXES[other]
+                for other in range(index)
+                if (k1_base[other], k2_base[other]) == (k1, k2) and AXES[other] in per_axis
+            ]
+            if earlier:
+                per_axis[axis] = {"same_as": earlier[0]}
                 continue
             values = _locus_rho(law, rho, k1, k2)
             poles = rho_sweep(law, values, k1, k2).metrics.poles

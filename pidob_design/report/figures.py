@@ -229,18 +229,24 @@ def plot_pole_map(
     reach = max(1.0, float(np.max(np.abs(every)))) * 1.25 if every.size else 1.0
     for damping in damping_lines:
         angle = math.acos(min(max(damping, 0.0), 1.0))
-        x = -reach * math.cos(angle)
-        y = reach * math.sin(angle)
-        axes.plot([0, x], [0, y], color="#b9c0c9", linewidth=0.6, linestyle=(0, (3, 3)))
-        axes.plot([0, x], [0, -y], color="#b9c0c9", linewidth=0.6, linestyle=(0, (3, 3)))
-        if damping < 1.0:
+        x, y = -reach * math.cos(angle), reach * math.sin(angle)
+        for sign in (1.0, -1.0):
+            axes.plot(
+                [0, 2 * x],
+                [0, 2 * sign * y],
+                color="#c3c9d1",
+                linewidth=0.6,
+                linestyle=(0, (3, 3)),
+                zorder=1,
+            )
+        if 0.0 < damping < 1.0:
             axes.annotate(
-                f"ζ={damping:g}",
-                (x * 0.92, y * 0.92),
+                f"ζ = {damping:g}",
+                (0.72 * x, -0.72 * y),
                 fontsize=6.5,
                 color="#8a929c",
-                ha="center",
-                va="bottom",
+                ha="right",
+                va="top",
             )
     axes.axvline(0.0, color="#4a4f57", linewidth=0.7)
     axes.axhline(0.0, color="#4a4f57", linewidth=0.5)
@@ -255,6 +261,7 @@ def plot_pole_map(
             markeredgewidth=1.6,
             color=colour,
             label=label,
+            zorder=3,
         )
     axes.set_xlim(-reach, reach * 0.15)
     axes.set_ylim(-reach * 0.85, reach * 0.85)

@@ -101,7 +101,7 @@ def closed_loop_iosys(
     --------
     >>> import control
     >>> from pidob_design.design import load_design
-    >>> design = load_design("paper", ["simulation.duration=1.0"])
+    >>> design = load_design("paper", ["simulation.duration=1.0", "simulation.transient=0.5"])
     >>> system = closed_loop_iosys(design)
     >>> response = control.input_output_response(
     ...     system, [0.0, 0.5, 1.0], 0.0, closed_loop_initial_state(design))

@@ -1,416 +1,19 @@
 /*
- * pidob explorer: the six uPlot charts. Data come from PidobMath (live) and from the grids
- * and loci that pidob_design precomputed with its vectorised sweep engine (embedded JSON).
+ * pidob explorer: the uPlot charts other than the map (explorer_map.js): s-plane with the
+ * rho-locus, Bode magnitudes, step and ramp responses and the sampled observer, all from
+ * PidobMath (live); the design's own rho-loci come from the sweep engine (embedded JSON).
  */
 (function () {
   "use strict";
 
   const M = window.PidobMath;
-  const AXIS_COLORS = { roll: "#2563eb", pitch: "#db2777", yaw: "#d97706" };
-  const ALL_MET_COLOR = "#15803d";
-  const GRID = { stroke: "#edf1f6", width: 1 };
-  const TICKS = { stroke: "#cbd5e1", width: 1, size: 4 };
-  const FONT = "11px system-ui, sans-serif";
-  const LABEL_FONT = "12px system-ui, sans-serif";
-  const HEIGHT = 320;
-  const MAP_HEIGHT = 400;
+  const K = window.PidobChartKit;
+  const { AXIS_COLORS, axisOptions, setColor, sizeOf, decadeSplits, logTickValues } = K;
+  const { lineSeries, markerSeries, equalAspectRanges, drawVerticalMarkers, timeValue } = K;
 
   let data = null;
   let charts = {};
-  let grid = null;
-  let layerCache = { key: null, layers: [] };
-  let mapAxisIndex = 0;
   let latest = null;
-
-  function axisOptions(label, extra) {
-    return Object.assign(
-      { label: label, stroke: "#475569", grid: GRID, ticks: TICKS, font: FONT, labelFont: LABEL_FONT, labelSize: 18 },
-      extra || {},
-    );
-  }
-
-  /** Recolour a series; uPlot reads series.stroke/fill as functions at draw time. */
-  function setColor(u, index, key, color) {
-    u.series[index][key] = () => color;
-    const rows = u.root.querySelectorAll(".u-legend .u-series");
-    const row = rows[index - (u.series.length - rows.length)];
-    const marker = row && row.querySelector(".u-marker");
-    if (marker) {
-      marker.style[key === "stroke" ? "borderColor" : "background"] = color;
-    }
-  }
-
-  function hexAlpha(color, alpha) {
-    const value = parseInt(color.slice(1), 16);
-    return `rgba(${(value >> 16) & 255}, ${(value >> 8) & 255}, ${value & 255}, ${alpha})`;
-  }
-
-  function sizeOf(element) {
-    const height = element.dataset.chart === "map" ? MAP_HEIGHT : HEIGHT;
-    return { width: Math.max(280, Math.floor(element.clientWidth)), height: height };
-  }
-
-  /** Decade ticks of a log axis between ``min`` and ``max``. */
-  function decadeSplits(u, axisIndex, min, max) {
-    const splits = [];
-    for (let e = Math.ceil(Math.log10(min) - 1e-9); e <= Math.floor(Math.log10(max) + 1e-9); e++) {
-      splits.push(Math.pow(10, e));
-    }
-    return splits;
-  }
-
-  function logTickValues(u, splits) {
-    return splits.map((value) => {
-      if (value === null || !(value > 0)) {
-        return "";
-      }
-      const exponent = Math.log10(value);
-      if (Math.abs(exponent - Math.round(exponent)) > 1e-9) {
-        return "";
-      }
-      return Math.abs(exponent) <= 3 ? String(Number(value.toPrecision(3))) : `1e${Math.round(exponent)}`;
-    });
-  }
-
-  /** Path builder for mode-2 (x, y) lines: straight segments, a null breaks the line. */
-  function xyLinePaths(u, seriesIndex) {
-    const [xs, ys] = u.data[seriesIndex];
-    const series = u.series[seriesIndex];
-    const path = new Path2D();
-    let drawing = false;
-    for (let i = 0; i < xs.length; i++) {
-      if (xs[i] === null || ys[i] === null || !Number.isFinite(xs[i]) || !Number.isFinite(ys[i])) {
-        drawing = false;
-        continue;
-      }
-      const x = u.valToPos(xs[i], series.facets[0].scale, true);
-      const y = u.valToPos(ys[i], series.facets[1].scale, true);
-      if (drawing) {
-        path.lineTo(x, y);
-      } else {
-        path.moveTo(x, y);
-        drawing = true;
-      }
-    }
-    return { stroke: path, fill: null, clip: null, band: null, gaps: null, flags: 0 };
-  }
-
-  /** Path builder for mode-2 markers: one circle of ``radius`` CSS px per (x, y). */
-  function xyMarkerPaths(radius) {
-    return (u, seriesIndex) => {
-      const [xs, ys] = u.data[seriesIndex];
-      const series = u.series[seriesIndex];
-      const r = radius * window.devicePixelRatio;
-      const path = new Path2D();
-      for (let i = 0; i < xs.length; i++) {
-        if (!Number.isFinite(xs[i]) || !Number.isFinite(ys[i])) {
-          continue;
-        }
-        const x = u.valToPos(xs[i], series.facets[0].scale, true);
-        const y = u.valToPos(ys[i], series.facets[1].scale, true);
-        path.moveTo(x + r, y);
-        path.arc(x, y, r, 0, 2 * Math.PI);
-      }
-      return { stroke: path, fill: path, clip: null, band: null, gaps: null, flags: 0 };
-    };
-  }
-
-  function lineSeries(label, color, options) {
-    return Object.assign(
-      { label: label, stroke: color, width: 1.5, paths: xyLinePaths, points: { show: false } },
-      options || {},
-    );
-  }
-
-  /** A marker series: filled with ``fill``, outlined with ``stroke``. */
-  function markerSeries(label, fill, stroke, radius) {
-    return {
-      label: label,
-      stroke: stroke,
-      fill: fill,
-      width: 1.5,
-      paths: xyMarkerPaths(radius || 5),
-      points: { show: false },
-    };
-  }
-
-  /** Set x/y ranges with one unit per pixel on both axes, so angles and circles look right. */
-  function equalAspectRanges(u, box) {
-    const width = u.bbox.width || 400;
-    const height = u.bbox.height || 220;
-    const perPixel = Math.max((box.x[1] - box.x[0]) / width, (box.y[1] - box.y[0]) / height);
-    const cx = 0.5 * (box.x[0] + box.x[1]);
-    const cy = 0.5 * (box.y[0] + box.y[1]);
-    return {
-      x: [cx - 0.5 * perPixel * width, cx + 0.5 * perPixel * width],
-      y: [cy - 0.5 * perPixel * height, cy + 0.5 * perPixel * height],
-    };
-  }
-
-  // ---------------------------------------------------------------- design-space map
-  function decodeGrid(map) {
-    const metrics = {};
-    for (const [name, encoded] of Object.entries(map.metrics)) {
-      const bytes = Uint8Array.from(atob(encoded), (char) => char.charCodeAt(0));
-      metrics[name] = new Float32Array(bytes.buffer);
-    }
-    const step1 = (map.k1_log10[1] - map.k1_log10[0]) / (map.n1 - 1);
-    const step2 = (map.k2_log10[1] - map.k2_log10[0]) / (map.n2 - 1);
-    return {
-      n1: map.n1,
-      n2: map.n2,
-      lo1: map.k1_log10[0],
-      lo2: map.k2_log10[0],
-      step1: step1,
-      step2: step2,
-      x: [Math.pow(10, map.k1_log10[0] - step1 / 2), Math.pow(10, map.k1_log10[1] + step1 / 2)],
-      y: [Math.pow(10, map.k2_log10[0] - step2 / 2), Math.pow(10, map.k2_log10[1] + step2 / 2)],
-      metrics: metrics,
-    };
-  }
-
-  function requirementFactor(requirement, axis, state) {
-    switch (requirement.scaling) {
-      case "per_controller_bandwidth":
-        return 1 / data.controller.bandwidth[axis];
-      case "times_b_zeta":
-        return state.bZeta[axis];
-      case "times_b_zeta_attitude":
-        return state.bZeta[axis] * data.controller.attitude_gain[axis];
-      default:
-        return 1;
-    }
-  }
-
-  /** Signed margin log(value/limit) (min) or log(limit/value) (max): >= 0 where it passes. */
-  function marginGrid(requirement, axis, state) {
-    const values = grid.metrics[requirement.metric];
-    const factor = requirementFactor(requirement, axis, state);
-    const margin = new Float32Array(values.length);
-    for (let i = 0; i < values.length; i++) {
-      const value = values[i] * factor;
-      let g = Math.log(value / requirement.limit);
-      if (requirement.sense === "max") {
-        g = -g;
-      }
-      margin[i] = Number.isNaN(g) ? -50 : Math.max(-50, Math.min(50, g));
-    }
-    return margin;
-  }
-
-  function maskImage(margin, color, alpha) {
-    const canvas = document.createElement("canvas");
-    canvas.width = grid.n1;
-    canvas.height = grid.n2;
-    const context = canvas.getContext("2d");
-    const image = context.createImageData(grid.n1, grid.n2);
-    const value = parseInt(color.slice(1), 16);
-    for (let i2 = 0; i2 < grid.n2; i2++) {
-      for (let i1 = 0; i1 < grid.n1; i1++) {
-        if (margin[i2 * grid.n1 + i1] >= 0) {
-          const offset = 4 * ((grid.n2 - 1 - i2) * grid.n1 + i1);
-          image.data[offset] = (value >> 16) & 255;
-          image.data[offset + 1] = (value >> 8) & 255;
-          image.data[offset + 2] = value & 255;
-          image.data[offset + 3] = Math.round(255 * alpha);
-        }
-      }
-    }
-    context.putImageData(image, 0, 0);
-    return canvas;
-  }
-
-  const CASES = [
-    [], [["L", "B"]], [["B", "R"]], [["L", "R"]], [["R", "T"]], [["L", "B"], ["R", "T"]],
-    [["B", "T"]], [["L", "T"]], [["L", "T"]], [["B", "T"]], [["B", "R"], ["L", "T"]],
-    [["R", "T"]], [["L", "R"]], [["B", "R"]], [["L", "B"]], [],
-  ];
-
-  /** Marching squares on a margin grid: the requirement's boundary as index-space segments. */
-  function contourSegments(margin) {
-    const n1 = grid.n1;
-    const segments = [];
-    for (let i2 = 0; i2 < grid.n2 - 1; i2++) {
-      for (let i1 = 0; i1 < n1 - 1; i1++) {
-        const a = margin[i2 * n1 + i1];
-        const b = margin[i2 * n1 + i1 + 1];
-        const c = margin[(i2 + 1) * n1 + i1 + 1];
-        const d = margin[(i2 + 1) * n1 + i1];
-        const code = (a >= 0 ? 1 : 0) | (b >= 0 ? 2 : 0) | (c >= 0 ? 4 : 0) | (d >= 0 ? 8 : 0);
-        if (code === 0 || code === 15) {
-          continue;
-        }
-        const edge = {
-          B: () => [i1 + a / (a - b), i2],
-          R: () => [i1 + 1, i2 + b / (b - c)],
-          T: () => [i1 + d / (d - c), i2 + 1],
-          L: () => [i1, i2 + a / (a - d)],
-        };
-        for (const [from, to] of CASES[code]) {
-          segments.push([edge[from](), edge[to]()]);
-        }
-      }
-    }
-    return segments;
-  }
-
-  function mapLayers(state) {
-    const axis = mapAxisIndex;
-    const key = `${axis}|${state.bZeta.join(",")}`;
-    if (layerCache.key === key) {
-      return layerCache.layers;
-    }
-    const requirements = data.requirements.filter((item) => item.metric && grid.metrics[item.metric]);
-    const layers = requirements.map((requirement) => {
-      const margin = marginGrid(requirement, axis, state);
-      return {
-        color: requirement.color,
-        image: maskImage(margin, requirement.color, 0.07),
-        segments: contourSegments(margin),
-      };
-    });
-    if (requirements.length > 0) {
-      const combined = new Float32Array(grid.n1 * grid.n2).fill(50);
-      requirements.forEach((requirement) => {
-        const margin = marginGrid(requirement, axis, state);
-        for (let i = 0; i < combined.length; i++) {
-          combined[i] = Math.min(combined[i], margin[i]);
-        }
-      });
-      layers.push({
-        color: ALL_MET_COLOR,
-        image: maskImage(combined, ALL_MET_COLOR, 0.3),
-        segments: contourSegments(combined),
-        bold: true,
-      });
-    }
-    layerCache = { key: key, layers: layers };
-    return layers;
-  }
-
-  function drawMapLayers(u) {
-    if (!latest || !grid) {
-      return;
-    }
-    const layers = mapLayers(latest);
-    const context = u.ctx;
-    const { left, top, width, height } = u.bbox;
-    context.save();
-    context.beginPath();
-    context.rect(left, top, width, height);
-    context.clip();
-    context.imageSmoothingEnabled = true;
-    layers.forEach((layer, index) => {
-      const series = u.series[1 + index];
-      if (series && !series.show) {
-        return;
-      }
-      context.drawImage(layer.image, left, top, width, height);
-    });
-    const toPixels = ([f1, f2]) => [
-      u.valToPos(Math.pow(10, grid.lo1 + f1 * grid.step1), "x", true),
-      u.valToPos(Math.pow(10, grid.lo2 + f2 * grid.step2), "y", true),
-    ];
-    layers.forEach((layer, index) => {
-      const series = u.series[1 + index];
-      if (series && !series.show) {
-        return;
-      }
-      context.strokeStyle = layer.color;
-      context.lineWidth = (layer.bold ? 2.2 : 1.4) * window.devicePixelRatio;
-      context.beginPath();
-      for (const [from, to] of layer.segments) {
-        const [x1, y1] = toPixels(from);
-        const [x2, y2] = toPixels(to);
-        context.moveTo(x1, y1);
-        context.lineTo(x2, y2);
-      }
-      context.stroke();
-    });
-    context.restore();
-  }
-
-  function createMap(element, setEffectiveGains) {
-    const requirements = data.requirements.filter((item) => item.metric && grid.metrics[item.metric]);
-    const series = [{}];
-    for (const requirement of requirements) {
-      series.push({
-        label: requirement.short_label,
-        stroke: requirement.color,
-        fill: hexAlpha(requirement.color, 0.25),
-        paths: () => null,
-        points: { show: false },
-      });
-    }
-    if (requirements.length) {
-      series.push({
-        label: "all met",
-        stroke: ALL_MET_COLOR,
-        fill: hexAlpha(ALL_MET_COLOR, 0.35),
-        paths: () => null,
-        points: { show: false },
-      });
-    }
-    series.push(
-      lineSeries("ζ = 1", "#94a3b8", { width: 1, dash: [4, 4] }),
-      lineSeries("ρ-path", "#0f172a", { width: 1.2, dash: [2, 3] }),
-      markerSeries("design", "#ffffff", "#0f172a", 5),
-      markerSeries("current", "#2563eb", "#ffffff", 6),
-    );
-    const options = Object.assign(sizeOf(element), {
-      focus: { alpha: 1 },
-      mode: 2,
-      cursor: { drag: { x: false, y: false, setScale: false }, points: { show: false } },
-      legend: { live: false },
-      scales: {
-        x: { time: false, distr: 3, log: 10, range: () => grid.x },
-        y: { distr: 3, log: 10, range: () => grid.y },
-      },
-      axes: [
-        axisOptions("k1  (1/s)", { splits: decadeSplits, values: logTickValues }),
-        axisOptions("k2  (1/s²)", { splits: decadeSplits, values: logTickValues, size: 56 }),
-      ],
-      series: series,
-      hooks: { drawClear: [drawMapLayers] },
-    });
-    const empty = series.slice(1).map(() => [[], []]);
-    const u = new uPlot(options, [null, ...empty], element);
-    u.over.addEventListener("click", (event) => {
-      const rect = u.over.getBoundingClientRect();
-      const k1 = u.posToVal(event.clientX - rect.left, "x");
-      const k2 = u.posToVal(event.clientY - rect.top, "y");
-      if (k1 > 0 && k2 > 0 && Number.isFinite(k1) && Number.isFinite(k2)) {
-        u.root.dataset.clickK1 = String(k1);
-        u.root.dataset.clickK2 = String(k2);
-        setEffectiveGains(mapAxisIndex, k1, k2);
-      }
-    });
-    u.requirementSeries = requirements.length ? requirements.length + 1 : 0;
-    return u;
-  }
-
-  function updateMap(u, state) {
-    mapAxisIndex = state.plotAxis;
-    const axis = state.plotAxis;
-    const axisName = data.axes[axis];
-    const count = u.requirementSeries;
-    const seriesData = [null];
-    for (let i = 0; i < count; i++) {
-      seriesData.push([[], []]);
-    }
-    const k1Line = M.logspace(Math.log10(grid.x[0]), Math.log10(grid.x[1]), 60);
-    seriesData.push([k1Line, k1Line.map((k1) => (k1 * k1) / 4)]);
-    const rhos = M.logspace(-3, 3, 241);
-    const path = rhos.map((rho) => M.scaledGains(state.law, rho, state.k1Base[axis], state.k2Base[axis]));
-    seriesData.push([path.map((p) => p[0]), path.map((p) => p[1])]);
-    seriesData.push([[data.gains.k1[axis]], [data.gains.k2[axis]]]);
-    const current = state.analysis[axis];
-    seriesData.push([[current.k1], [current.k2]]);
-    setColor(u, u.series.length - 1, "fill", AXIS_COLORS[axisName]);
-    u.setData(seriesData);
-    u.root.dataset.currentK1 = String(current.k1);
-    u.root.dataset.currentK2 = String(current.k2);
-  }
 
   // ---------------------------------------------------------------- s-plane
   function createSPlane(element) {
@@ -487,7 +90,11 @@
     const ranges = equalAspectRanges(u, box);
     u.ranges.x = ranges.x;
     u.ranges.y = ranges.y;
-    const design = data.loci[state.law] ? data.loci[state.law][axisName] : null;
+    const loci = data.loci[state.law] || {};
+    let design = loci[axisName] || null;
+    if (design && design.same_as) {
+      design = loci[design.same_as];
+    }
     const designLocus = design ? gapJoin(locusBranches(design.poles)) : [[], []];
     let limit = [[], []];
     if (state.law === "linear") {
@@ -510,34 +117,6 @@
   }
 
   // ---------------------------------------------------------------- Bode magnitudes
-  function drawVerticalMarkers(u) {
-    if (!u.markers) {
-      return;
-    }
-    const context = u.ctx;
-    const { top, height } = u.bbox;
-    const ratio = window.devicePixelRatio;
-    context.save();
-    context.font = `${11 * ratio}px system-ui, sans-serif`;
-    u.markers.forEach((marker, index) => {
-      const x = u.valToPos(marker.value, "x", true);
-      if (!Number.isFinite(x) || x < u.bbox.left || x > u.bbox.left + u.bbox.width) {
-        return;
-      }
-      context.strokeStyle = marker.color;
-      context.fillStyle = marker.color;
-      context.lineWidth = ratio;
-      context.setLineDash([4 * ratio, 3 * ratio]);
-      context.beginPath();
-      context.moveTo(x, top);
-      context.lineTo(x, top + height);
-      context.stroke();
-      context.setLineDash([]);
-      context.fillText(marker.label, x + 4 * ratio, top + height - (8 + 14 * index) * ratio);
-    });
-    context.restore();
-  }
-
   function createBode(element) {
     const options = Object.assign(sizeOf(element), {
       focus: { alpha: 1 },
@@ -584,10 +163,6 @@
   function responseHorizon(result) {
     const slowest = Math.min(...result.poles.map(([re]) => Math.abs(re)).filter((value) => value > 0));
     return Number.isFinite(slowest) ? 6 / slowest : 1;
-  }
-
-  function timeValue(unit) {
-    return (u, v) => (v === null ? "—" : `${Number(v.toPrecision(4))} ${unit}`);
   }
 
   function createStep(element) {
@@ -709,11 +284,10 @@
   // ---------------------------------------------------------------- wiring
   function init(payload, state, setEffectiveGains) {
     data = payload;
-    grid = decodeGrid(payload.map);
     latest = state;
     const element = (name) => document.querySelector(`[data-chart="${name}"]`);
     charts = {
-      map: createMap(element("map"), setEffectiveGains),
+      map: window.PidobMap.create(element("map"), payload, state, setEffectiveGains),
       splane: createSPlane(element("splane")),
       bode: createBode(element("bode")),
       step: createStep(element("step")),
@@ -736,7 +310,7 @@
 
   function update(state) {
     latest = state;
-    updateMap(charts.map, state);
+    window.PidobMap.update(charts.map, state);
     updateSPlane(charts.splane, state);
     updateBode(charts.bode, state);
     updateStep(charts.step, state);

@@ -173,6 +173,17 @@ def _interpretations(
     )
 
 
+def _actuator_text(model: Mapping[str, Any]) -> str:
+    if not model["actuator_model"]:
+        return "No actuator model: the torques act directly."
+    if not model["mass_given"]:
+        return (
+            "Rotor data are given but no vehicle mass: the hover thrust is unknown, so the "
+            "torques act directly and rotor speeds and their limits are not simulated."
+        )
+    return "A rotor mixer converts the torques to rotor speeds, with their limits."
+
+
 def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext:
     """Equations, units, assumptions and interpretations."""
     parameters = results["design"]["parameters"]
@@ -218,11 +229,7 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
         noise_text,
         disturbance_text,
         *extras,
-        (
-            "A rotor mixer converts torques to rotor speeds."
-            if model["actuator_model"]
-            else "No actuator model: torques act directly."
-        ),
+        _actuator_text(model),
     ]
     equations = [
         Paragraph("Plant (rigid-body rotation with disturbance), paper eq. 1:"),

@@ -38,6 +38,7 @@ BODE_RESPONSES: tuple[tuple[str, str], ...] = (
     ("noise_to_dhat", "|d̂/n|, rate noise  [1/s]"),
 )
 
+_LOOP_COLOURS = ("#7a4fa3", "#e09f1f", "#2a9d6f")
 _REQUIREMENT_KEYS = {
     "min_observer_bandwidth": "bandwidth",
     "max_ramp_error": "ramp_error",
@@ -171,14 +172,15 @@ def figures(results: Mapping[str, Any], artifacts: ObserverArtifacts) -> list[Fi
     plot_pole_map(grid[0, 0], observer_series)
     grid[0, 0].set_title("Observer poles")
     grid[0, 0].legend(loc="upper left")
-    loop_axes = {tuple(v) for v in results["observer"]["loop_poles"].values()}
+    loop_sets: dict[tuple, list[str]] = {}
+    for axis in AXIS_NAMES:
+        poles = tuple(results["observer"]["loop_poles"][axis])
+        loop_sets.setdefault(poles, []).append(axis)
     loop_series = [
-        (f"loop, {axis}", [complex(p) for p in results["observer"]["loop_poles"][axis]], colour)
-        for axis, colour in zip(AXIS_NAMES, ("#0b5fa5", "#c8553d", "#2a9d6f"), strict=True)
-        if len(loop_axes) > 1 or axis == "roll"
+        (f"loop, {' & '.join(names)}", [complex(p) for p in poles], colour)
+        for (poles, names), colour in zip(loop_sets.items(), _LOOP_COLOURS, strict=False)
     ]
-    everything = observer_series + [(label, p, c) for label, p, c in loop_series]
-    plot_pole_map(grid[0, 1], everything, damping_lines=())
+    plot_pole_map(grid[0, 1], observer_series + loop_series, damping_lines=())
     for line in grid[0, 1].get_lines()[-len(loop_series) :]:
         line.set_marker("o")
         line.set_markerfacecolor("none")
