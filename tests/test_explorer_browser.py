@@ -583,6 +583,36 @@ def test_design_block_carries_the_scaling_law(session, tmp_path):
     assert _readouts(page, "pitch")["gain_k2"] == pytest.approx(float(k2), rel=1e-15, abs=0.0)
 
 
+def test_a_design_with_a_scaling_law_and_distinct_axes(session, tmp_path):
+    overrides = ("observer.scaling.law='high-gain'", "observer.scaling.rho=2.0",
+                 "observer.scaling.k1_base=[5.0, 5.0, 4.0]",
+                 "observer.scaling.k2_base=[25.0, 25.0, 16.0]")  # fmt: skip
+    design = load_design("paper", overrides)
+    path = tmp_path / "scaled.html"
+    build_explorer_page(design).write(path)
+    page = session.page
+    page.goto(path.as_uri())
+    page.wait_for_selector("body[data-ready='true']")
+    assert not page.is_checked("#link-axes")
+    assert page.input_value('select[data-quantity="law"]') == "high-gain"
+    reference = analyze_observer(design).to_dict()["axes"]
+    for index, axis in enumerate(("roll", "pitch", "yaw")):
+        readouts = _readouts(page, axis)
+        assert (readouts["gain_k1"], readouts["gain_k2"]) == (
+            design.observer.k1[index],
+            design.observer.k2[index],
+        )
+        for quantity in SCALAR_READOUTS:
+            assert readouts[quantity] == pytest.approx(
+                reference[axis][quantity], rel=RTOL, abs=0.0
+            ), quantity
+    # pitch's design locus is stored as "same as roll" and still drawn
+    page.click('button[data-quantity="plot_axis"][data-axis="pitch"]')
+    page.wait_for_timeout(50)
+    drawn = page.evaluate("() => PidobCharts.charts().splane.data[2][0].length")
+    assert drawn > 100
+
+
 def test_no_console_errors_after_interaction(session):
     problems = [item for item in session.console if item[0] in ("error", "pageerror")]
     assert problems == []

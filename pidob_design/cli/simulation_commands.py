@@ -170,8 +170,8 @@ def montecarlo_command(arguments: argparse.Namespace) -> int:
     interval = _interval(arguments.epsilon_interval, "--epsilon-interval")
     if interval is not None and interval[0] <= -1.0:
         raise UsageError("--epsilon-interval: ε ≤ −1 makes the observer inertia non-positive")
-    scale = _interval(arguments.disturbance_scale, "--disturbance-scale") or (1.0, 1.0)
-    bias = _interval(arguments.disturbance_bias, "--disturbance-bias") or (0.0, 0.0)
+    scale = _interval(arguments.disturbance_scale, "--disturbance-scale")
+    bias = _interval(arguments.disturbance_bias, "--disturbance-bias")
     design = load_design_from_args(arguments)
     if arguments.envelope:
         interval = design.mismatch.envelope_interval

@@ -394,7 +394,10 @@ def design_from_dict(data: dict[str, Any], source: DesignSource | None = None) -
 
 def _montecarlo(table: _Table) -> MonteCarlo:
     result = MonteCarlo(
-        samples=table.integer("samples", 200, minimum=1), seed=table.integer("seed", 1)
+        samples=table.integer("samples", 200, minimum=1),
+        seed=table.integer("seed", 1),
+        disturbance_scale=table.interval("disturbance_scale", (1.0, 1.0)),
+        disturbance_bias=table.interval("disturbance_bias", (0.0, 0.0)),
     )
     table.finish()
     return result

@@ -334,10 +334,18 @@ class MonteCarlo:
         Number of runs.
     seed : int
         Root seed; the same seed gives identical numbers.
+    disturbance_scale : tuple of two floats
+        Range of the per-axis factor applied to the disturbance model, dimensionless,
+        sampled uniformly (default [1, 1]: no dispersion).
+    disturbance_bias : tuple of two floats
+        Range of a per-axis constant added to the disturbance, rad/s², sampled uniformly
+        (default [0, 0]).
     """
 
     samples: int = 200
     seed: int = 1
+    disturbance_scale: tuple[float, float] = (1.0, 1.0)
+    disturbance_bias: tuple[float, float] = (0.0, 0.0)
 
 
 @dataclass(frozen=True)

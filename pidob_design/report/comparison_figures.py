@@ -106,7 +106,7 @@ def _time(results: Mapping[str, Any], computed: Sequence[ComputedReport]) -> Fig
             grid[0, column].set_title(axis)
             grid[1, column].set_xlabel("t  [s]")
     grid[0, 0].set_ylabel("attitude  [rad]")
-    grid[1, 0].set_ylabel("|d − d̂|  [rad/s²]")
+    grid[1, 0].set_ylabel(r"$|d - \hat{d}|$  [rad/s²]")
     grid[0, 2].legend(loc="upper right", fontsize=6.5)
     return finish(
         figure,

@@ -46,9 +46,13 @@ def _figure3(artifacts: VerificationArtifacts) -> Figure:
             ),
         )
         left.plot(time, values[:, 0], color="#23272e", label="d")
-        left.plot(time, values[:, 1], color=SERIES_COLOURS[1], label="d̂, with mismatch")
+        left.plot(time, values[:, 1], color=SERIES_COLOURS[1], label=r"$\hat{d}$, with mismatch")
         left.plot(
-            time, values[:, 2], color=SERIES_COLOURS[0], linestyle=(0, (4, 2)), label="d̂, Ĵ = J"
+            time,
+            values[:, 2],
+            color=SERIES_COLOURS[0],
+            linestyle=(0, (4, 2)),
+            label=r"$\hat{d}$, Ĵ = J",
         )
         left.set_ylabel(f"{axis}  [rad/s²]")
         time, errors = decimate(
@@ -61,7 +65,7 @@ def _figure3(artifacts: VerificationArtifacts) -> Figure:
         right.plot(
             time, errors[:, 1], color=SERIES_COLOURS[0], linestyle=(0, (4, 2)), label="Ĵ = J"
         )
-        right.set_ylabel("e = d − d̂")
+        right.set_ylabel(r"$e = d - \hat{d}$")
         right.axvline(paper.transient, color="#b9c0c9", linewidth=0.7)
     grid[0, 0].set_title("Disturbance and its estimate")
     grid[0, 1].set_title("Estimation error")

@@ -332,8 +332,8 @@ def run_montecarlo(
     *,
     controller: str = "composite",
     epsilon_interval: tuple[float, float] | None = None,
-    disturbance_scale: tuple[float, float] = (1.0, 1.0),
-    disturbance_bias: tuple[float, float] = (0.0, 0.0),
+    disturbance_scale: tuple[float, float] | None = None,
+    disturbance_bias: tuple[float, float] | None = None,
     batch_size: int = 1000,
     record_every: int | None = None,
     percentiles: tuple[float, ...] = ENVELOPE_PERCENTILES,
@@ -352,9 +352,9 @@ def run_montecarlo(
     epsilon_interval : tuple of two floats, optional
         Range of each ε_i; default ``design.mismatch.interval`` (use
         ``design.mismatch.envelope_interval`` for the wide envelope study).
-    disturbance_scale, disturbance_bias : tuple of two floats
-        Ranges of the per-axis disturbance scale (dimensionless) and bias (rad/s²); the
-        defaults leave the disturbance as designed (the design file has no dispersion entry).
+    disturbance_scale, disturbance_bias : tuple of two floats, optional
+        Ranges of the per-axis disturbance scale (dimensionless) and bias (rad/s²); default
+        ``design.montecarlo.disturbance_scale`` and ``disturbance_bias``.
     batch_size : int
         Samples integrated together (memory bound); results do not depend on it.
     record_every : int, optional
@@ -377,8 +377,8 @@ def run_montecarlo(
         count,
         root,
         epsilon_interval or design.mismatch.interval,
-        disturbance_scale,
-        disturbance_bias,
+        design.montecarlo.disturbance_scale if disturbance_scale is None else disturbance_scale,
+        design.montecarlo.disturbance_bias if disturbance_bias is None else disturbance_bias,
     )
     simulation = design.simulation
     if record_every is None:

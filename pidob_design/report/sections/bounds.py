@@ -212,8 +212,8 @@ def _observer_table(bounds: Mapping[str, Any], context: RenderContext):
         rows,
         widths=("37%", "9%", "18%", "18%", "18%"),
         compact=True,
-        notes="Ratios are the conservativeness of each bound relative to the exact worst case "
-        "(— where the exact bound is zero).",
+        notes="Ratios: the conservativeness of each bound, its value per unit b_ζ over the "
+        "exact worst case's.",
     )
 
 

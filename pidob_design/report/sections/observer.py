@@ -33,9 +33,9 @@ from pidob_design.symbolic import bridge
 __all__ = ["BODE_RESPONSES", "SECTION", "ObserverArtifacts", "frequency_responses"]
 
 BODE_RESPONSES: tuple[tuple[str, str], ...] = (
-    ("d_to_dhat", "|d̂/d|, tracking"),
-    ("d_to_e", "|e/d|, rejection"),
-    ("noise_to_dhat", "|d̂/n|, rate noise  [1/s]"),
+    ("d_to_dhat", r"$|\hat{d}/d|$, tracking"),
+    ("d_to_e", r"$|e/d|$, rejection"),
+    ("noise_to_dhat", r"$|\hat{d}/n|$, rate noise  [1/s]"),
 )
 
 _LOOP_COLOURS = ("#7a4fa3", "#e09f1f", "#2a9d6f")

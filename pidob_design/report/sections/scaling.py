@@ -31,6 +31,12 @@ TABLE_RHO: tuple[float, ...] = (1.0, 10.0, 100.0)
 """ρ values tabulated next to the ρ → ∞ limit."""
 
 _LAW_NAMES = {"linear": "linear (paper eq. 5)", "high-gain": "high-gain", "bandwidth": "bandwidth"}
+_FIGURE_TITLES = {
+    "bandwidth": r"Bandwidth $d \to \hat{d}$",
+    "ramp_error": "Ramp error per unit slope",
+    "peak_gain_zeta_to_e": r"Exact error bound $\|h\|_1$ per unit $b_\zeta$",
+    "noise_peak_gain": r"Peak noise gain $n \to \hat{d}$",
+}
 _QUANTITIES: tuple[tuple[str, str, str], ...] = (
     ("bandwidth", "Bandwidth d → d̂", "rad/s"),
     ("ramp_error", "Ramp error per unit slope", "s"),
@@ -129,18 +135,19 @@ def figures(results: Mapping[str, Any], artifacts: ScalingArtifacts) -> list[Fig
         "root loci of the observer poles under the three scaling laws",
     )
 
-    figure, grid = new_figure(1, 4, height=2.4)
-    for column, (key, title, unit) in enumerate(_QUANTITIES):
-        plot = grid[0, column]
+    figure, grid = new_figure(2, 2, height=4.2, sharex=True)
+    for index, (key, _, unit) in enumerate(_QUANTITIES):
+        plot = grid.flat[index]
         for law in SCALING_LAWS:
             sweep = artifacts.sweeps[law].axes[0]
             plot.loglog(sweep.rho, getattr(sweep.metrics, key), color=LAW_COLOURS[law], label=law)
         limit = data["laws"]["linear"]["asymptotes"][key]
         if limit:
             plot.axhline(limit, color=LAW_COLOURS["linear"], linestyle=(0, (4, 3)), linewidth=0.8)
-        plot.set_title(title, fontsize=7.5)
-        plot.set_xlabel("ρ")
+        plot.set_title(_FIGURE_TITLES[key])
         plot.set_ylabel(unit)
+    for plot in grid[1]:
+        plot.set_xlabel("ρ")
     grid[0, 0].legend(loc="upper left", fontsize=6.5)
     metrics = finish(
         figure,

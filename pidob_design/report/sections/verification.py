@@ -355,7 +355,7 @@ def _bounds_table(data: Mapping[str, Any], context: RenderContext):
         )
     return context.table(
         "Simulated late peaks of the nominal run against the guaranteed bounds.",
-        ("Axis", "|e| sim.", "|e| bound", "", "|φ| sim.", "|φ| bound", ""),
+        ("Axis", "|e| sim.", "|e| bound", "", "|z₁| sim.", "|z₁| bound", ""),
         rows,
         widths=("11%", "15%", "15%", "14%", "15%", "15%", "15%"),
         compact=True,
