@@ -25,7 +25,7 @@ _LAZY = {"explore": "pidob_design.explorer"}
 
 
 def __getattr__(name: str):
-    """Import heavy entry points (``explore``) on first use, so ``import pidob_design`` stays light."""
+    """Import heavy entry points (``explore``) on first use; ``import pidob_design`` stays light."""
     if name in _LAZY:
         return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'pidob_design' has no attribute {name!r}")

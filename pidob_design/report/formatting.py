@@ -49,8 +49,8 @@ def format_number(value: Any, digits: int = 4) -> str:
     --------
     >>> format_number(12.71186)
     '12.71'
-    >>> format_number(-0.0013)
-    '−1.3 × 10⁻³'
+    >>> format_number(-0.00013)
+    '−1.3 × 10⁻⁴'
     """
     if value is None:
         return "—"

@@ -2,10 +2,10 @@
 
 Throughput is closed-loop sample-seconds per wall-second: samples × simulated duration divided
 by the wall time of the chunk runs (executor already started and warmed up; start-up is
-printed separately). The baseline is the ``local`` executor: the ratios are the speed-up of
-each parallel executor over it, its parallel efficiency (speed-up / workers) and its overhead
-per chunk against a perfect split of the local time over 2 workers. All three must give
-bit-identical results; the benchmark checks and prints that.
+printed separately; best of two runs). The baseline is the ``local`` executor: the ratios are
+the speed-up of each parallel executor over it, its parallel efficiency (speed-up / workers)
+and its overhead per chunk against a perfect split of the local time over 2 workers. All
+three must give bit-identical results; the benchmark checks and prints that.
 
 A second measurement times one chunk at several chunk sizes in-process, because the batched
 engine's cost per chunk is mostly per time step (numpy call overhead) rather than per sample:
@@ -57,6 +57,7 @@ requirement = "max_attitude_error"
 """
 
 WORKERS = 2
+REPEATS = 2
 
 
 def _campaign(folder: Path, *, duration: float, samples: int, chunk_size: int) -> Path:
@@ -70,11 +71,18 @@ def _campaign(folder: Path, *, duration: float, samples: int, chunk_size: int) -
 
 
 def _measure(executor, began: float, plan, warm_plan, folder: Path) -> tuple:
-    """Warm the executor up (its workers import the package), then time the campaign."""
+    """Warm the executor up (its workers import the package), then time the campaign.
+
+    The campaign runs :data:`REPEATS` times and the shortest wall time counts (the machine
+    may be shared; the minimum is the least disturbed run).
+    """
     run_campaign(warm_plan, folder / f"warm-{executor.name}", executor)
     started = time.perf_counter() - began
-    result = run_campaign(plan, folder / executor.name, executor)
-    return executor.name, executor.workers, started, result.statistics.wall_time, result.columns
+    walls = []
+    for repeat in range(REPEATS):
+        result = run_campaign(plan, folder / f"{executor.name}-{repeat}", executor)
+        walls.append(result.statistics.wall_time)
+    return executor.name, executor.workers, started, min(walls), result.columns
 
 
 def _chunk_sizes(folder: Path) -> None:

@@ -135,6 +135,9 @@
       setReadout("gain_k1", axis, result.k1, formatNumber(result.k1, 5));
       setReadout("gain_k2", axis, result.k2, formatNumber(result.k2, 5));
       setReadout("poles", axis, result.poles, formatPoles(result.poles));
+      const polesCell = $(`td[data-quantity="poles"][data-axis="${AXES[axis]}"]`);
+      polesCell.classList.toggle("flag-fail", !result.stable);
+      polesCell.title = result.stable ? "" : "unstable: k1 and k2 must both be positive";
       for (const key of [
         "wn",
         "zeta",
