@@ -122,3 +122,18 @@ def test_columns_that_do_not_cover_the_grid_are_refused(campaign):
     columns["sample"][3] = 2
     with pytest.raises(UsageError, match="exactly once"):
         aggregate_campaign(spec, cells, "fp", columns, STATISTICS)
+
+
+def test_a_lower_limit_takes_the_smallest_value_as_the_worst(tmp_path):
+    path = write_tiny_campaign(tmp_path, samples=SAMPLES)
+    path.write_text(path.read_text().replace("upper = 0.355", "lower = 0.2"))
+    spec = load_campaign(path)
+    cells = spec.cells()
+    columns = _columns(len(cells))
+    summary = aggregate_campaign(spec, cells, "fp", columns, STATISTICS).metrics[0]
+    late = np.stack([columns[f"max_error_after_transient.{a}"] for a in AXES], -1).min(-1)
+    late = late.reshape(len(cells), SAMPLES)
+    assert not summary.metric.lower_is_better
+    np.testing.assert_array_equal(summary.worst, late.min(axis=1))
+    np.testing.assert_array_equal(summary.worst_sample, late.argmin(axis=1))
+    np.testing.assert_allclose(summary.pass_rate, (late >= 0.2).mean(axis=1), rtol=0, atol=0)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from pidob_design.campaign.loader import load_campaign
+from pidob_design.campaign.runner import plan_campaign
 from pidob_design.errors import DesignError
 from tests.campaign_support import write_tiny_campaign
 
@@ -136,3 +137,14 @@ def test_missing_file_and_bad_toml(tmp_path):
     error = _error(path)
     assert "invalid TOML" in error.message
     assert error.source == str(path)
+
+
+def test_bundled_robustness_campaign_is_valid(repository):
+    spec = load_campaign(repository / "analysis" / "campaigns" / "robustness.toml")
+    plan = plan_campaign(spec)
+    assert spec.shape == (10, 10) and spec.random.samples == 100
+    assert len(plan.tasks) == 100
+    # the paper design (k1 = 10, k2 = 100, BRIEF §3.9) is one of the cells
+    designs = [(cell.design.observer.k1[0], cell.design.observer.k2[0]) for cell in plan.cells]
+    assert (10.0, 100.0) in designs
+    assert spec.metrics[0].limit(plan.cells[0].design) == 5e-3

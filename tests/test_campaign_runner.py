@@ -57,6 +57,22 @@ def test_results_do_not_depend_on_the_chunking(campaign_file, reference, tmp_pat
     np.testing.assert_array_equal(result.pass_rate, reference.pass_rate)
 
 
+def test_noisy_runs_do_not_depend_on_the_chunking_either(campaign_file, reference, tmp_path):
+    noisy = (
+        'overrides=["simulation.duration=0.6", "simulation.transient=0.3", '
+        '"simulation.step=0.002", "simulation.noise.gyro=0.02", "simulation.noise.attitude=0.002"]'
+    )
+    whole = run_campaign(
+        load_campaign(campaign_file, [noisy, "random.chunk_size=5"]), tmp_path / "a"
+    )
+    single = run_campaign(
+        load_campaign(campaign_file, [noisy, "random.chunk_size=1"]), tmp_path / "b"
+    )
+    assert_same_columns(whole.columns, single.columns)
+    # the noise seeds reach the engine: the noisy runs differ from the noiseless reference
+    assert not np.array_equal(whole.columns["rms_error.roll"], reference.columns["rms_error.roll"])
+
+
 def test_processes_give_the_same_results_as_local(campaign_file, reference, tmp_path):
     with ProcessExecutor(2) as executor:
         result = run_campaign(load_campaign(campaign_file), tmp_path, executor)
@@ -141,4 +157,23 @@ def test_disturbance_dispersion_reaches_the_engine(campaign_file):
     assert not np.array_equal(
         dispersed["max_estimation_error_after_te.roll"],
         nominal["max_estimation_error_after_te.roll"],
+    )
+
+
+def test_an_improvement_metric_runs_the_baseline(campaign_file, tmp_path):
+    path = tmp_path / "improvement.toml"
+    path.write_text(
+        campaign_file.read_text()
+        + '\n[[metrics]]\nname = "improvement"\naxis = "roll"\nlower = 1.0\n'
+    )
+    plan = plan_campaign(load_campaign(path))
+    assert all(task.baseline for task in plan.tasks)
+    columns = run_chunk(plan.tasks[0])
+    # improvement = baseline late error / compensated late error (sim.metrics docstring)
+    np.testing.assert_allclose(
+        columns["improvement.roll"],
+        columns["baseline_max_error_after_transient.roll"]
+        / columns["max_error_after_transient.roll"],
+        rtol=1e-15,
+        atol=0,
     )

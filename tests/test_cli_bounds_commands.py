@@ -43,3 +43,48 @@ def test_bad_override_is_one_line_exit_2(capsys: pytest.CaptureFixture[str]) -> 
     err = capsys.readouterr().err
     assert err.startswith("error: ") and len(err.strip().splitlines()) == 1
     assert "observer.k1" in err
+
+
+def test_empirical_closed_loop_block(capsys: pytest.CaptureFixture[str]) -> None:
+    # BRIEF §3.6/§3.9: late roll error ≈ 1.3e-3 rad (measured 1.2754e-3), late-time cascade
+    # within 5× of it (measured 1.83); with the design's mismatch only empirical bounds exist.
+    assert main(["bounds", "paper", "--empirical", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["axes"]["roll"]["exact"] == pytest.approx(2.2 * 0.1713137435, rel=1e-9)
+    assert data["empirical"]["label"].startswith("empirical")
+    closed = data["closed_loop"]
+    assert closed["passed"] is True and set(closed["scenarios"]) == {"nominal", "mismatch"}
+    nominal, mismatch = closed["scenarios"]["nominal"], closed["scenarios"]["mismatch"]
+    assert nominal["a_priori_bound"] is True and mismatch["a_priori_bound"] is False
+    for scenario in (nominal, mismatch):
+        for axis in ("roll", "pitch", "yaw"):
+            block = scenario["axes"][axis]
+            for key in (
+                "simulated_late_error",
+                "simulated_late_attitude_error",
+                "empirical_rate",
+                "late_time_attitude_bound",
+                "ratio",
+            ):
+                assert block[key] is not None and block[key] >= 0.0
+            assert block["passed"] is True
+    roll = nominal["axes"]["roll"]
+    assert roll["simulated_late_attitude_error"] == pytest.approx(1.2754e-3, rel=1e-3)
+    assert roll["attitude_bound"] == pytest.approx(
+        data["axes"]["roll"]["attitude_bound"], rel=1e-15
+    )
+    assert 1.0 <= roll["ratio"] <= 5.0
+    assert mismatch["axes"]["roll"]["attitude_bound"] is None
+
+
+def test_empirical_table(capsys: pytest.CaptureFixture[str]) -> None:
+    overrides = ["--set", "simulation.duration=6"]
+    assert main(["bounds", "--empirical", *overrides]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("bounds for design 'paper'")
+    assert "closed loop: simulated peaks against the bounds" in out
+    assert "\nnominal (ε = [0, 0, 0]; late window t ≥ 5 s)" in out
+    assert "\nmismatch (ε = [" in out and "no a-priori bound" in out
+    row = next(line for line in out.splitlines() if line.startswith("late-time bound / simulated"))
+    assert len(row.split()) == 8  # label (4 words), unit, three axes
+    assert out.count("checks: ") == 2

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import subprocess
 import tomllib
 from datetime import UTC, datetime
 from pathlib import Path
@@ -59,3 +60,15 @@ def test_git_commit_tolerates_a_tree_without_git(
 def test_git_commit_tolerates_missing_git(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("PATH", "")
     assert provenance.git_commit() == (None, None)
+
+
+def test_git_commit_is_the_checkout_head(repository: Path) -> None:
+    head = subprocess.run(
+        ["git", "-C", str(repository), "rev-parse", "HEAD"], capture_output=True, text=True
+    )
+    commit, dirty = provenance.git_commit()
+    if head.returncode != 0:  # an installed copy outside a checkout
+        assert (commit, dirty) == (None, None)
+    else:
+        assert commit == head.stdout.strip()
+        assert isinstance(dirty, bool)

@@ -139,7 +139,7 @@ def _heatmap(
         if title:
             axis.set_title(textwrap.fill(title, 40 // columns + 12), fontsize=7.5)
         if nx <= _ANNOTATE_LIMIT and ny <= _ANNOTATE_LIMIT:
-            _annotate(axis, shown[cells], image, percent)
+            _annotate(axis, shown[cells], image, percent, 3 if nx * columns <= 10 else 2)
     for axis in list(axes.flat)[len(panels) :]:
         axis.set_visible(False)
     colourbar = figure.colorbar(image, ax=list(axes.flat)[: len(panels)], shrink=0.9)
@@ -151,14 +151,14 @@ def _heatmap(
     return finish(figure, key, caption, alt)
 
 
-def _annotate(axis: Any, grid: NDArray[np.float64], image: Any, percent: bool) -> None:
+def _annotate(axis: Any, grid: NDArray[np.float64], image: Any, percent: bool, digits: int) -> None:
     for ix in range(grid.shape[0]):
         for iy in range(grid.shape[1]):
             value = grid[ix, iy]
             if not np.isfinite(value):
                 text, dark = "∞", True
             else:
-                text = f"{value:.0f}" if percent else format_number(value, 2)
+                text = f"{value:.0f}" if percent else format_number(value, digits)
                 red, green, blue, _ = image.cmap(image.norm(value))
                 dark = 0.2126 * red + 0.7152 * green + 0.0722 * blue > 0.5
             axis.text(

@@ -18,16 +18,26 @@ from pidob_design.errors import PidobError
 
 __all__ = ["COMMAND_MODULES", "build_parser", "main"]
 
-COMMAND_MODULES: tuple[str, ...] = (
-    "design_commands",
-    "symbolic_commands",
-    "analysis_commands",
-    "campaign_commands",
-    "bounds_commands",
-    "explorer_commands",
-    "simulation_commands",
-    "report_commands",
-)
+COMMANDS: dict[str, tuple[str, str]] = {
+    "validate": ("design_commands", "check a design file"),
+    "show": ("design_commands", "print the resolved design"),
+    "derive": ("symbolic_commands", "symbolic error dynamics, eigenvalues, transfer functions"),
+    "audit": ("symbolic_commands", "audit the paper's claims"),
+    "analyze": ("analysis_commands", "analyse the observer per axis"),
+    "sweep": ("analysis_commands", "sweep the observer gains along a ρ-scaling law"),
+    "design": ("analysis_commands", "design k1, k2 from two specifications"),
+    "bounds": ("bounds_commands", "guaranteed error bounds and the switching-law check"),
+    "simulate": ("simulation_commands", "simulate the nonlinear closed loop"),
+    "montecarlo": ("simulation_commands", "Monte Carlo over mismatch, disturbance and noise"),
+    "report": ("report_commands", "write design-review reports (HTML, PDF, results.json)"),
+    "compare": ("report_commands", "compare two designs side by side (HTML and PDF)"),
+    "explore": ("explorer_commands", "write the offline k1/k2 explorer page"),
+    "campaign": ("campaign_commands", "run a Monte Carlo / gain-grid campaign"),
+}
+"""Every subcommand: the module that registers it and its one-line help. Only the module of
+the command being run is imported, so that ``pidob validate`` does not load WeasyPrint."""
+
+COMMAND_MODULES: tuple[str, ...] = tuple(dict.fromkeys(module for module, _ in COMMANDS.values()))
 
 
 class _Parser(argparse.ArgumentParser):
@@ -37,8 +47,15 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"error: {self.prog}: {message}\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """Return the full ``pidob`` parser with every registered subcommand."""
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """Return the ``pidob`` parser.
+
+    Parameters
+    ----------
+    command : str, optional
+        Register only the module of this subcommand in full; the others get a stub that
+        carries their help line. ``None`` registers every module.
+    """
     parser = _Parser(
         prog="pidob",
         description="Design, verify and defend PI disturbance-observer attitude controllers.",
@@ -49,15 +66,25 @@ def build_parser() -> argparse.ArgumentParser:
     )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     subparsers.required = True
-    for name in COMMAND_MODULES:
+    modules = COMMAND_MODULES if command not in COMMANDS else (COMMANDS[command][0],)
+    for name in modules:
         importlib.import_module(f"pidob_design.cli.{name}").register(subparsers)
+    for name, (_, summary) in COMMANDS.items():
+        if name not in subparsers.choices:
+            subparsers.add_parser(name, help=summary)
     return parser
+
+
+def _command_in(arguments: list[str]) -> str | None:
+    """The subcommand named in ``arguments``: the first word that is not an option."""
+    return next((word for word in arguments if not word.startswith("-")), None)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``pidob`` with ``argv`` (default ``sys.argv[1:]``) and return the exit status."""
     arguments = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser()
+    command = _command_in(arguments)
+    parser = build_parser(command if command in COMMANDS else "validate")
     options = parser.parse_args(arguments)
     debug = options.debug or getattr(options, "sub_debug", False)
     try:

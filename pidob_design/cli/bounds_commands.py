@@ -1,8 +1,16 @@
-"""``pidob bounds``: guaranteed estimation and attitude error bounds, and the switching check."""
+"""``pidob bounds``: guaranteed estimation and attitude error bounds, and the switching check.
+
+With ``--empirical`` the design's scenario is also simulated (nominal, and with the design's
+mismatch ε) and the simulated peaks are set against the bounds
+(:func:`pidob_design.sim.bound_check.validate_bounds`); the JSON gains a ``closed_loop`` block
+and its ``empirical`` block holds the bounds from the lumped-disturbance rate measured with
+mismatch.
+"""
 
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable, Sequence
 
 from pidob_design.cli.common import (
     add_design_argument,
@@ -12,29 +20,32 @@ from pidob_design.cli.common import (
 )
 from pidob_design.design.schema import AXES
 from pidob_design.lti.bounds import SUMMARY_ROWS, BoundsReport, compute_bounds
+from pidob_design.sim.bound_check import BoundValidation, validate_bounds
+from pidob_design.sim.bound_check_results import SUMMARY_ROWS as CLOSED_LOOP_ROWS
 
-__all__ = ["format_bounds_table", "register"]
+__all__ = ["format_bounds_table", "format_closed_loop_table", "register"]
+
+
+def _aligned_table(
+    rows: Sequence[tuple[str, str, Callable[[object], str]]], axes: Sequence[object]
+) -> list[str]:
+    header = ["quantity", "unit", *AXES]
+    cells = [[label, unit, *(getter(item) for item in axes)] for label, unit, getter in rows]
+    widths = [max(len(row[column]) for row in [header, *cells]) for column in range(len(header))]
+
+    def line(values: list[str]) -> str:
+        left = [values[0].ljust(widths[0]), values[1].ljust(widths[1])]
+        right = [cell.rjust(width) for cell, width in zip(values[2:], widths[2:], strict=True)]
+        return "  ".join(left + right).rstrip()
+
+    return [line(header), line(["-" * width for width in widths]), *(line(row) for row in cells)]
 
 
 def format_bounds_table(report: BoundsReport) -> str:
     """Return the human-readable form of ``report``: an aligned table, verdicts and notes."""
-    header = ["quantity", "unit", *AXES]
-    rows = [
-        [label, unit, *(getter(item) for item in report.axes)]
-        for label, unit, getter in SUMMARY_ROWS
-    ]
-    widths = [max(len(row[column]) for row in [header, *rows]) for column in range(len(header))]
-
-    def line(cells: list[str]) -> str:
-        left = [cells[0].ljust(widths[0]), cells[1].ljust(widths[1])]
-        right = [cell.rjust(width) for cell, width in zip(cells[2:], widths[2:], strict=True)]
-        return "  ".join(left + right).rstrip()
-
     output = [
         f"bounds for design {report.design_name!r} ({report.law} law; |ζ| ≤ bζ, Ĵ = J)",
-        line(header),
-        line(["-" * width for width in widths]),
-        *(line(row) for row in rows),
+        *_aligned_table(SUMMARY_ROWS, report.axes),
         "",
         "verdicts:",
     ]
@@ -47,13 +58,53 @@ def format_bounds_table(report: BoundsReport) -> str:
     return "\n".join(output)
 
 
+def format_closed_loop_table(validation: BoundValidation) -> str:
+    """Return the human-readable closed-loop check: per scenario a table and failed items."""
+    output = ["closed loop: simulated peaks against the bounds (empirical figures: no guarantee)"]
+    for scenario in validation.scenarios:
+        epsilon = ", ".join(f"{value:.4g}" for value in scenario.epsilon)
+        comparisons = scenario.comparisons
+        failed = [item for item in comparisons if not item.passed]
+        output += [
+            "",
+            f"{scenario.scenario} (ε = [{epsilon}]; late window t ≥ {scenario.attitude_start:g} s)",
+            f"  {scenario.a_priori_statement}",
+            *_aligned_table(CLOSED_LOOP_ROWS, scenario.axes),
+            f"checks: {len(comparisons) - len(failed)} passed, {len(failed)} failed"
+            + ("; the run diverged" if scenario.diverged else ""),
+        ]
+        output += [
+            f"  FAIL  {item.name} ({item.kind}): {item.simulated:.4g} > {item.bound:.4g} "
+            f"{item.unit}"
+            for item in failed
+        ]
+    output.append("")
+    output.append("notes:")
+    output.extend(f"  - {note}" for note in validation.notes)
+    return "\n".join(output)
+
+
 def bounds(arguments: argparse.Namespace) -> int:
-    """Compute and print the bounds of the design."""
-    report = compute_bounds(load_design_from_args(arguments))
+    """Compute and print the bounds of the design (and the closed-loop check if asked)."""
+    design = load_design_from_args(arguments)
+    if not arguments.empirical:
+        report = compute_bounds(design)
+        if arguments.json:
+            print_json(report.to_dict())
+        else:
+            print(format_bounds_table(report))
+        return 0
+    validation = validate_bounds(design, epsilon="design")
+    # the a-priori part is the design's; the empirical set is the mismatch run's lumped rate
+    report = validation.scenario("mismatch").bounds
     if arguments.json:
-        print_json(report.to_dict())
+        data = report.to_dict()
+        data["closed_loop"] = validation.to_dict(include_bounds=False)
+        print_json(data)
     else:
         print(format_bounds_table(report))
+        print()
+        print(format_closed_loop_table(validation))
     return 0
 
 
@@ -70,4 +121,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     add_design_argument(parser, optional=True)
     add_json_flag(parser)
+    parser.add_argument(
+        "--empirical",
+        action="store_true",
+        help=(
+            "also simulate the design's scenario (nominal and with the design's mismatch ε) "
+            "and set the simulated peaks against the bounds; adds a closed_loop block and the "
+            "empirical bounds from the measured lumped-disturbance rate (not guarantees)"
+        ),
+    )
     parser.set_defaults(handler=bounds)

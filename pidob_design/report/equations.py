@@ -12,6 +12,7 @@ from functools import lru_cache
 
 import ziamath
 from markupsafe import Markup, escape
+from ziamath.tex import tex2mml
 
 __all__ = ["EQUATION_SIZE", "equation_svg"]
 
@@ -24,6 +25,9 @@ ziamath.config.svg2 = False
 ziamath.config.precision = 2
 
 _SVG_OPEN = re.compile(r"^<svg\b")
+_TABLE = re.compile(r"<mtable(?![^>]*columnspacing)")
+MATRIX_COLUMN_SPACING = "0.9em"
+"""Space between matrix columns (ziamath's default 0.3em runs the entries together)."""
 
 
 @lru_cache(maxsize=1024)
@@ -50,7 +54,9 @@ def equation_svg(latex: str, size: float = EQUATION_SIZE) -> Markup:
         If ziamath cannot parse ``latex`` (a bug in the caller's string, not user input).
     """
     try:
-        svg = ziamath.Latex(latex, size=size).svg()
+        mathml = tex2mml(latex, inline=False)
+        mathml = _TABLE.sub(f'<mtable columnspacing="{MATRIX_COLUMN_SPACING}"', mathml)
+        svg = ziamath.Math(mathml, size=size).svg()
     except Exception as error:  # ziamath raises assorted parser errors
         raise ValueError(f"cannot typeset LaTeX {latex!r}: {error}") from error
     label = str(escape(latex))

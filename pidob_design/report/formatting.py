@@ -42,15 +42,15 @@ def format_number(value: Any, digits: int = 4) -> str:
     Returns
     -------
     str
-        Plain decimal notation for 10⁻³ ≤ |value| < 10⁵, otherwise ``m × 10ⁿ``; minus signs
-        are U+2212 and trailing zeros are dropped.
+        Plain decimal notation for 10⁻³ ≤ |value| < 10⁵, otherwise ``m × 10ⁿ`` (with no-break
+        spaces, so it never wraps); minus signs are U+2212 and trailing zeros are dropped.
 
     Examples
     --------
     >>> format_number(12.71186)
     '12.71'
     >>> format_number(-0.00013)
-    '−1.3 × 10⁻⁴'
+    '−1.3\xa0×\xa010⁻⁴'
     """
     if value is None:
         return "—"
@@ -79,7 +79,7 @@ def _scientific(number: float, digits: int) -> str:
     if "." in mantissa:
         mantissa = mantissa.rstrip("0").rstrip(".")
     power = str(int(exponent)).translate(_SUPERSCRIPTS)
-    return f"{_signed(mantissa)} × 10{power}"
+    return f"{_signed(mantissa)}\u00a0×\u00a010{power}"
 
 
 def format_quantity(value: Any, unit: str = "", digits: int = 4) -> str:

@@ -7,9 +7,12 @@ Main entry points:
 - :func:`run_montecarlo` — seeded Monte Carlo with envelopes (:class:`MonteCarloResult`);
 - :func:`closed_loop_iosys` — the loop as a ``control.NonlinearIOSystem``;
 - :func:`paper_figures` — the data behind the paper's Fig. 3 and Fig. 4;
+- :func:`validate_bounds` — simulated peaks set against the guaranteed bounds
+  (:class:`BoundValidation`);
 - :class:`PIDisturbanceObserver`, :class:`CompositeController` — embeddable objects.
 """
 
+from pidob_design.sim.bound_check import BoundValidation, validate_bounds
 from pidob_design.sim.controllers import (
     COMPENSATIONS,
     BacksteppingController,
@@ -30,6 +33,7 @@ __all__ = [
     "BacksteppingController",
     "BacksteppingLaw",
     "BatchResult",
+    "BoundValidation",
     "CompositeController",
     "DisturbanceModel",
     "DisturbanceParameters",
@@ -46,4 +50,5 @@ __all__ = [
     "run_montecarlo",
     "simulate",
     "simulate_batch",
+    "validate_bounds",
 ]

@@ -15,6 +15,7 @@ it shows how much throughput one worker gains from larger chunks.
 from __future__ import annotations
 
 import logging
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -113,6 +114,8 @@ def main() -> None:
             )
         )
         sample_seconds = plan.sample_seconds
+        load = os.getloadavg()[0]
+        print(f"   machine: {os.cpu_count()} CPUs, 1-minute load average {load:.2f} before the run")
         print(
             f"   campaign: {spec.cell_count} cells × {spec.random.samples} samples × "
             f"3 s = {sample_seconds:.0f} closed-loop s in {len(plan.tasks)} chunks of "

@@ -14,6 +14,7 @@ from markupsafe import Markup
 
 from pidob_design.report.blocks import Callout, Cell, Detail, SectionContext, Status, Subsection
 from pidob_design.report.context import RenderContext
+from pidob_design.report.formatting import format_quantity
 from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
 from pidob_design.symbolic.audit import audit_paper
 
@@ -31,8 +32,8 @@ def audit_error_bound(outcomes: Mapping[str, SectionOutcome]) -> tuple[float, st
     if bounds is not None:
         value = bounds.results.get("switching_error_bound")
         if value is not None:
-            return float(value), "guaranteed bound of the bounds section"
-    return 0.0, "b_e = 0, the case most favourable to the paper"
+            return float(value), "the largest guaranteed |e| bound of the bounds section"
+    return 0.0, "the case most favourable to the paper"
 
 
 def compute(inputs: SectionInputs) -> SectionOutcome:
@@ -95,12 +96,13 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
         Markup(
             "Of {} claims, <strong>{} hold</strong>, <strong>{} fail</strong> and {} are "
             "ambiguous. Verdicts and evidence are computed at this design's gains; the "
-            "switching-law item uses {}."
+            "switching-law item uses b_e = {}, {}."
         ).format(
             len(audit["items"]),
             counts["holds"],
             counts["fails"],
             counts["ambiguous"],
+            format_quantity(audit["error_bound"], "rad/s²"),
             audit["error_bound_basis"],
         ),
         "warning" if counts["fails"] else "finding",

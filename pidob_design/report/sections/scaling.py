@@ -57,22 +57,31 @@ def _value(array: np.ndarray) -> float | None:
     return number if math.isfinite(number) else None
 
 
+def _at(points: list[dict[str, Any]], rho: float) -> dict[str, Any]:
+    return next(point for point in points if point["rho"] == rho)
+
+
 def compute(inputs: SectionInputs) -> SectionOutcome:
     """Sweep every law over ρ; tabulate ρ = 1, 10, 100 and the ρ → ∞ limits (roll axis)."""
     design = inputs.design
     rho = rho_values(*RHO_RANGE)
     sweeps = {law: sweep_design(design, law, rho) for law in SCALING_LAWS}
-    table_sweeps = {law: sweep_design(design, law, np.array(TABLE_RHO)) for law in SCALING_LAWS}
+    scaling = design.observer.scaling
+    design_point = {"law": scaling.law, "rho": scaling.rho} if scaling else None
+    table_rho = sorted({*TABLE_RHO, *([scaling.rho] if scaling else [])})
+    table_sweeps = {law: sweep_design(design, law, np.array(table_rho)) for law in SCALING_LAWS}
     k1_base, k2_base = design_base_gains(design)
     laws = {}
     for law in SCALING_LAWS:
         roll = table_sweeps[law].axes[0]
         metrics = roll.metrics
         points = []
-        for index, value in enumerate(TABLE_RHO):
+        for index, value in enumerate(table_rho):
             entry = {"rho": value, "k1": float(metrics.k1[index]), "k2": float(metrics.k2[index])}
+            entry["design"] = design_point == {"law": law, "rho": value}
             slow = metrics.poles[index][np.argmax(metrics.poles[index].real)]
             entry["slow_pole"] = [float(slow.real), float(slow.imag)]
+            entry["poles"] = [[float(p.real), float(p.imag)] for p in metrics.poles[index]]
             for key, _, _ in _QUANTITIES:
                 entry[key] = _value(getattr(metrics, key)[index])
             points.append(entry)
@@ -84,10 +93,11 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
         "k1_base": k1_base[0],
         "k2_base": k2_base[0],
         "rho_range": [RHO_RANGE[0], RHO_RANGE[1]],
+        "design_point": design_point,
         "laws": laws,
         "linear_saturation": {
-            "bandwidth_at_rho_1": linear["points"][0]["bandwidth"],
-            "bandwidth_at_rho_100": linear["points"][-1]["bandwidth"],
+            "bandwidth_at_rho_1": _at(linear["points"], 1.0)["bandwidth"],
+            "bandwidth_at_rho_100": _at(linear["points"], 100.0)["bandwidth"],
             "bandwidth_limit": linear["asymptotes"]["bandwidth"],
             "slow_pole_limit": linear["asymptotes"]["slow_pole"],
             "ramp_error_limit": linear["asymptotes"]["ramp_error"],
@@ -99,7 +109,7 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
 def figures(results: Mapping[str, Any], artifacts: ScalingArtifacts) -> list[Figure]:
     """Root loci per law, and the four metrics against ρ."""
     data = results["scaling"]
-    figure, grid = new_figure(1, 3, height=2.6, sharey=True)
+    figure, grid = new_figure(1, 3, height=2.9, sharey=True)
     for column, law in enumerate(SCALING_LAWS):
         sweep = artifacts.sweeps[law].axes[0]
         poles = sweep.metrics.poles
@@ -120,13 +130,34 @@ def figures(results: Mapping[str, Any], artifacts: ScalingArtifacts) -> list[Fig
         slow = data["laws"][law]["asymptotes"]["slow_pole"]
         if slow is not None:
             plot.axvline(slow, color="#8a929c", linestyle=(0, (4, 3)), linewidth=0.8)
+        for point in data["laws"][law]["points"]:
+            if point["design"]:
+                here = np.array([complex(*pole) for pole in point["poles"]])
+                plot.plot(
+                    here.real,
+                    here.imag,
+                    linestyle="none",
+                    marker="*",
+                    markersize=9,
+                    color="#e09f1f",
+                    markeredgecolor="#23272e",
+                    markeredgewidth=0.5,
+                    label=f"this design, ρ = {point['rho']:g}",
+                    zorder=4,
+                )
         plot.set_xscale("symlog", linthresh=1.0)
         plot.set_yscale("symlog", linthresh=1.0)
         plot.axvline(0.0, color="#4a4f57", linewidth=0.7)
         plot.set_title(_LAW_NAMES[law])
         plot.set_xlabel("Re s  [rad/s]")
     grid[0, 0].set_ylabel("Im s  [rad/s]")
-    grid[0, 0].legend(loc="upper left", fontsize=6.5)
+    handles: dict[str, Any] = {}
+    for plot in grid.flat:
+        for handle, label in zip(*plot.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, handle)
+    figure.legend(
+        list(handles.values()), list(handles), loc="outside lower center", ncol=len(handles)
+    )
     loci = finish(
         figure,
         "scaling-root-loci",
@@ -144,6 +175,20 @@ def figures(results: Mapping[str, Any], artifacts: ScalingArtifacts) -> list[Fig
         limit = data["laws"]["linear"]["asymptotes"][key]
         if limit:
             plot.axhline(limit, color=LAW_COLOURS["linear"], linestyle=(0, (4, 3)), linewidth=0.8)
+        design = data["design_point"]
+        if design is not None:
+            point = next(p for p in data["laws"][design["law"]]["points"] if p["design"])
+            plot.plot(
+                point["rho"],
+                point[key],
+                linestyle="none",
+                marker="*",
+                markersize=9,
+                color="#e09f1f",
+                markeredgecolor="#23272e",
+                markeredgewidth=0.5,
+                label="this design",
+            )
         plot.set_title(_FIGURE_TITLES[key])
         plot.set_ylabel(unit)
     for plot in grid[1]:
@@ -177,9 +222,10 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
     for law in SCALING_LAWS:
         entry = data["laws"][law]
         for point in entry["points"]:
+            label = _LAW_NAMES[law] + (" — this design" if point["design"] else "")
             rows.append(
                 (
-                    Cell(_LAW_NAMES[law]),
+                    Cell(label, highlight=point["design"]),
                     Cell(format_number(point["rho"]), numeric=True),
                     Cell(format_number(point["k1"]), numeric=True),
                     Cell(format_number(point["k2"]), numeric=True),
@@ -212,7 +258,7 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
         widths=("20%", "8%", "10%", "11%", "13%", "13%", "12%", "13%"),
         compact=True,
         notes="Units: k₁ 1/s, k₂ 1/s², bandwidth rad/s, ramp error and ‖h‖₁ s, noise peak 1/s. "
-        "Highlighted: the linear law's finite limits.",
+        "Highlighted: this design's own law and ρ, and the linear law's finite limits.",
     )
     callout = Callout(
         Markup(

@@ -209,7 +209,7 @@ def _checks_table(summary: Mapping[str, Any], context: RenderContext):
             detail = format_quantity(item["value"], item["unit"])
             if item["limit"] is not None:
                 bound = "≥" if item["direction"] == "min" else "≤"
-                detail += f" {bound} {format_quantity(item['limit'], item['unit'])}"
+                detail += f" (limit {bound} {format_quantity(item['limit'], item['unit'])})"
         if item["note"]:
             detail = f"{detail}; {item['note']}" if detail else item["note"]
         rows.append((Cell(item["label"]), Cell(verdict_status(item["passed"])), Cell(detail)))

@@ -1,0 +1,255 @@
+"""Closed-loop check of the bounds (pidob_design.sim.bound_check; issue 5, "Validation").
+
+References:
+- BRIEF §3.5: exact bound bζ‖h‖₁ with ‖h‖₁ ≈ 0.1713 for k1 = 10, k2 = 100.
+- BRIEF §3.6: ‖e → z1‖₁ = 1/(α1(α2 − α1)) = 1/15 for roll and pitch (α = 5, 8), 1/8 for yaw
+  (α = 4, 6); "the cascade bound |φ| ≤ b_e/15 matches the simulated steady attitude error
+  (about 1.3e-3 rad) closely".
+- BRIEF §3.9: the paper scenario (eq. 15 disturbance, late window t > 5 s, attitude error
+  1–3e-3 rad with the observer).
+- Hand derivation for the paper kinematics (φ̇ = p, θ̇ = q): ζ_roll = cos(φ + θ)(p + q) +
+  0.2 cos t, ζ_pitch = 0.5 cos((φ + θ)/2)(p + q) + 0.4 cos 2t (time derivative of eq. 15).
+
+Measured on the paper design (10 s, step 1e-3 s), recorded in the assertions below:
+nominal late |e| 0.0206 / 0.0456 rad/s² (roll / pitch, t ≥ t_e) against exact bounds
+0.377 / 0.240; late |z1| 1.275e-3 / 2.155e-3 rad against cascade bounds 2.51e-2 / 1.60e-2;
+late-time cascade 2.33e-3 / 4.60e-3 rad, ratio 1.83 / 2.13; with the design's mismatch
+ε ≈ (0.112, 0.029, 0.088) late |z1| 5.08e-3 / 3.06e-3 / 2.53e-3 rad.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from pidob_design.design import load_design
+from pidob_design.errors import UsageError
+from pidob_design.lti.bounds import compute_bounds
+from pidob_design.sim import BoundValidation, mismatch_epsilon, validate_bounds
+from pidob_design.sim.bound_check_results import (
+    ABSOLUTE_TOLERANCE,
+    RELATIVE_TOLERANCE,
+    compare_to_bound,
+)
+
+AXIS_IDS = ["roll", "pitch"]
+CASCADE_GAIN = {"roll": 1.0 / 15.0, "pitch": 1.0 / 15.0, "yaw": 1.0 / 8.0}  # BRIEF §3.6
+
+
+@pytest.fixture(scope="module")
+def validation() -> BoundValidation:
+    """The paper design, nominal and with the design's mismatch ε (one run each)."""
+    return validate_bounds(load_design("paper"), epsilon="design")
+
+
+@pytest.fixture(scope="module")
+def a_priori():
+    return compute_bounds(load_design("paper"))
+
+
+@pytest.mark.parametrize("axis", AXIS_IDS)
+def test_late_estimation_error_within_exact_bound(validation, a_priori, axis) -> None:
+    # (a) simulated |e| for t ≥ t_e ≤ the guaranteed exact bound bζ‖h‖₁ (BRIEF §3.5), and so
+    # ≤ the ellipsoid and Lyapunov bounds; recomputed from the raw traces.
+    nominal = validation.scenario("nominal")
+    check, prior = nominal.axis(axis), a_priori.axis(axis).observer
+    index = ("roll", "pitch", "yaw").index(axis)
+    run = nominal.simulation
+    late = run.time >= prior.settling_time
+    simulated = np.abs(run.estimation_error[late, index]).max()
+    np.testing.assert_allclose(check.simulated_late_error, simulated, rtol=1e-15, atol=0)
+    np.testing.assert_allclose(check.exact_error_bound, prior.exact.error, rtol=1e-15, atol=0)
+    assert simulated <= prior.exact.error <= prior.ellipsoid.error <= prior.lyapunov.error
+    assert check.error_tail < 1e-2 * prior.exact.error  # the tail is negligible here
+    bounds = {item.name: item for item in check.comparisons}
+    for method in ("exact", "ellipsoid", "Lyapunov"):
+        item = bounds[f"{axis}: late |e| ≤ {method} bound"]
+        assert item.passed and item.kind == "guaranteed" and item.margin > 0
+
+
+@pytest.mark.parametrize("axis", AXIS_IDS)
+def test_late_attitude_error_within_cascade_bound(validation, a_priori, axis) -> None:
+    # (b) late |φ|, |θ| (t ≥ 5 s) ≤ b_e/15 with b_e = bζ‖h‖₁ (BRIEF §3.6), checked against the
+    # engine's own metric accumulator.
+    nominal = validation.scenario("nominal")
+    check, index = nominal.axis(axis), ("roll", "pitch", "yaw").index(axis)
+    metric = nominal.simulation.metrics.max_error_after_transient[index]
+    np.testing.assert_allclose(check.simulated_late_attitude_error, metric, rtol=1e-15, atol=0)
+    bound = a_priori.axis(axis).attitude_bound
+    expected = a_priori.axis(axis).observer.exact.error * CASCADE_GAIN[axis]
+    np.testing.assert_allclose(bound, expected, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(check.attitude_bound, bound, rtol=1e-15, atol=0)
+    assert metric <= bound
+    item = next(
+        c for c in check.comparisons if c.name == f"{axis}: late |z1| ≤ cascade attitude bound"
+    )
+    assert item.passed and item.kind == "guaranteed"
+    # measured: 1.2754e-3 ≤ 2.5126e-2 rad (roll), 2.1554e-3 ≤ 1.5989e-2 rad (pitch)
+    np.testing.assert_allclose(
+        [metric, bound],
+        {"roll": [1.2754e-3, 2.5126e-2], "pitch": [2.1554e-3, 1.5989e-2]}[axis],
+        rtol=1e-3,
+        atol=0,
+    )
+
+
+def test_empirical_rate_matches_analytic_derivative(validation) -> None:
+    # ζ by finite differences against the hand-derived ḋ of eq. 15 (paper kinematics), along
+    # the simulated trajectory: second-order differences at 1e-3 s are good to ~1e-6.
+    nominal = validation.scenario("nominal")
+    run = nominal.simulation
+    phi, theta = run.attitude[:, 0], run.attitude[:, 1]
+    total_rate = run.rates[:, 0] + run.rates[:, 1]
+    analytic = np.stack(
+        [
+            np.cos(phi + theta) * total_rate + 0.2 * np.cos(run.time),
+            0.5 * np.cos(0.5 * (phi + theta)) * total_rate + 0.4 * np.cos(2.0 * run.time),
+        ],
+        axis=-1,
+    )
+    late = run.time >= nominal.attitude_start
+    for index, axis in enumerate(AXIS_IDS):
+        check = nominal.axis(axis)
+        expected_all = np.abs(analytic[:, index]).max()
+        expected_late = np.abs(analytic[late, index]).max()
+        # the run's maximum sits at t = 0 (pitch), where the difference is one-sided
+        np.testing.assert_allclose(check.empirical_rate, expected_all, rtol=5e-5, atol=0)
+        np.testing.assert_allclose(check.empirical_late_rate, expected_late, rtol=1e-5, atol=0)
+        assert check.empirical_rate <= check.a_priori_rate  # 1.12 ≤ 2.2, 0.839 ≤ 1.4
+    assert nominal.axis("yaw").empirical_rate < 1e-12  # constant 0.25: ζ = 0
+
+
+@pytest.mark.parametrize("axis", AXIS_IDS)
+def test_late_time_cascade_close_to_simulated(validation, axis) -> None:
+    # (c) the cascade with the rate measured for t ≥ 5 s bounds the simulated late error and
+    # is within 5× of it (measured 1.83 roll, 2.13 pitch); BRIEF §3.6's reading with b_e the
+    # simulated late |e| is within 1.3× (measured 1.08, 1.29) and ≈ 1.3e-3 rad on roll.
+    check = validation.scenario("nominal").axis(axis)
+    assert check.simulated_late_attitude_error <= check.late_time_attitude_bound
+    assert 1.0 <= check.ratio <= 5.0
+    np.testing.assert_allclose(check.ratio, {"roll": 1.83, "pitch": 2.13}[axis], rtol=0.01)
+    assert 1.0 <= check.observed_error_ratio <= 1.3
+    if axis == "roll":
+        np.testing.assert_allclose(check.observed_error_attitude_bound, 1.3e-3, rtol=0.1)
+
+
+def test_late_time_bound_agrees_with_compute_bounds(validation) -> None:
+    # The late-time cascade, formed here from the closed-form norms, equals the attitude
+    # bound compute_bounds gives for the same empirical rate (plus the transient tail).
+    nominal = validation.scenario("nominal")
+    rates = [item.empirical_late_rate for item in nominal.axes]
+    report = compute_bounds(load_design("paper"), empirical_rate=rates, empirical_method="late")
+    for check, reference in zip(nominal.axes, report.empirical, strict=True):
+        expected = reference.attitude_bound + check.attitude_tail
+        np.testing.assert_allclose(check.late_time_attitude_bound, expected, rtol=1e-12, atol=0)
+
+
+def test_transient_tail_against_nonlinear_run(validation) -> None:
+    # Yaw has ζ = 0: its late |e| and |z1| are the free response alone, so the tail (expm of
+    # the linear cascade) must reproduce the nonlinear RK4 run; and an independent expm of
+    # the 2×2 observer error matrix from e(0) = 0.25 rad/s², η(0) = 0 gives the same |e|.
+    nominal = validation.scenario("nominal")
+    yaw = nominal.axis("yaw")
+    np.testing.assert_allclose(yaw.simulated_late_attitude_error, yaw.attitude_tail, rtol=1e-6)
+    np.testing.assert_allclose(yaw.simulated_late_error, yaw.error_tail, rtol=1e-4)
+    matrix = np.array([[-10.0, 1.0], [-100.0, 0.0]])  # BRIEF §2, k1 = 10, k2 = 100
+    step, state, peak = scipy.linalg.expm(matrix * 1e-3), scipy.linalg.expm(matrix * 5.0), 0.0
+    state = state @ [0.0, 0.25]
+    for _ in range(5001):  # t = 5 … 10 s on the simulation's 1e-3 s grid
+        peak, state = max(peak, abs(state[1])), step @ state
+    np.testing.assert_allclose(yaw.error_tail, peak, rtol=1e-3)
+    assert yaw.exact_error_bound == 0.0 and yaw.passed
+
+
+def test_envelope_assumption_holds(validation) -> None:
+    # bζ (BRIEF §3.5 chain, default envelope 0.6 rad, 1 rad/s) holds only inside its envelope:
+    # the simulated state stays inside (measured max 0.513 rad and 0.869 rad/s).
+    envelope = validation.scenario("nominal").envelope
+    assert [item.kind for item in envelope] == ["assumption", "assumption"]
+    assert all(item.passed for item in envelope)
+    np.testing.assert_allclose([item.simulated for item in envelope], [0.513, 0.869], atol=1e-3)
+
+
+def test_mismatch_has_only_empirical_bounds(validation) -> None:
+    # (d) with Ĵ ≠ J (issue 5: "say so, and report the empirical rate, labelled empirical")
+    mismatch = validation.scenario("mismatch")
+    design = load_design("paper")
+    np.testing.assert_allclose(mismatch.epsilon, mismatch_epsilon(design), rtol=0, atol=0)
+    assert not mismatch.a_priori_bound
+    assert "no a-priori bound" in mismatch.a_priori_statement
+    assert mismatch.envelope == ()
+    assert {item.kind for item in mismatch.comparisons} == {"empirical"}
+    assert all(item.passed for item in mismatch.comparisons)
+    assert {item.observer.rate.source for item in mismatch.bounds.empirical} == {"empirical"}
+    data = mismatch.to_dict()
+    roll = data["axes"]["roll"]
+    assert roll["exact_error_bound"] is None and roll["attitude_bound"] is None
+    assert roll["empirical_rate_label"].startswith("empirical")
+    assert data["bounds"]["empirical"]["label"].startswith("empirical")
+    # the lumped rate carries τ̇ terms: far above the nominal ḋ early on (4.51 vs 1.12 roll)
+    nominal_roll = validation.scenario("nominal").axis("roll")
+    assert mismatch.axis("roll").empirical_rate > 3.0 * nominal_roll.empirical_rate
+
+
+def test_mismatch_attitude_needs_the_model_error_term(validation) -> None:
+    # The attitude is driven by d − d̂, not by the observer's lumped error: the cascade of the
+    # lumped error alone falls below the simulated roll error (2.1e-3 < 5.08e-3 rad), the
+    # cascade with m = lumped − d bounds it (6.84e-3 rad).
+    roll = validation.scenario("mismatch").axis("roll")
+    lumped_only = 0.171313743527 * roll.empirical_late_rate * CASCADE_GAIN["roll"]
+    assert lumped_only < 0.5 * roll.simulated_late_attitude_error
+    assert roll.late_model_error > 0.05  # measured 0.071 rad/s²
+    assert roll.simulated_late_attitude_error <= roll.late_time_attitude_bound
+    np.testing.assert_allclose(roll.simulated_late_attitude_error, 5.077e-3, rtol=1e-3)
+
+
+@pytest.mark.parametrize(
+    ("simulated", "bound", "passed"),
+    [
+        (1.0, 1.0, True),
+        (1.0 + 0.5 * RELATIVE_TOLERANCE, 1.0, True),
+        (1.0 + 2.0 * RELATIVE_TOLERANCE, 1.0, False),
+        (0.5 * ABSOLUTE_TOLERANCE, 0.0, True),
+        (0.0, float("nan"), False),
+        (0.0, float("inf"), False),
+        (float("nan"), 1.0, False),
+    ],
+    ids=["equal", "within-rtol", "beyond-rtol", "within-atol", "nan-bound", "inf-bound", "nan"],
+)
+def test_compare_to_bound(simulated: float, bound: float, passed: bool) -> None:
+    item = compare_to_bound("x", "roll", simulated, bound, "empirical", "rad", "test")
+    assert item.passed is passed
+    assert item.verdict().passed is passed
+    json.dumps(item.to_dict(), allow_nan=False)
+
+
+def test_json_html_and_verdicts(validation) -> None:
+    data = validation.to_dict()
+    text = json.dumps(data, allow_nan=False)
+    assert "NaN" not in text and "Infinity" not in text
+    assert list(data["scenarios"]) == ["nominal", "mismatch"] and data["passed"] is True
+    roll = data["scenarios"]["nominal"]["axes"]["roll"]
+    for key in (
+        "simulated_late_error",
+        "simulated_late_attitude_error",
+        "empirical_rate",
+        "late_time_attitude_bound",
+        "ratio",
+        "passed",
+    ):
+        assert key in roll
+    assert "bounds" not in validation.to_dict(include_bounds=False)["scenarios"]["nominal"]
+    verdicts = validation.verdicts
+    assert len(verdicts) == len(validation.comparisons) == 26 + 9
+    assert verdicts[0].name.startswith("closed loop, nominal: ")
+    page = replace(validation, design_name="<b>x</b>")._repr_html_()
+    assert "&lt;b&gt;x&lt;/b&gt;" in page and "<b>x</b>" not in page
+
+
+def test_bad_epsilon_is_a_usage_error() -> None:
+    with pytest.raises(UsageError, match="epsilon"):
+        validate_bounds(load_design("paper"), epsilon="nominal")
