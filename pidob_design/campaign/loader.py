@@ -51,14 +51,15 @@ from pidob_design.campaign.spec import (
     MetricSpec,
     RandomFactors,
 )
-from pidob_design.design.loader import _describe, _locate, _read_toml, _Table, apply_override
+from pidob_design.design.loader import apply_override
+from pidob_design.design.tables import TableReader, describe_value, locate_error, read_toml
 from pidob_design.errors import DesignError
 from pidob_design.sim.controllers import COMPENSATIONS
 
 __all__ = ["campaign_from_dict", "load_campaign"]
 
 
-def _axis(table: _Table) -> GridAxis:
+def _axis(table: TableReader) -> GridAxis:
     key = table.text("key")
     if not key:
         raise DesignError(table.key("key"), "required but missing or empty")
@@ -71,7 +72,7 @@ def _axis(table: _Table) -> GridAxis:
         values = table.raw("values")
         if not isinstance(values, list) or not values:
             raise DesignError(
-                table.key("values"), f"expected a non-empty array, got {_describe(values)}"
+                table.key("values"), f"expected a non-empty array, got {describe_value(values)}"
             )
         for name in ("start", "stop", "count", "spacing"):
             if table.has(name):
@@ -94,7 +95,7 @@ def _axis(table: _Table) -> GridAxis:
     return GridAxis(key=key, values=tuple(float(item) for item in points), label=label)
 
 
-def _random(table: _Table) -> RandomFactors:
+def _random(table: TableReader) -> RandomFactors:
     samples = table.integer("samples", 100, minimum=1)
     chunk_size = table.integer("chunk_size", min(samples, 100), minimum=1)
     epsilon = table.interval("epsilon", None) if table.has("epsilon") else None
@@ -115,14 +116,18 @@ def _random(table: _Table) -> RandomFactors:
     return factors
 
 
-def _metric(table: _Table, known: Mapping[str, bool]) -> MetricSpec:
+def _metric(table: TableReader, known: Mapping[str, bool]) -> MetricSpec:
     name = table.text("name")
     if name not in known:
         allowed = ", ".join(f'"{item}"' for item in known)
-        raise DesignError(table.key("name"), f"expected one of {allowed}, got {_describe(name)}")
+        raise DesignError(
+            table.key("name"), f"expected one of {allowed}, got {describe_value(name)}"
+        )
     requirement = table.raw("requirement")
     if requirement is not None and requirement not in REQUIREMENT_NAMES:
-        raise DesignError(table.key("requirement"), f"unknown requirement {_describe(requirement)}")
+        raise DesignError(
+            table.key("requirement"), f"unknown requirement {describe_value(requirement)}"
+        )
     metric = MetricSpec(
         name=name,
         axis=table.choice("axis", "all", METRIC_AXES),
@@ -158,7 +163,7 @@ def campaign_from_dict(
     folder : Path, optional
         Folder that a relative design path is resolved against.
     """
-    root = _Table(data, "")
+    root = TableReader(data, "")
     name = root.text("name")
     if not name.strip():
         raise DesignError("name", "required but missing or empty")
@@ -170,13 +175,15 @@ def campaign_from_dict(
         reference = str(path)
     overrides = root.raw("overrides", [])
     if not isinstance(overrides, list) or not all(isinstance(item, str) for item in overrides):
-        raise DesignError("overrides", f"expected an array of strings, got {_describe(overrides)}")
+        raise DesignError(
+            "overrides", f"expected an array of strings, got {describe_value(overrides)}"
+        )
     raw_axes = root.raw("axes")
     if not isinstance(raw_axes, list) or not raw_axes:
         raise DesignError("axes", "expected a non-empty array of tables ([[axes]])")
     if len(raw_axes) > 3:
         raise DesignError("axes", f"at most three axes, got {len(raw_axes)}")
-    axes = tuple(_axis(_Table(item, f"axes[{index}]")) for index, item in enumerate(raw_axes))
+    axes = tuple(_axis(TableReader(item, f"axes[{index}]")) for index, item in enumerate(raw_axes))
     keys = [axis.key for axis in axes]
     for index, key in enumerate(keys):
         if key in keys[:index]:
@@ -185,7 +192,7 @@ def campaign_from_dict(
     if not isinstance(raw_metrics, list) or not raw_metrics:
         raise DesignError("metrics", "expected a non-empty array of tables ([[metrics]])")
     metrics = tuple(
-        _metric(_Table(item, f"metrics[{index}]"), ENGINE_METRICS)
+        _metric(TableReader(item, f"metrics[{index}]"), ENGINE_METRICS)
         for index, item in enumerate(raw_metrics)
     )
     columns = [metric.column for metric in metrics]
@@ -204,7 +211,7 @@ def campaign_from_dict(
     ):
         raise DesignError(
             report.key("percentiles"),
-            f"expected an array of numbers in [0, 100], got {_describe(percentiles)}",
+            f"expected an array of numbers in [0, 100], got {describe_value(percentiles)}",
         )
     percentiles = [float(item) for item in percentiles]
     best = report.integer("best_cells", 5, minimum=1)
@@ -249,7 +256,7 @@ def load_campaign(path: str | Path, overrides: tuple[str, ...] | list[str] = ())
         raise DesignError("", "no such campaign file", source=origin) from None
     except (IsADirectoryError, PermissionError, UnicodeDecodeError) as error:
         raise DesignError("", f"cannot read: {error.__class__.__name__}", origin) from None
-    data = _read_toml(text, origin)
+    data = read_toml(text, origin)
     for override in overrides:
         data = apply_override(data, override)
     try:
@@ -262,4 +269,4 @@ def load_campaign(path: str | Path, overrides: tuple[str, ...] | list[str] = ())
     except DesignError as error:
         if overrides and any(item.split("=", 1)[0].strip() == error.key for item in overrides):
             raise error.located(f"--set {error.key}", None) from None
-        raise _locate(error, text, origin) from None
+        raise locate_error(error, text, origin) from None

@@ -18,8 +18,8 @@ import numpy as np
 
 from pidob_design import __version__
 from pidob_design.design import Design, load_design
-from pidob_design.design.loader import _locate
 from pidob_design.design.schema import AXES, Requirements
+from pidob_design.design.tables import locate_error
 from pidob_design.errors import DesignError
 from pidob_design.sim.metrics import Metrics
 
@@ -408,5 +408,5 @@ def _listed(pair: tuple[float, float] | None) -> list[float] | None:
 
 
 def _line_of(text: str, key: str) -> int | None:
-    located = _locate(DesignError(key, ""), text, "")
+    located = locate_error(DesignError(key, ""), text, "")
     return located.line

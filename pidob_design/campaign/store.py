@@ -19,8 +19,8 @@ Each file is serialised in memory and published with
 chunk or none. Writes happen in the client process, not on the workers, so remote dask workers
 need no shared file system.
 
-pyarrow ships with the ``dask`` extra (``pip install 'pidob-design[dask]'``); it is imported
-when a store is opened, and its absence is reported as a usage error.
+pyarrow is a core dependency, imported lazily when a store is opened so that the rest of the
+command line does not pay for it; a broken installation is reported as a usage error.
 """
 
 from __future__ import annotations
@@ -55,8 +55,7 @@ def _pyarrow() -> tuple[ModuleType, ModuleType]:
         import pyarrow.parquet
     except ImportError:  # pragma: no cover - depends on the installation
         raise UsageError(
-            "campaign results are stored as Parquet, which needs pyarrow: "
-            "pip install 'pidob-design[dask]'"
+            "campaign results are stored as Parquet, which needs pyarrow: pip install pyarrow"
         ) from None
     return pyarrow, pyarrow.parquet
 

@@ -39,8 +39,13 @@ from pidob_design.design.schema import (
     Requirements,
     RotorData,
     Simulation,
-    Vector3,
     Vehicle,
+)
+from pidob_design.design.tables import (
+    TableReader,
+    describe_value,
+    locate_error,
+    read_toml,
 )
 from pidob_design.errors import DesignError
 
@@ -55,136 +60,7 @@ def available_presets() -> tuple[str, ...]:
     return tuple(sorted(item.name[:-5] for item in folder.iterdir() if item.name.endswith(".toml")))
 
 
-def _describe(value: Any) -> str:
-    if isinstance(value, str):
-        return f'"{value}"'
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, dict):
-        return "a table"
-    if isinstance(value, list):
-        return "[" + ", ".join(_describe(item) for item in value) + "]"
-    return repr(value)
-
-
-class _Table:
-    """A view of one TOML table that reads typed values and refuses unknown keys."""
-
-    def __init__(self, data: Any, path: str) -> None:
-        if not isinstance(data, dict):
-            raise DesignError(path, f"expected a table, got {_describe(data)}")
-        self.data = data
-        self.path = path
-        self.read: set[str] = set()
-
-    def key(self, name: str) -> str:
-        return f"{self.path}.{name}" if self.path else name
-
-    def has(self, name: str) -> bool:
-        return name in self.data
-
-    def raw(self, name: str, default: Any = None) -> Any:
-        self.read.add(name)
-        return self.data.get(name, default)
-
-    def table(self, name: str) -> _Table:
-        return _Table(self.raw(name, {}), self.key(name))
-
-    def number(
-        self,
-        name: str,
-        default: float | None = None,
-        *,
-        positive: bool = False,
-        nonnegative: bool = False,
-        required: bool = False,
-    ) -> float | None:
-        if name not in self.data:
-            if required:
-                raise DesignError(self.key(name), "required but missing")
-            return default
-        return _check_number(self.raw(name), self.key(name), positive, nonnegative)
-
-    def integer(self, name: str, default: int, *, minimum: int = 0) -> int:
-        value = self.raw(name, default)
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise DesignError(self.key(name), f"expected an integer, got {_describe(value)}")
-        if value < minimum:
-            raise DesignError(self.key(name), f"must be at least {minimum}, got {value}")
-        return value
-
-    def vector(
-        self,
-        name: str,
-        default: Vector3 | None = None,
-        *,
-        positive: bool = False,
-        nonnegative: bool = False,
-        length: int = 3,
-        required: bool = False,
-    ) -> Any:
-        if name not in self.data:
-            if required:
-                raise DesignError(self.key(name), "required but missing")
-            return default
-        value = self.raw(name)
-        key = self.key(name)
-        if isinstance(value, list):
-            if len(value) != length:
-                raise DesignError(
-                    key, f"expected {length} values, got {len(value)}: {_describe(value)}"
-                )
-            items = [
-                _check_number(item, f"{key}[{index}]", positive, nonnegative)
-                for index, item in enumerate(value)
-            ]
-            return tuple(items)
-        number = _check_number(value, key, positive, nonnegative)
-        if length != 3:
-            raise DesignError(key, f"expected {length} values, got {_describe(value)}")
-        return (number, number, number)
-
-    def choice(self, name: str, default: str, choices: tuple[str, ...]) -> str:
-        value = self.raw(name, default)
-        if not isinstance(value, str) or value not in choices:
-            allowed = ", ".join(f'"{item}"' for item in choices)
-            raise DesignError(self.key(name), f"expected one of {allowed}, got {_describe(value)}")
-        return value
-
-    def text(self, name: str, default: str = "") -> str:
-        value = self.raw(name, default)
-        if not isinstance(value, str):
-            raise DesignError(self.key(name), f"expected a string, got {_describe(value)}")
-        return value
-
-    def interval(self, name: str, default: tuple[float, float]) -> tuple[float, float]:
-        if name not in self.data:
-            return default
-        low, high = self.vector(name, length=2)
-        if low > high:
-            raise DesignError(self.key(name), f"interval has min {low:g} > max {high:g}")
-        return (low, high)
-
-    def finish(self) -> None:
-        unknown = [name for name in self.data if name not in self.read]
-        if unknown:
-            raise DesignError(self.key(unknown[0]), "unknown key")
-
-
-def _check_number(value: Any, key: str, positive: bool, nonnegative: bool) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise DesignError(key, f"expected a number, got {_describe(value)}")
-    number = float(value)
-    if not math.isfinite(number):
-        raise DesignError(key, f"expected a finite number, got {value}")
-    if positive and number <= 0:
-        raise DesignError(key, f"must be positive, got {value:g}")
-    if nonnegative and number < 0:
-        raise DesignError(key, f"must be non-negative, got {value:g}")
-    return number
-
-
-def _vehicle(table: _Table) -> Vehicle:
+def _vehicle(table: TableReader) -> Vehicle:
     rotor = None
     if table.has("rotor"):
         data = table.table("rotor")
@@ -214,7 +90,7 @@ def _vehicle(table: _Table) -> Vehicle:
     return vehicle
 
 
-def _observer(table: _Table) -> Observer:
+def _observer(table: TableReader) -> Observer:
     scaling = None
     if table.has("scaling"):
         data = table.table("scaling")
@@ -238,8 +114,8 @@ def _observer(table: _Table) -> Observer:
             ):
                 raise DesignError(
                     table.key(name),
-                    f"{_describe(list(given))} disagrees with observer.scaling, which gives "
-                    f"{_describe(list(value))}",
+                    f"{describe_value(list(given))} disagrees with observer.scaling, which gives "
+                    f"{describe_value(list(value))}",
                 )
         k1, k2 = derived
     else:
@@ -249,7 +125,7 @@ def _observer(table: _Table) -> Observer:
     return Observer(k1=k1, k2=k2, scaling=scaling)
 
 
-def _controller(table: _Table) -> Controller:
+def _controller(table: TableReader) -> Controller:
     controller = Controller(
         alpha=table.vector("alpha", required=True, length=6),
         law=table.choice("law", "constant", CONTROL_LAWS),
@@ -267,13 +143,13 @@ def _controller(table: _Table) -> Controller:
     return controller
 
 
-def _disturbance(table: _Table) -> Disturbance:
+def _disturbance(table: TableReader) -> Disturbance:
     terms = []
     raw_terms = table.raw("terms", [])
     if not isinstance(raw_terms, list):
         raise DesignError(table.key("terms"), f"expected an array of tables, got {raw_terms!r}")
     for index, item in enumerate(raw_terms):
-        data = _Table(item, f"{table.key('terms')}[{index}]")
+        data = TableReader(item, f"{table.key('terms')}[{index}]")
         kind = data.choice("kind", "constant", TERM_KINDS)
         terms.append(
             DisturbanceTerm(
@@ -310,7 +186,7 @@ def _disturbance(table: _Table) -> Disturbance:
     return disturbance
 
 
-def _mismatch(table: _Table) -> Mismatch:
+def _mismatch(table: TableReader) -> Mismatch:
     mismatch = Mismatch(
         epsilon=table.vector("epsilon", None),
         interval=table.interval("interval", (-0.2, 0.2)),
@@ -325,7 +201,7 @@ def _mismatch(table: _Table) -> Mismatch:
     return mismatch
 
 
-def _simulation(table: _Table) -> Simulation:
+def _simulation(table: TableReader) -> Simulation:
     noise_table = table.table("noise")
     noise = Noise(
         gyro=noise_table.number("gyro", 0.0, nonnegative=True),
@@ -357,7 +233,7 @@ def _simulation(table: _Table) -> Simulation:
     return simulation
 
 
-def _requirements(table: _Table) -> Requirements:
+def _requirements(table: TableReader) -> Requirements:
     names = Requirements.__dataclass_fields__
     values = {}
     for name in table.data:
@@ -370,7 +246,7 @@ def _requirements(table: _Table) -> Requirements:
 
 def design_from_dict(data: dict[str, Any], source: DesignSource | None = None) -> Design:
     """Validate plain data (a parsed TOML document) and build a :class:`Design`."""
-    root = _Table(data, "")
+    root = TableReader(data, "")
     root.raw("preset")
     name = root.text("name")
     if not name.strip():
@@ -392,7 +268,7 @@ def design_from_dict(data: dict[str, Any], source: DesignSource | None = None) -
     return design
 
 
-def _montecarlo(table: _Table) -> MonteCarlo:
+def _montecarlo(table: TableReader) -> MonteCarlo:
     result = MonteCarlo(
         samples=table.integer("samples", 200, minimum=1),
         seed=table.integer("seed", 1),
@@ -474,51 +350,6 @@ def apply_override(data: dict[str, Any], override: str) -> dict[str, Any]:
     return result
 
 
-def _key_lines(text: str) -> dict[str, int]:
-    """Map dotted key paths to the line that defines them, as far as TOML syntax shows."""
-    lines: dict[str, int] = {}
-    table = ""
-    counts: dict[str, int] = {}
-    header = re.compile(r"^\s*(\[\[?)\s*([A-Za-z0-9_.\s\"-]+?)\s*\]\]?\s*(#.*)?$")
-    assignment = re.compile(r"^\s*([A-Za-z0-9_\"-]+(?:\s*\.\s*[A-Za-z0-9_\"-]+)*)\s*=")
-    for number, line in enumerate(text.splitlines(), start=1):
-        if match := header.match(line):
-            name = re.sub(r"\s+", "", match.group(2)).replace('"', "")
-            if match.group(1) == "[[":
-                index = counts.get(name, 0)
-                counts[name] = index + 1
-                name = f"{name}[{index}]"
-            table = name
-            lines.setdefault(table, number)
-        elif match := assignment.match(line):
-            key = re.sub(r"\s+", "", match.group(1)).replace('"', "")
-            lines.setdefault(f"{table}.{key}" if table else key, number)
-    return lines
-
-
-def _locate(error: DesignError, text: str, origin: str) -> DesignError:
-    if error.source and error.source.startswith("--set"):
-        return error
-    lines = _key_lines(text)
-    key = re.sub(r"\[\d+\]$", lambda m: m.group(0), error.key)
-    candidates = [key, re.sub(r"\[\d+\]$", "", key)]
-    while "." in candidates[-1]:
-        candidates.append(candidates[-1].rsplit(".", 1)[0])
-    line = next((lines[item] for item in candidates if item in lines), None)
-    return error.located(origin, line)
-
-
-def _read_toml(text: str, origin: str) -> dict[str, Any]:
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
-        message = str(error)
-        match = re.search(r"\(at line (\d+), column \d+\)", message)
-        line = int(match.group(1)) if match else None
-        detail = re.sub(r"\s*\(at line.*\)", "", message)
-        raise DesignError("", f"invalid TOML: {detail}", source=origin, line=line) from None
-
-
 def _preset_text(name: str) -> str:
     if name not in available_presets():
         known = ", ".join(available_presets())
@@ -567,16 +398,18 @@ def load_design(reference: str | Path, overrides: tuple[str, ...] | list[str] = 
     else:
         origin = f"preset:{reference}"
         text = _preset_text(str(reference))
-    data = _read_toml(text, origin)
+    data = read_toml(text, origin)
     preset = data.get("preset")
     base: dict[str, Any] = {}
     if preset is not None:
         if not isinstance(preset, str):
-            raise _locate(DesignError("preset", f"expected a string, got {preset!r}"), text, origin)
+            raise locate_error(
+                DesignError("preset", f"expected a string, got {preset!r}"), text, origin
+            )
         try:
-            base = _read_toml(_preset_text(preset), f"preset:{preset}")
+            base = read_toml(_preset_text(preset), f"preset:{preset}")
         except DesignError as error:
-            raise _locate(error, text, origin) from None
+            raise locate_error(error, text, origin) from None
         base.pop("preset", None)
     merged = _merge(base, data)
     for override in overrides:
@@ -591,7 +424,7 @@ def load_design(reference: str | Path, overrides: tuple[str, ...] | list[str] = 
     try:
         return design_from_dict(merged, source)
     except DesignError as error:
-        located = _locate(error, text, origin)
+        located = locate_error(error, text, origin)
         if overrides and any(item.split("=", 1)[0].strip() == error.key for item in overrides):
             located = error.located(f"--set {error.key}", None)
         raise located from None

@@ -240,13 +240,15 @@ def plot_pole_map(
                 zorder=1,
             )
         if 0.0 < damping < 1.0:
+            # beyond the outermost pole (at reach / 1.25) and inside the axes
+            radius = min(0.9 * reach, 0.8 * reach / max(math.sin(angle), 1e-9))
             axes.annotate(
                 f"ζ = {damping:g}",
-                (0.72 * x, -0.72 * y),
+                (-radius * math.cos(angle), -radius * math.sin(angle)),
                 fontsize=6.5,
                 color="#8a929c",
                 ha="right",
-                va="top",
+                va="center",
             )
     axes.axvline(0.0, color="#4a4f57", linewidth=0.7)
     axes.axhline(0.0, color="#4a4f57", linewidth=0.5)

@@ -68,7 +68,6 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
-_ROUNDING_FLOOR = 1e-9
 _NO_A_PRIORI = (
     "with Ĵ ≠ J the lumped disturbance (d + model error) has no a-priori bound: its rate "
     "contains τ̇ and its model error (J⁻¹ − Ĵ⁻¹)τ; only empirical figures are given"
@@ -103,18 +102,18 @@ def _tail(matrix: Array, initial: Array, start: float, row: Array) -> float:
     return float(free_response_peak(matrix, shifted, row[: matrix.shape[0]]))
 
 
-def _rate_signal(result: SimulationResult) -> tuple[Array, Array, bool]:
-    """Return (signal whose rate is ζ, model error m = lumped − d, whether m is real).
+def _rate_signal(design: Design, result: SimulationResult) -> tuple[Array, Array, bool]:
+    """Return (signal whose rate is ζ, model error m = lumped − d, whether m exists).
 
-    Without model error the lumped disturbance equals d up to rounding: d itself is then
-    differentiated (ζ = ḋ) and m is set to zero, so that rounding is not read as a rate.
+    The lumped disturbance differs from d only through the observer's inertia mismatch ε or a
+    motor lag unknown to it. Without either it equals d up to rounding (which grows with the
+    gyroscopic and torque terms): d itself is then differentiated (ζ = ḋ) and m is zero.
     """
-    disturbance, lumped = result.disturbance, result.lumped_disturbance
-    model_error = lumped - disturbance
-    scale = 1.0 + float(np.nanmax(np.abs(disturbance), initial=0.0))
-    if float(np.nanmax(np.abs(model_error), initial=0.0)) <= _ROUNDING_FLOOR * scale:
-        return disturbance, np.zeros_like(disturbance), False
-    return lumped, model_error, True
+    rotor = design.vehicle.rotor
+    lag = rotor is not None and rotor.motor_time_constant > 0
+    if not (lag or np.any(np.asarray(result.epsilon) != 0.0)):
+        return result.disturbance, np.zeros_like(result.disturbance), False
+    return result.lumped_disturbance, result.lumped_disturbance - result.disturbance, True
 
 
 def _finite_difference_rate(time: Array, signal: Array) -> Array:
@@ -223,7 +222,7 @@ class _MeasuredRun:
 def _measure(design: Design, result: SimulationResult) -> tuple[_MeasuredRun, str]:
     """Return the measured figures of ``result`` and how its empirical rate was obtained."""
     time, transient = result.time, float(design.simulation.transient)
-    signal, model_error, has_model_error = _rate_signal(result)
+    signal, model_error, has_model_error = _rate_signal(design, result)
     rate = _finite_difference_rate(time, signal)
     observer_error = result.estimation_error
     if has_model_error:
