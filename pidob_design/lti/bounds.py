@@ -493,8 +493,8 @@ def compute_bounds(
         "all bounds are ultimate bounds (t → ∞) for every |ζ| ≤ bζ; the exact bound is "
         "attained by ζ(t) = bζ sign(h(T − t)); t_e and the transient peak use the initial errors",
         "‖(η, e)‖₂ mixes rad/s and rad/s², as the paper's Lyapunov argument does",
-        "the cascade bound on the attitude error is not yet checked against a closed-loop "
-        "simulation here (that belongs to the simulation layer)",
+        "the cascade bound on the attitude error is checked against the nonlinear closed loop "
+        "by pidob_design.sim.bound_check (pidob bounds --empirical)",
     ]
     for item in rate.axes:
         notes.extend(f"{item.axis}: {note}" for note in item.notes)
@@ -509,6 +509,11 @@ def compute_bounds(
         measured = empirical_rate_bound(empirical_rate, empirical_method or "simulation")
         empirical = _observer_axes(design, measured, settling_tolerance, lyapunov_weight)
         notes.append("empirical bounds use a rate measured in simulation: not a guarantee")
+        notes.append(
+            "under mismatch the empirical attitude figure covers the observer's lumped-error "
+            "term only; the attitude is driven by d − d̂, which adds the inertia-model error "
+            "(pidob_design.sim.bound_check adds it)"
+        )
     return BoundsReport(
         design_name=design.name,
         law=design.controller.law,
