@@ -33,7 +33,7 @@ from pidob_design.atomic import atomic_directory
 from pidob_design.design import Design
 from pidob_design.errors import PidobError
 from pidob_design.report import results as results_io
-from pidob_design.report.blocks import SectionContext
+from pidob_design.report.blocks import Callout, SectionContext
 from pidob_design.report.context import RenderContext
 from pidob_design.report.figures import Figure, report_style
 from pidob_design.report.pdf import html_to_pdf
@@ -45,6 +45,7 @@ from pidob_design.report.sections import (
     SectionOutcome,
     available_companions,
     available_sections,
+    section_usable,
 )
 
 __all__ = [
@@ -195,7 +196,10 @@ def compute_report(
     for section in order:
         with stopwatch.stage(section.stage or section.key):
             inputs = SectionInputs(design=design, outcomes=dict(outcomes), now=now)
-            outcomes[section.key] = section.compute(inputs)
+            try:
+                outcomes[section.key] = section.compute(inputs)
+            except PidobError as error:  # the capability refuses this design: say why
+                outcomes[section.key] = SectionOutcome({"unavailable": str(error)})
     companion_files: dict[str, bytes] = {}
     for companion in pages:
         with stopwatch.stage(companion.key):
@@ -227,7 +231,7 @@ def draw_figures(computed: ComputedReport, stopwatch: Stopwatch) -> dict[str, Fi
     figures: dict[str, Figure] = {}
     with stopwatch.stage("figures"), report_style():
         for section in computed.sections:
-            if section.figures is None:
+            if section.figures is None or not section_usable(computed.results, section.key):
                 continue
             artifacts = computed.outcomes[section.key].artifacts
             for figure in section.figures(computed.results, artifacts):
@@ -243,7 +247,15 @@ def render_sections(
     """Render ``sections`` in order and number them consecutively."""
     rendered = []
     for number, section in enumerate(sections, start=1):
-        body = section.render(results, context)
+        reason = results.get(section.key, {}).get("unavailable")
+        if reason is None:
+            body = section.render(results, context)
+        else:
+            body = SectionContext(
+                key=section.key,
+                title=section.title,
+                blocks=(Callout(reason, "warning", "Not available for this design"),),
+            )
         rendered.append(replace(body, number=number))
     return rendered
 
@@ -331,7 +343,7 @@ def build_report(
         files[f"figures/{figure.key}.png"] = figure.png
     with stopwatch.stage("attachments"):
         for section in computed.sections:
-            if section.attachments is not None:
+            if section.attachments is not None and section_usable(computed.results, section.key):
                 artifacts = computed.outcomes[section.key].artifacts
                 files.update(section.attachments(computed.results, artifacts))
     with stopwatch.stage("html"):

@@ -16,6 +16,7 @@ from pidob_design.report.figures import (
     new_figure,
     plot_pole_map,
 )
+from pidob_design.report.sections import section_usable
 from pidob_design.report.sections.observer import BODE_RESPONSES
 
 if TYPE_CHECKING:
@@ -121,10 +122,10 @@ def comparison_figures(
     results: Mapping[str, Any], computed: Sequence[ComputedReport]
 ) -> list[Figure]:
     """The overlaid figures the comparison's sections place (those whose data exist)."""
-    present = [set(results["designs"][label]["sections"]) for label in ("A", "B")]
+    designs = [results["designs"][label] for label in ("A", "B")]
     figures = []
-    if all("observer" in item for item in present):
+    if all(section_usable(item, "observer") for item in designs):
         figures += [_poles(results), _bode(results, computed)]
-    if all("verification" in item for item in present):
+    if all(section_usable(item, "verification") for item in designs):
         figures.append(_time(results, computed))
     return figures

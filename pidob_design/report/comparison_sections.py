@@ -17,6 +17,7 @@ from pidob_design.report.blocks import (
 )
 from pidob_design.report.context import RenderContext
 from pidob_design.report.formatting import format_number, format_pole_pair, format_quantity
+from pidob_design.report.sections import section_usable
 from pidob_design.report.sections.summary import overall_verdict, verdict_status
 
 __all__ = ["COMPARISON_SECTIONS", "ComparisonSection", "format_parameter"]
@@ -36,7 +37,7 @@ class ComparisonSection:
     def applies(self, results: Mapping[str, Any]) -> bool:
         """Whether both designs have every section this one needs."""
         return all(
-            key in results["designs"][label]["sections"]
+            section_usable(results["designs"][label], key)
             for label in LABELS
             for key in self.requires
         )

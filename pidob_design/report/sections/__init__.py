@@ -39,6 +39,7 @@ __all__ = [
     "available_companions",
     "available_sections",
     "missing_sections",
+    "section_usable",
 ]
 
 SECTION_MODULES: tuple[str, ...] = (
@@ -184,3 +185,13 @@ def missing_sections() -> dict[str, str]:
         if isinstance(item, ImportError):
             missing[name] = f"{item.__class__.__name__}: {item}"
     return missing
+
+
+def section_usable(results: Mapping[str, Any], key: str) -> bool:
+    """Whether section ``key`` is present in ``results`` and computed (not "unavailable").
+
+    A section whose capability refuses this design (a :class:`~pidob_design.errors.PidobError`
+    such as a scaling study of non-positive base gains) is kept with the reason under
+    ``"unavailable"`` and rendered as that reason only.
+    """
+    return key in results.get("sections", ()) and "unavailable" not in results.get(key, {})

@@ -133,7 +133,10 @@ def figures(results: Mapping[str, Any], artifacts: Any) -> list[Figure]:
     plot.set_xticks(positions, ["exact", "ellipsoid", "Lyapunov"])
     plot.set_ylabel("bound on |e|  [rad/s²]")
     plot.set_title("Guaranteed bounds on |e|")
-    plot.legend(loc="upper left")
+    if shown:
+        plot.legend(loc="upper left")
+    else:
+        plot.text(0.5, 0.5, "no finite bound", transform=plot.transAxes, ha="center")
     plot.grid(axis="x", visible=False)
 
     plot = grid[0, 1]
@@ -306,28 +309,40 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
     roll = bounds["axes"]["roll"]
     comparison = context.figure("bounds-comparison")
     observer_table = _observer_table(bounds, context)
-    intro = Paragraph(
-        Markup(
-            "For |ζ| ≤ b_ζ on roll (b_ζ = {}, {}), the exact worst case is |e| ≤ {}. The "
-            "invariant-ellipsoid bound, {}, is within a factor {} of it; the textbook quadratic "
-            "Lyapunov bound, {}, is {} times too conservative (Figure {})."
-        ).format(
-            format_quantity(roll["rate_bound"], "rad/s³"),
-            roll["rate_bound_source"],
-            format_quantity(roll["exact"], "rad/s²"),
-            format_quantity(roll["ellipsoid"], "rad/s²"),
-            format_number(roll["conservativeness"]["ellipsoid"], 3),
-            format_quantity(roll["lyapunov"], "rad/s²"),
-            format_number(roll["conservativeness"]["lyapunov"], 3),
-            comparison.number,
+    if roll["exact"] is None:
+        intro = Callout(
+            "On roll no bound on |e| exists: the observer error dynamics are not stable, or the "
+            "disturbance rate has no bound (see the assumptions below).",
+            "warning",
+            "No guaranteed bound",
         )
-    )
+    else:
+        intro = Paragraph(
+            Markup(
+                "For |ζ| ≤ b_ζ on roll (b_ζ = {}, {}), the exact worst case is |e| ≤ {}. The "
+                "invariant-ellipsoid bound, {}, is within a factor {} of it; the textbook "
+                "quadratic Lyapunov bound, {}, is {} times too conservative (Figure {})."
+            ).format(
+                format_quantity(roll["rate_bound"], "rad/s³"),
+                roll["rate_bound_source"],
+                format_quantity(roll["exact"], "rad/s²"),
+                format_quantity(roll["ellipsoid"], "rad/s²"),
+                format_number(roll["conservativeness"]["ellipsoid"], 3),
+                format_quantity(roll["lyapunov"], "rad/s²"),
+                format_number(roll["conservativeness"]["lyapunov"], 3),
+                comparison.number,
+            )
+        )
     cascade_text = Paragraph(
         Markup(
             "The estimation error drives the attitude through e → z₁, whose impulse response "
             "keeps one sign, so the exact cascade bound is |z₁| ≤ b_e·‖e → z₁‖₁ = {} on roll "
             "({})."
         ).format(format_quantity(roll["attitude_bound"], "rad"), roll["attitude_bound_method"])
+        if roll["attitude_bound"] is not None
+        else Markup("No attitude-error bound follows on roll ({}).").format(
+            roll["attitude_bound_method"]
+        )
     )
     cascade = _cascade_table(bounds, context)
     switching = roll["switching"]
@@ -380,6 +395,8 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
 def findings(results: Mapping[str, Any]) -> list[Markup]:
     """Bounds headlines for the summary."""
     roll = results["bounds"]["axes"]["roll"]
+    if roll["exact"] is None:
+        return [Markup("No guaranteed bound on the estimation error exists on roll.")]
     return [
         Markup(
             "Guaranteed |e| ≤ {} on roll (exact); the ellipsoid bound is {}× and the textbook "

@@ -28,7 +28,13 @@ from pidob_design.report.formatting import (
     format_quantity,
     format_vector,
 )
-from pidob_design.report.sections import Section, SectionInputs, SectionOutcome, available_sections
+from pidob_design.report.sections import (
+    Section,
+    SectionInputs,
+    SectionOutcome,
+    available_sections,
+    section_usable,
+)
 
 __all__ = ["SECTION", "overall_verdict", "parameter_rows", "verdict_status"]
 
@@ -248,9 +254,8 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
     summary = results["summary"]
     parameters = results["design"]["parameters"]
     findings: list[Text] = []
-    present = set(results["sections"])
     for section in available_sections():
-        if section.key in present and section.findings is not None:
+        if section_usable(results, section.key) and section.findings is not None:
             findings.extend(section.findings(results))
     blocks: list[Any] = [overall_verdict(summary)]
     verdicts: list[Any] = []

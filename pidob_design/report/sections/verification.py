@@ -31,6 +31,7 @@ from pidob_design.report.figures import AXIS_NAMES
 from pidob_design.report.formatting import format_number, format_quantity
 from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
 from pidob_design.report.verification_figures import verification_figures
+from pidob_design.sim.bound_check import validate_bounds
 from pidob_design.sim.engine import simulate
 from pidob_design.sim.montecarlo import MonteCarloResult, run_montecarlo
 from pidob_design.sim.paper import PaperFigureData, paper_figures
@@ -62,36 +63,19 @@ def switching_variant(design: Design) -> Design:
     return replace(design, controller=controller)
 
 
-def _within_bound(simulated: float | None, bound: float | None) -> bool | None:
-    """Whether a simulated late peak respects an ultimate bound (None: not comparable).
-
-    A zero bound (b_ζ = 0, a constant disturbance) is only reached as t → ∞, so a finite run's
-    decaying tail is not compared with it.
-    """
-    if simulated is None or bound is None or bound == 0.0:
-        return None
-    return simulated <= bound * (1.0 + 1e-9)
+_SHOWN_KINDS = ("guaranteed", "assumption")
+"""Comparisons of the closed-loop bound check shown in the table (empirical ones stay in JSON)."""
 
 
-def _bound_comparison(
-    bounds: Mapping[str, Any], nominal: Mapping[str, Any]
-) -> dict[str, dict[str, Any]]:
-    """Simulated late peaks of the nominal run next to the guaranteed bounds, per axis."""
-    table = {}
-    for axis in AXIS_NAMES:
-        bound_e = bounds["axes"][axis]["exact"]
-        bound_z1 = bounds["axes"][axis]["attitude_bound"]
-        simulated_e = nominal[axis]["max_estimation_error_after_te"]
-        simulated_z1 = nominal[axis]["max_error_after_transient"]
-        table[axis] = {
-            "error_bound": bound_e,
-            "error_simulated": simulated_e,
-            "error_within": _within_bound(simulated_e, bound_e),
-            "attitude_bound": bound_z1,
-            "attitude_simulated": simulated_z1,
-            "attitude_within": _within_bound(simulated_z1, bound_z1),
-        }
-    return table
+def _validation_rows(scenario: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """The guaranteed comparisons of every axis, then the envelope assumptions."""
+    rows = [
+        item
+        for axis in AXIS_NAMES
+        for item in scenario["axes"][axis]["comparisons"]
+        if item["kind"] in _SHOWN_KINDS
+    ]
+    return rows + [item for item in scenario["envelope"] if item["kind"] in _SHOWN_KINDS]
 
 
 def compute(inputs: SectionInputs) -> SectionOutcome:
@@ -155,29 +139,24 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
                 ),
             )
         )
-    comparison = None
-    bounds = inputs.outcomes.get("bounds")
-    if bounds is not None:
-        comparison = _bound_comparison(bounds.results, nominal_data)
-        for key, label in (
-            ("error", "Simulated |e| after t_e within the guaranteed bound"),
-            ("attitude", "Simulated attitude error within the cascade bound"),
-        ):
-            verdicts = [comparison[axis][f"{key}_within"] for axis in AXIS_NAMES]
-            known = [value for value in verdicts if value is not None]
-            checks.append(
-                check_item(
-                    f"simulation_within_{key}_bound",
-                    label,
-                    None,
-                    None,
-                    None,
-                    passed=all(known) if known else None,
-                    source="verification",
-                    basis="simulation",
-                    note="nominal run (Ĵ = J), where the bounds apply",
-                )
-            )
+    validation = validate_bounds(design)
+    scenario = validation.scenarios[0].to_dict(include_bounds=False)
+    shown = _validation_rows(scenario)
+    failed = [item["name"] for item in shown if not item["passed"]]
+    checks.append(
+        check_item(
+            "simulation_within_bounds",
+            "Simulated peaks within every guaranteed bound (closed-loop check)",
+            None,
+            None,
+            None,
+            passed=not failed,
+            source="verification",
+            basis="simulation",
+            note="nominal run (Ĵ = J), transient tails included"
+            + (f"; exceeded: {', '.join(failed)}" if failed else ""),
+        )
+    )
     switching_data = None
     if switching is not None:
         switching_data = {
@@ -200,7 +179,7 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
                 note=(
                     f"diverges ({switching.diverged_axis}) at t = {switching.diverged_at:.3g} s"
                     if switching.diverged
-                    else "stays bounded"
+                    else "does not reach the divergence limit within the run"
                 )
                 + "; not used by this design",
             )
@@ -211,7 +190,7 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
         "montecarlo": montecarlo_data,
         "montecarlo_envelope": envelope.to_dict(),
         "switching_demo": switching_data,
-        "bound_comparison": comparison,
+        "bound_validation": {"scenario": scenario, "notes": list(validation.notes)},
         "requirement_values": values,
         "checks": checks,
     }
@@ -338,37 +317,29 @@ def _montecarlo_table(data: Mapping[str, Any], context: RenderContext):
 
 
 def _bounds_table(data: Mapping[str, Any], context: RenderContext):
-    comparison = data["bound_comparison"]
-    rows = []
-    for axis in AXIS_NAMES:
-        item = comparison[axis]
-        rows.append(
-            (
-                Cell(axis),
-                Cell(format_number(item["error_simulated"]), numeric=True),
-                Cell(format_number(item["error_bound"]), numeric=True),
-                Cell(_within(item["error_within"])),
-                Cell(format_number(item["attitude_simulated"]), numeric=True),
-                Cell(format_number(item["attitude_bound"]), numeric=True),
-                Cell(_within(item["attitude_within"])),
-            )
+    scenario = data["bound_validation"]["scenario"]
+    rows = [
+        (
+            Cell(item["name"]),
+            Cell(item["kind"]),
+            Cell(format_quantity(item["simulated"], item["unit"]), numeric=True),
+            Cell(format_quantity(item["bound"], item["unit"]), numeric=True),
+            Cell(Status("within", "pass") if item["passed"] else Status("exceeds", "fail")),
         )
+        for item in _validation_rows(scenario)
+    ]
     return context.table(
-        "Simulated late peaks of the nominal run against the guaranteed bounds.",
-        ("Axis", "|e| sim.", "|e| bound", "", "|z₁| sim.", "|z₁| bound", ""),
+        "Closed-loop check: simulated peaks of the nominal run against the guaranteed bounds "
+        "(sim.bound_check).",
+        ("Comparison", "Kind", "Simulated", "Bound", "Verdict"),
         rows,
-        widths=("11%", "15%", "15%", "14%", "15%", "15%", "15%"),
+        widths=("38%", "12%", "19%", "19%", "12%"),
         compact=True,
-        notes="|e| in rad/s² after t_e, attitude error in rad after the transient. The bounds "
-        "assume Ĵ = J and hold for every disturbance with |ḋ| ≤ b_ζ; a simulation shows one "
-        "such disturbance. n/a: a zero bound (b_ζ = 0) is reached only as t → ∞.",
+        notes=Markup(
+            "{} Bounds recomputed with the rate measured along the run (empirical, not "
+            "guarantees) are in results.json."
+        ).format("; ".join(data["bound_validation"]["notes"][:2]).capitalize() + "."),
     )
-
-
-def _within(value: bool | None) -> Status:
-    if value is None:
-        return Status("n/a", "neutral")
-    return Status("within", "pass") if value else Status("exceeds", "fail")
 
 
 def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext:
@@ -441,7 +412,7 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
             anchor="sec-verification-mc",
         )
     )
-    if data["bound_comparison"] is not None:
+    if data["bound_validation"] is not None:
         blocks.append(
             Subsection(
                 "Simulated peaks against the guaranteed bounds",
@@ -463,7 +434,8 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
             )
             if demo["diverged"]
             else Markup(
-                "With the proof's law α₂ = β/|z₂| the run stays bounded (peak roll {})."
+                "With the proof's law α₂ = β/|z₂| the run does not reach the divergence limit "
+                "within its duration (peak |roll| {})."
             ).format(format_quantity(demo["peak_roll"], "rad"))
         )
         blocks.append(
