@@ -86,3 +86,15 @@ def test_debug_shows_the_traceback():
     assert result.returncode != 0
     assert "Traceback" in result.stderr
     assert "DesignError" in result.stderr
+
+
+def test_every_command_has_help():
+    from pidob_design.cli import COMMANDS, build_parser
+
+    parser = build_parser()
+    subparsers = next(action for action in parser._actions if action.dest == "command")
+    assert set(subparsers.choices) == set(COMMANDS)
+    for name, command in subparsers.choices.items():
+        text = command.format_help()
+        assert text.startswith(f"usage: pidob {name}"), name
+        assert command.get_default("handler") is not None, name

@@ -17,6 +17,8 @@ Unstable or marginally stable systems have ‖h‖₁ = ∞; callers flag them.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import scipy.linalg
 import scipy.optimize
@@ -90,10 +92,21 @@ def damped_sinusoid_l1_norm(
     return np.asarray(result, dtype=float)
 
 
-def _observer_modes(
-    k1: ArrayLike, k2: ArrayLike
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, NDArray[np.bool_]]:
-    """Broadcast gains; return k1, k2, σ, ω_n, ω_d (0 if not underdamped), underdamped mask."""
+@dataclass(frozen=True)
+class _ObserverModes:
+    """Broadcast gains and the modal quantities of s² + k1 s + k2, elementwise."""
+
+    k1: FloatArray
+    k2: FloatArray
+    sigma: FloatArray
+    omega_n: FloatArray
+    omega_d: FloatArray
+    """Damped frequency, 0 where the observer is not underdamped."""
+    underdamped: NDArray[np.bool_]
+
+
+def _observer_modes(k1: ArrayLike, k2: ArrayLike) -> _ObserverModes:
+    """Broadcast the gains and compute σ = k1/2, ω_n, ω_d and the underdamped mask."""
     k1, k2 = np.broadcast_arrays(np.asarray(k1, dtype=float), np.asarray(k2, dtype=float))
     with np.errstate(all="ignore"):
         sigma = 0.5 * k1
@@ -101,7 +114,7 @@ def _observer_modes(
         underdamped = (k1 > 0.0) & (k2 > 0.0) & (sigma < omega_n)
         # (ω_n − σ)(ω_n + σ) instead of k2 − σ² avoids cancellation near ζ = 1.
         omega_d = np.sqrt(np.where(underdamped, (omega_n - sigma) * (omega_n + sigma), 0.0))
-    return k1, k2, sigma, omega_n, omega_d, underdamped
+    return _ObserverModes(k1, k2, sigma, omega_n, omega_d, underdamped)
 
 
 def zeta_to_error_l1_norm(k1: ArrayLike, k2: ArrayLike) -> FloatArray:
@@ -139,7 +152,9 @@ def zeta_to_error_l1_norm(k1: ArrayLike, k2: ArrayLike) -> FloatArray:
     >>> float(zeta_to_error_l1_norm(10.0, 100.0))  # doctest: +ELLIPSIS
     0.1713...
     """
-    k1, k2, sigma, omega_n, omega_d, underdamped = _observer_modes(k1, k2)
+    modes = _observer_modes(k1, k2)
+    k1, k2, sigma, omega_n = modes.k1, modes.k2, modes.sigma, modes.omega_n
+    omega_d, underdamped = modes.omega_d, modes.underdamped
     with np.errstate(all="ignore"):
         safe_omega_d = np.where(underdamped, omega_d, 1.0)
         first_zero_decay = sigma * (0.5 * np.pi + np.arctan2(sigma, safe_omega_d)) / safe_omega_d
@@ -171,7 +186,9 @@ def zeta_to_rate_error_l1_norm(k1: ArrayLike, k2: ArrayLike) -> FloatArray:
     ndarray
         ‖h‖₁ in s² (rad/s of error per rad/s³), ∞ where the observer is not stable.
     """
-    k1, k2, sigma, _, omega_d, underdamped = _observer_modes(k1, k2)
+    modes = _observer_modes(k1, k2)
+    k1, k2, sigma = modes.k1, modes.k2, modes.sigma
+    omega_d, underdamped = modes.omega_d, modes.underdamped
     with np.errstate(all="ignore"):
         safe_omega_d = np.where(underdamped, omega_d, 1.0)
         coth = 1.0 / np.tanh(0.5 * sigma * np.pi / safe_omega_d)

@@ -102,8 +102,8 @@ def _tail(matrix: Array, initial: Array, start: float, row: Array) -> float:
     return float(free_response_peak(matrix, shifted, row[: matrix.shape[0]]))
 
 
-def _rate_signal(design: Design, result: SimulationResult) -> tuple[Array, Array, bool]:
-    """Return (signal whose rate is ζ, model error m = lumped − d, whether m exists).
+def _rate_signal(design: Design, result: SimulationResult) -> tuple[Array, Array | None]:
+    """Return (signal whose rate is ζ, model error m = lumped − d, or None where m is absent).
 
     The lumped disturbance differs from d only through the observer's inertia mismatch ε or a
     motor lag unknown to it. Without either it equals d up to rounding (which grows with the
@@ -112,8 +112,8 @@ def _rate_signal(design: Design, result: SimulationResult) -> tuple[Array, Array
     rotor = design.vehicle.rotor
     lag = rotor is not None and rotor.motor_time_constant > 0
     if not (lag or np.any(np.asarray(result.epsilon) != 0.0)):
-        return result.disturbance, np.zeros_like(result.disturbance), False
-    return result.lumped_disturbance, result.lumped_disturbance - result.disturbance, True
+        return result.disturbance, None
+    return result.lumped_disturbance, result.lumped_disturbance - result.disturbance
 
 
 def _finite_difference_rate(time: Array, signal: Array) -> Array:
@@ -222,7 +222,10 @@ class _MeasuredRun:
 def _measure(design: Design, result: SimulationResult) -> tuple[_MeasuredRun, str]:
     """Return the measured figures of ``result`` and how its empirical rate was obtained."""
     time, transient = result.time, float(design.simulation.transient)
-    signal, model_error, has_model_error = _rate_signal(design, result)
+    signal, model_error = _rate_signal(design, result)
+    has_model_error = model_error is not None
+    if model_error is None:
+        model_error = np.zeros_like(signal)
     rate = _finite_difference_rate(time, signal)
     observer_error = result.estimation_error
     if has_model_error:
