@@ -13,6 +13,7 @@ from __future__ import annotations
 import html
 import sys
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, TextIO
@@ -259,7 +260,7 @@ class MonteCarloResult:
         valid = values[~self.diverged]
         if valid.size == 0:
             return np.full((len(self.percentiles), 3), np.nan)
-        return np.nanpercentile(valid, self.percentiles, axis=0)
+        return _nan_percentiles(valid, self.percentiles)
 
     def to_dict(self) -> dict[str, Any]:
         """Summary, JSON-ready: the ``pidob montecarlo --json`` layout."""
@@ -319,10 +320,17 @@ class MonteCarloResult:
         )
 
 
+def _nan_percentiles(values: Array, percentiles: tuple[float, ...]) -> Array:
+    """Percentiles along axis 0 ignoring NaN; NaN where a column is all NaN (never settled)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="All-NaN slice", category=RuntimeWarning)
+        return np.nanpercentile(values, percentiles, axis=0)
+
+
 def _envelope(values: Array, valid: NDArray[np.bool_], percentiles: tuple[float, ...]) -> Array:
     if not valid.any():
         return np.full((len(percentiles), *values.shape[1:]), np.nan)
-    return np.nanpercentile(values[valid], percentiles, axis=0)
+    return _nan_percentiles(values[valid], percentiles)
 
 
 def run_montecarlo(
