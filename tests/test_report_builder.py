@@ -10,13 +10,16 @@ from __future__ import annotations
 
 import json
 import re
+import subprocess
 from collections.abc import Iterator
 from dataclasses import dataclass
 from datetime import UTC, datetime
+from pathlib import Path
 from typing import Any
 
 import pypdf
 import pytest
+from PIL import Image
 from playwright.sync_api import sync_playwright
 
 from pidob_design.design import load_design
@@ -266,3 +269,21 @@ def test_browser_every_section_heading_and_anchor(browser_page: tuple, report: B
     )
     assert broken == 0
     assert page.title() == f"Design review: {MALICIOUS}"
+
+
+def test_pdf_pages_render_with_content(report: BuiltReport, tmp_path: Path) -> None:
+    """Every PDF page rasterises (pdftoppm, poppler) to a page that carries ink."""
+    pdf = report.output.folder / f"{report.output.slug}.pdf"
+    subprocess.run(
+        ["pdftoppm", "-r", "20", "-png", str(pdf), str(tmp_path / "page")],
+        check=True,
+        capture_output=True,
+        timeout=120,
+    )
+    pages = sorted(tmp_path.glob("page-*.png"))
+    assert len(pages) == len(report.pdf.pages)
+    for path in pages:
+        grey = Image.open(path).convert("L")
+        inked = sum(1 for value in grey.getdata() if value < 240)
+        # A4 at 20 dpi is 166 × 234 px; text and figures leave well over 1 % non-white.
+        assert inked > 0.01 * grey.width * grey.height, path.name
