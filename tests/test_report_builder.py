@@ -17,6 +17,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pypdf
 import pytest
 from PIL import Image
@@ -283,7 +284,7 @@ def test_pdf_pages_render_with_content(report: BuiltReport, tmp_path: Path) -> N
     pages = sorted(tmp_path.glob("page-*.png"))
     assert len(pages) == len(report.pdf.pages)
     for path in pages:
-        grey = Image.open(path).convert("L")
-        inked = sum(1 for value in grey.getdata() if value < 240)
+        grey = np.asarray(Image.open(path).convert("L"))
+        inked = int(np.count_nonzero(grey < 240))
         # A4 at 20 dpi is 166 × 234 px; text and figures leave well over 1 % non-white.
-        assert inked > 0.01 * grey.width * grey.height, path.name
+        assert inked > 0.01 * grey.size, path.name
