@@ -135,6 +135,41 @@ def test_replay_command_reproduces_the_worst_sample(reference, capsys):
         )
 
 
+def test_replay_command_reproduces_a_dispersed_worst_sample(tmp_path, capsys):
+    # three samples in chunks of two, so the last sample of each cell runs as a batch of one
+    path = write_tiny_campaign(
+        tmp_path,
+        samples=3,
+        chunk_size=2,
+        extra_random="disturbance_scale = [0.5, 1.5]\ndisturbance_bias = [-0.2, 0.2]\n",
+    )
+    result = run_campaign(load_campaign(path), tmp_path / "run")
+    summary = result.metrics[0]
+    cell = int(np.argmax(summary.worst))
+    record = summary.worst_records[cell]
+    assert record.sample == 2  # this campaign's worst case is one of those one-sample chunks
+    assert record.replay_exact
+    arguments = shlex.split(record.replay)
+    row = cell * result.spec.random.samples + record.sample
+    for flag, label in (
+        ("--disturbance-scale", "disturbance_scale"),
+        ("--disturbance-bias", "disturbance_bias"),
+    ):
+        at = arguments.index(flag)
+        written = [float(value) for value in arguments[at + 1 : at + 4]]
+        stored = [result.columns[f"{label}.{axis}"][row] for axis in AXES]
+        assert written == stored  # repr round-trips every float bit for bit
+    assert main([*arguments[1:], "--no-baseline", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    late = max(data[axis]["max_error_after_transient"] for axis in AXES)
+    np.testing.assert_allclose(late, summary.worst[cell], rtol=1e-12, atol=0)
+    # a run alone sums its RMS like a run inside a chunk (sim.metrics): equal bit for bit
+    np.testing.assert_array_equal(
+        [data[axis]["rms_error"] for axis in AXES],
+        [result.columns[f"rms_error.{axis}"][row] for axis in AXES],
+    )
+
+
 def test_independent_streams_differ_between_cells(campaign_file, reference, tmp_path):
     epsilon = reference.columns["epsilon.roll"].reshape(4, 5)
     assert all(np.array_equal(epsilon[0], row) for row in epsilon)

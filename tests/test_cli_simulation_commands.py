@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from pidob_design.cli import main
@@ -120,3 +121,68 @@ def test_unknown_controller_is_an_argparse_error(capsys: pytest.CaptureFixture[s
         main(["simulate", "--controller", "magic"])
     assert stop.value.code == 2
     assert "--controller" in capsys.readouterr().err
+
+
+def test_simulate_disturbance_flags_scale_and_bias_the_disturbance(
+    tmp_path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    folder = tmp_path / "run"
+    arguments = ["simulate", *SHORT, "--no-baseline", "--out", str(folder)]
+    flags = ["--disturbance-scale", "1.5", "0.5", "2", "--disturbance-bias", "0.1"]
+    assert main([*arguments, *flags]) == 0
+    text = capsys.readouterr().out
+    assert "scale [1.5, 0.5, 2], bias [0.1, 0.1, 0.1] rad/s²" in text
+    rows = (folder / "traces.csv").read_text().splitlines()
+    names = rows[0].split(",")
+    table = np.array([[float(value) for value in row.split(",")] for row in rows[1:]])
+    time = table[:, names.index("time")]
+    roll, pitch = (table[:, names.index(f"attitude_{axis}")] for axis in ("roll", "pitch"))
+    # paper eq. 15 on the recorded attitude, then d = scale ⊙ d + bias per axis
+    # (pidob_design.sim.disturbances); traces.csv keeps 12 significant digits
+    paper = np.column_stack(
+        (
+            0.5 + np.sin(roll + pitch) + 0.2 * np.sin(time),
+            0.5 + np.sin((roll + pitch) / 2) + 0.2 * np.sin(2 * time),
+            np.full(time.shape, 0.25),
+        )
+    )
+    expected = np.array([1.5, 0.5, 2.0]) * paper + 0.1
+    recorded = np.column_stack(
+        [table[:, names.index(f"disturbance_{axis}")] for axis in ("roll", "pitch", "yaw")]
+    )
+    np.testing.assert_allclose(recorded, expected, rtol=1e-10, atol=1e-11)
+    # the nominal values as flags give the run without flags, bit for bit
+    plain = _json(capsys, "simulate", *SHORT, "--no-baseline", "--json")
+    nominal = _json(
+        capsys,
+        "simulate",
+        *SHORT,
+        "--no-baseline",
+        "--json",
+        "--disturbance-scale",
+        "1",
+        "--disturbance-bias",
+        "0",
+        "0",
+        "0",
+    )
+    assert nominal == plain
+
+
+@pytest.mark.parametrize(
+    ("flags", "argument"),
+    [
+        (["--disturbance-scale", "1", "2"], "--disturbance-scale"),
+        (["--disturbance-scale", "nan"], "--disturbance-scale"),
+        (["--disturbance-bias", "0", "0", "0", "0"], "--disturbance-bias"),
+        (["--disturbance-bias", "0", "inf", "0"], "--disturbance-bias"),
+    ],
+    ids=["scale-count", "scale-nan", "bias-count", "bias-inf"],
+)
+def test_bad_disturbance_flags_are_named(
+    flags: list[str], argument: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["simulate", *flags]) == 2
+    error = capsys.readouterr().err.strip()
+    assert error.startswith(f"error: {argument}: ")
+    assert "\n" not in error

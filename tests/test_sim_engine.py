@@ -20,8 +20,9 @@ from pidob_design.sim import (
 )
 from pidob_design.sim.actuators import build_mixer
 from pidob_design.sim.closedloop import ClosedLoopModel
-from pidob_design.sim.disturbances import DisturbanceModel
+from pidob_design.sim.disturbances import DisturbanceModel, DisturbanceParameters
 from pidob_design.sim.integrator import rk4_step
+from pidob_design.sim.metrics import Metrics
 from pidob_design.sim.plant import angular_acceleration
 
 SHORT = ["simulation.duration=2.0", "simulation.transient=1.0"]
@@ -288,3 +289,47 @@ def test_motor_lag_is_first_order(overrides: list[str]) -> None:
         rtol=0,
         atol=2e-3 * np.abs(rate).max(),
     )
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        ["simulation.noise.gyro=0.01", "simulation.noise.attitude=0.002"],
+        ["vehicle.mass=1.5", "vehicle.rotor.speed_max=700.0"],
+    ],
+    ids=["noisy-observer-loop", "rotor-mixer"],
+)
+def test_a_sample_alone_has_the_metrics_it_has_in_a_batch(overrides: list[str]) -> None:
+    # Bit-identical, not just close: a campaign cuts its samples into chunks of any size.
+    design = load_design(
+        "paper", ["simulation.duration=1.0", "simulation.transient=0.5", *overrides]
+    )
+    epsilon = np.array([[0.1, -0.2, 0.05], [-0.15, 0.2, 0.1], [0.2, 0.05, -0.1]])
+    seeds = np.array([21, 22, 23])
+    parameters = DisturbanceParameters(
+        scale=np.array([[1.2, 0.8, 1.0], [0.6, 1.4, 1.1], [1.0, 1.0, 0.5]]),
+        bias=np.array([[0.1, -0.1, 0.0], [0.0, 0.2, -0.2], [-0.05, 0.0, 0.1]]),
+    )
+    batch = simulate_batch(design, epsilon, seeds, parameters, record=("attitude",), record_every=1)
+    fields = [*Metrics.PER_AXIS, "settling_band", "peak_rotor_speed", "time_saturated"]
+    for index in range(3):
+        alone = simulate_batch(
+            design,
+            epsilon[index : index + 1],
+            seeds[index : index + 1],
+            DisturbanceParameters(parameters.scale[[index]], parameters.bias[[index]]),
+        )
+        for name in fields:
+            inside = getattr(batch.metrics, name)
+            if inside is None:
+                assert getattr(alone.metrics, name) is None, name
+                continue
+            np.testing.assert_array_equal(getattr(alone.metrics, name)[0], inside[index], name)
+    # the RMS is the in-order running sum ((e₀² + e₁²) + e₂²) + … (sim.metrics), reproduced
+    # here with plain Python floats from the recorded error of every integration point
+    error = np.asarray(design.simulation.target) - batch.traces["attitude"][1]
+    for axis in range(3):
+        total = 0.0
+        for value in error[:, axis].tolist():
+            total += value * value
+        assert batch.metrics.rms_error[1, axis] == (total / error.shape[0]) ** 0.5

@@ -121,8 +121,8 @@ class SampleRecord:
     replay : str
         A ``pidob simulate`` command line for this run.
     replay_exact : bool
-        Whether the command reproduces every random factor (it cannot carry a disturbance
-        scale or bias: the design schema has no key for them).
+        Whether the command reproduces every random factor (ε, noise seed and disturbance
+        scale and bias; always true since ``pidob simulate`` takes the disturbance flags).
     """
 
     cell: int
@@ -212,12 +212,19 @@ class MetricSummary:
 
 
 def replay_command(
-    spec: CampaignSpec, overrides: tuple[str, ...], epsilon: Any, noise_seed: int
+    spec: CampaignSpec,
+    overrides: tuple[str, ...],
+    epsilon: Any,
+    noise_seed: int,
+    disturbance_scale: Any | None = None,
+    disturbance_bias: Any | None = None,
 ) -> str:
     """The ``pidob simulate`` command that reruns one campaign sample.
 
-    The cell's overrides go in as ``--set``, ε as ``--epsilon`` (shortest round-trip floats,
-    so the rerun sees the same numbers bit for bit) and the noise seed as ``--noise-seed``.
+    The cell's overrides go in as ``--set``, ε as ``--epsilon``, a dispersed disturbance as
+    ``--disturbance-scale`` (dimensionless) and ``--disturbance-bias`` (rad/s²), all as
+    shortest round-trip floats so the rerun sees the same numbers bit for bit, and the noise
+    seed as ``--noise-seed``.
     """
     reference = spec.design_reference
     path = Path(reference)
@@ -228,6 +235,12 @@ def replay_command(
     for item in overrides:
         arguments += ["--set", item]
     arguments += ["--epsilon", *(repr(float(value)) for value in epsilon)]
+    for flag, values in (
+        ("--disturbance-scale", disturbance_scale),
+        ("--disturbance-bias", disturbance_bias),
+    ):
+        if values is not None:
+            arguments += [flag, *(repr(float(value)) for value in values)]
     arguments += ["--noise-seed", str(int(noise_seed))]
     if spec.controller != "composite":
         arguments += ["--controller", spec.controller]
@@ -437,8 +450,8 @@ def aggregate_campaign(
                     disturbance_scale=scale,
                     disturbance_bias=bias,
                     value=_finite(worst[cell]),
-                    replay=replay_command(spec, cells[cell].overrides, epsilon, seed),
-                    replay_exact=scale is None and bias is None,
+                    replay=replay_command(spec, cells[cell].overrides, epsilon, seed, scale, bias),
+                    replay_exact=True,
                 )
             )
         summaries.append(

@@ -100,7 +100,7 @@ class ChunkTask:
 def _columns_of(
     task: ChunkTask, draws: SampleDraws, batch: BatchResult, count: int
 ) -> dict[str, NDArray]:
-    """One column per input, flag and metric component; rows beyond ``count`` are dropped."""
+    """One column per input, flag and metric component (``count`` rows)."""
     columns: dict[str, NDArray] = {
         "cell": np.full(count, task.cell, dtype=np.int64),
         "sample": draws.sample,
@@ -115,13 +115,13 @@ def _columns_of(
         if values is not None:
             for axis, name in enumerate(AXES):
                 columns[f"{label}.{name}"] = values[:, axis]
-    columns["diverged"] = np.asarray(batch.diverged[:count], dtype=bool)
-    columns["diverged_at"] = np.asarray(batch.diverged_at[:count], dtype=float)
+    columns["diverged"] = np.asarray(batch.diverged, dtype=bool)
+    columns["diverged_at"] = np.asarray(batch.diverged_at, dtype=float)
     for name, per_axis in ENGINE_METRICS.items():
         values = getattr(batch.metrics, name)
         if values is None:
             continue
-        values = np.asarray(values, dtype=float)[:count].reshape(count, -1)
+        values = np.asarray(values, dtype=float).reshape(count, -1)
         labels = AXES if per_axis else tuple(f"rotor{k + 1}" for k in range(values.shape[1]))
         for position, label in enumerate(labels):
             columns[f"{name}.{label}"] = values[:, position]
@@ -149,17 +149,10 @@ def run_chunk(task: ChunkTask) -> dict[str, NDArray]:
     nominal = DisturbanceParameters.nominal(count)
     scale = nominal.scale if draws.disturbance_scale is None else draws.disturbance_scale
     bias = nominal.bias if draws.disturbance_bias is None else draws.disturbance_bias
-    epsilon, seeds = draws.epsilon, draws.noise_seed
-    if count == 1:
-        # numpy reduces the time axis of a one-sample batch in another order, which moves the
-        # RMS metrics by an ulp; a duplicate row (discarded) keeps every chunk size identical.
-        epsilon, seeds, scale, bias = (
-            np.concatenate((a, a)) for a in (epsilon, seeds, scale, bias)
-        )
     batch = simulate_batch(
         design,
-        epsilon,
-        seeds,
+        draws.epsilon,
+        draws.noise_seed,
         DisturbanceParameters(scale=scale, bias=bias),
         task.controller,
         record=(),

@@ -20,6 +20,7 @@ from pidob_design.cli.common import (
 from pidob_design.design.schema import AXES
 from pidob_design.errors import UsageError
 from pidob_design.sim.controllers import COMPENSATIONS
+from pidob_design.sim.disturbances import DisturbanceParameters
 from pidob_design.sim.engine import simulate
 from pidob_design.sim.montecarlo import MonteCarloResult, run_montecarlo
 
@@ -55,6 +56,25 @@ def _epsilon(arguments: argparse.Namespace) -> object:
     return values * 3 if len(values) == 1 else values
 
 
+def _per_axis(values: list[float] | None, option: str, default: float) -> list[float]:
+    if values is None:
+        return [default] * 3
+    if len(values) not in (1, 3):
+        raise UsageError(f"{option}: expected 1 or 3 values, got {len(values)}")
+    if not all(math.isfinite(value) for value in values):
+        raise UsageError(f"{option}: each value must be finite, got {values}")
+    return values * 3 if len(values) == 1 else values
+
+
+def _disturbance(arguments: argparse.Namespace) -> DisturbanceParameters | None:
+    """One sample's disturbance dispersion, d = scale ⊙ d_design + bias (None: nominal)."""
+    if arguments.disturbance_scale is None and arguments.disturbance_bias is None:
+        return None
+    scale = _per_axis(arguments.disturbance_scale, "--disturbance-scale", 1.0)
+    bias = _per_axis(arguments.disturbance_bias, "--disturbance-bias", 0.0)
+    return DisturbanceParameters(scale=np.array([scale]), bias=np.array([bias]))
+
+
 def _output_folder(value: str | None, option: str) -> Path | None:
     if value is None:
         return None
@@ -69,12 +89,15 @@ def simulate_command(arguments: argparse.Namespace) -> int:
     folder = _output_folder(arguments.out, "--out")
     if arguments.noise_seed is not None and arguments.noise_seed < 0:
         raise UsageError(f"--noise-seed: must be non-negative, got {arguments.noise_seed}")
+    epsilon = _epsilon(arguments)
+    dispersion = _disturbance(arguments)
     design = load_design_from_args(arguments)
     result = simulate(
         design,
         arguments.controller,
-        epsilon=_epsilon(arguments),
+        epsilon=epsilon,
         noise_seed=arguments.noise_seed,
+        disturbance_parameters=dispersion,
         baseline=not arguments.no_baseline,
     )
     if folder is not None:
@@ -89,6 +112,12 @@ def simulate_command(arguments: argparse.Namespace) -> int:
         f"ε = [{', '.join(f'{value:g}' for value in result.epsilon)}], step {result.step:g} s"
         + (f", {result.sample_rate:g} Hz" if result.sample_rate else ", continuous")
     )
+    if dispersion is not None:
+        print(
+            "disturbance d = scale ⊙ d + bias: scale "
+            f"[{', '.join(f'{value:g}' for value in dispersion.scale[0])}], bias "
+            f"[{', '.join(f'{value:g}' for value in dispersion.bias[0])}] rad/s²"
+        )
     if result.diverged:
         print(
             f"DIVERGED at t = {result.diverged_at:.4g} s on {result.diverged_axis}: "
@@ -247,6 +276,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--noise-seed", type=int, help="sensor-noise seed (default simulation.seed)"
+    )
+    parser.add_argument(
+        "--disturbance-scale",
+        type=float,
+        nargs="+",
+        metavar="S",
+        help="disturbance scale per axis (1 or 3 values, dimensionless; default 1): "
+        "d = scale ⊙ d + bias, as one Monte Carlo or campaign sample",
+    )
+    parser.add_argument(
+        "--disturbance-bias",
+        type=float,
+        nargs="+",
+        metavar="B",
+        help="disturbance bias per axis (1 or 3 values) in rad/s² (default 0)",
     )
     parser.add_argument(
         "--no-baseline", action="store_true", help="skip the no-compensation comparison run"

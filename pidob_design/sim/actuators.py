@@ -26,6 +26,7 @@ the hover thrust is unknown, so rotor speeds and torque saturation are not model
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -55,6 +56,19 @@ def rotor_constants(
     """Return (k_T, k_M): T = k_T Ω² in N and M = k_M Ω² in N·m for Ω in rad/s."""
     disc = air_density * np.pi * radius**2 * radius**2
     return float(thrust_coefficient * disc), float(torque_coefficient * disc * radius)
+
+
+def _times_transpose(vectors: Array, matrix: Array) -> Array:
+    """Return ``vectors @ matrix.T`` for rows ``vectors`` (..., n), summed term by term.
+
+    ``@`` gives a one-row batch to a BLAS matrix-vector kernel and a larger batch to a
+    matrix-matrix kernel, which round differently; this fixed left-to-right sum makes every
+    row's result the same whatever the batch size.
+    """
+    result = vectors[..., 0, None] * matrix[:, 0]
+    for column in range(1, matrix.shape[1]):
+        result = result + vectors[..., column, None] * matrix[:, column]
+    return result
 
 
 def _rotor_positions(configuration: str, arm_length: float) -> Array:
@@ -124,6 +138,20 @@ class RotorMixer:
         ratio = self.torque_constant / self.thrust_constant
         return np.vstack((np.ones(4), -positions[:, 1], positions[:, 0], ratio * SPIN_DIRECTIONS))
 
+    @cached_property
+    def _wrench_to_thrusts(self) -> Array:
+        """B⁻¹, shape (4, 4), computed once (read-only)."""
+        inverse = np.linalg.inv(self.mixing_matrix)
+        inverse.flags.writeable = False
+        return inverse
+
+    @cached_property
+    def _thrusts_to_torque(self) -> Array:
+        """The torque rows of B, shape (3, 4), computed once (read-only)."""
+        rows = self.mixing_matrix[1:].copy()
+        rows.flags.writeable = False
+        return rows
+
     @property
     def thrust_limits(self) -> tuple[float, float]:
         """(T_min, T_max) per rotor in N (T_max is inf when unlimited)."""
@@ -141,14 +169,14 @@ class RotorMixer:
         wanted = np.concatenate(
             (np.full((*torque.shape[:-1], 1), self.hover_thrust), torque), axis=-1
         )
-        thrust = wanted @ np.linalg.inv(self.mixing_matrix).T
+        thrust = _times_transpose(wanted, self._wrench_to_thrusts)
         low, high = self.thrust_limits
         saturated = (thrust < low) | (thrust > high)
         clipped = np.clip(thrust, low, high)
         return Allocation(
             thrust=clipped,
             speed=np.sqrt(clipped / self.thrust_constant),
-            torque=clipped @ self.mixing_matrix[1:].T,
+            torque=_times_transpose(clipped, self._thrusts_to_torque),
             saturated=saturated,
         )
 
@@ -159,7 +187,7 @@ class RotorMixer:
     def torque_from_speeds(self, speed: ArrayLike) -> Array:
         """Torque in N·m produced by rotor speeds (rad/s, shape (..., 4))."""
         speed = np.asarray(speed, dtype=float)
-        return (self.thrust_constant * speed**2) @ self.mixing_matrix[1:].T
+        return _times_transpose(self.thrust_constant * speed**2, self._thrusts_to_torque)
 
 
 def build_mixer(vehicle: Vehicle) -> tuple[RotorMixer | None, str | None]:

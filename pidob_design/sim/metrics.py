@@ -21,6 +21,8 @@ Definitions (every array has a trailing axis (roll, pitch, yaw) or the four roto
 
 :class:`MetricAccumulator` computes the same numbers chunk by chunk, so a batch of thousands
 of samples never has to keep full traces; the tests check it against the functions below.
+Its results for one sample are bit for bit the same whatever the batch size and chunking: the
+square sums are added point by point in time order and the saturated time is counted in points.
 """
 
 from __future__ import annotations
@@ -99,6 +101,19 @@ def sign_change_rate(times: ArrayLike, values: ArrayLike, start: float) -> Array
     changes = (signs[..., 1:, :] * signs[..., :-1, :] < 0).sum(axis=-2)
     span = times[mask][-1] - times[mask][0]
     return changes / span if span > 0 else np.zeros(changes.shape)
+
+
+def _add_in_time_order(total: Array, values: Array) -> None:
+    """Add ``values`` (samples, points, 3) into ``total`` (samples, 3) one point at a time.
+
+    A numpy sum over the points axis is not one fixed sequence of roundings: it runs
+    sequentially when the samples are the contiguous axis but pairwise when the points are (a
+    one-sample batch), and its partial sums follow the chunk boundaries, which depend on the
+    batch size. Adding each point onto the running total gives every sample the same rounding
+    sequence, ((t + v₀) + v₁) + …, whatever the batch size and chunking.
+    """
+    for point in range(values.shape[1]):
+        total += values[:, point]
 
 
 def _plain(array: Array | None) -> Any:
@@ -229,7 +244,7 @@ class MetricAccumulator:
         self.last_time = 0.0
         self.rotors = rotors
         self.peak_speed = np.zeros((samples, 4)) if rotors else None
-        self.saturated_time = np.zeros((samples, 4)) if rotors else None
+        self.saturated_points = np.zeros((samples, 4)) if rotors else None
         self._pending_saturated: Array | None = None
 
     def update(
@@ -258,13 +273,13 @@ class MetricAccumulator:
             self.pending = any_outside & at_end
         late = slice(int(np.searchsorted(times, self.transient)), None)
         squared = attitude_error**2
-        self.square_sum += squared.sum(axis=1)
+        _add_in_time_order(self.square_sum, squared)
         self.count += times.size
         if times[late].size:
             if self.first_late_time is None:
                 self.first_late_time = float(times[late][0])
             self.max_late = np.maximum(self.max_late, magnitude[:, late].max(axis=1))
-            self.square_sum_late += squared[:, late].sum(axis=1)
+            _add_in_time_order(self.square_sum_late, squared[:, late])
             self.count_late += times[late].size
             signs = np.sign(rate_error[:, late])
             if self.previous_sign is not None:
@@ -282,11 +297,12 @@ class MetricAccumulator:
             )
         if self.rotors:
             self.peak_speed = np.maximum(self.peak_speed, rotor_speed.max(axis=1))
-            # each point's saturation lasts until the next point (the last point adds nothing)
+            # each point's saturation lasts until the next point (the last point adds nothing);
+            # counted in points (exact in any order) and scaled by the step once, in result()
             flags = rotor_saturated.astype(float)
             if self._pending_saturated is not None:
                 flags = np.concatenate((self._pending_saturated[:, None], flags), axis=1)
-            self.saturated_time += flags[:, :-1].sum(axis=1) * self.step
+            self.saturated_points += flags[:, :-1].sum(axis=1)
             self._pending_saturated = flags[:, -1]
         self.last_time = float(times[-1])
 
@@ -310,5 +326,7 @@ class MetricAccumulator:
             transient=self.transient,
             estimation_settling_time=self.estimation_start,
             peak_rotor_speed=self.peak_speed,
-            time_saturated=self.saturated_time,
+            time_saturated=None
+            if self.saturated_points is None
+            else self.saturated_points * self.step,
         )
