@@ -396,8 +396,11 @@ def _replay(data: dict[str, Any]) -> SectionContext:
         Paragraph(
             Markup(
                 "Each command reruns one sample with full traces: the cell's overrides "
-                "(<code>--set</code>), its ε (<code>--epsilon</code>) and its noise seed "
-                "(<code>--noise-seed</code>), written so that they are read back bit for bit. "
+                "(<code>--set</code>), its ε (<code>--epsilon</code>), its noise seed "
+                "(<code>--noise-seed</code>) and, when the campaign disperses the disturbance, "
+                "its scale and bias (<code>--disturbance-scale</code>, "
+                "<code>--disturbance-bias</code>), written so that they are read back bit for "
+                "bit. "
                 "Primary metric: {label}."
             ).format(label=primary["label"])
         )
@@ -412,11 +415,6 @@ def _replay(data: dict[str, Any]) -> SectionContext:
             f"value {format_number(record['value'])}, ε = "
             + ", ".join(format_number(value) for value in record["epsilon"]),
         ]
-        if not record["replay_exact"]:
-            entries.append(
-                "this sample also has a disturbance scale/bias, which pidob simulate cannot "
-                "take from the command line: the command reproduces ε and noise only"
-            )
         blocks.append(
             Subsection(
                 title=title,
