@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib
 import json
 import logging
 import operator
@@ -63,8 +64,8 @@ def reference(campaign_file, tmp_path_factory):
 @pytest.fixture(scope="module")
 def cluster():
     """A LocalCluster of two single-threaded worker processes (it tolerates lost workers)."""
-    dask = pytest.importorskip("dask")
-    distributed = pytest.importorskip("distributed")
+    dask = importlib.import_module("dask")
+    distributed = importlib.import_module("distributed")
     with dask.config.set({"distributed.scheduler.allowed-failures": 6}):
         local = distributed.LocalCluster(
             n_workers=2,
@@ -85,7 +86,7 @@ def _assert_same(result, reference):
 
 @pytest.mark.slow
 def test_dask_gives_the_same_results_as_local(cluster, campaign_file, reference, tmp_path):
-    distributed = pytest.importorskip("distributed")
+    distributed = importlib.import_module("distributed")
     with distributed.Client(cluster) as client, DaskExecutor(client=client) as executor:
         assert executor.workers == 2
         result = run_campaign(load_campaign(campaign_file), tmp_path, executor)
@@ -95,7 +96,7 @@ def test_dask_gives_the_same_results_as_local(cluster, campaign_file, reference,
 
 @pytest.mark.slow
 def test_a_worker_killed_mid_campaign_changes_nothing(cluster, campaign_file, reference, tmp_path):
-    distributed = pytest.importorskip("distributed")
+    distributed = importlib.import_module("distributed")
     killed: dict[str, int] = {}
     with distributed.Client(cluster) as client, DaskExecutor(client=client) as executor:
         pids = client.run(os.getpid)
@@ -142,6 +143,6 @@ def test_cli_runs_on_an_existing_scheduler(cluster, campaign_file, reference, tm
 
 @pytest.mark.slow
 def test_an_unreachable_scheduler_is_a_usage_error():
-    pytest.importorskip("distributed")
+    importlib.import_module("distributed")
     with pytest.raises(UsageError, match="cannot connect"):
         DaskExecutor("tcp://127.0.0.1:9", connect_timeout="1s")

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import control
 import numpy as np
+import playwright.sync_api as playwright_api
 import pytest
 import scipy.signal
 
@@ -27,8 +28,6 @@ from pidob_design.explorer import build_explorer_page
 from pidob_design.lti.observer_analysis import analyze_observer
 from pidob_design.lti.observer_metrics import evaluate_gains
 from pidob_design.lti.peak_gain import backstepping_l1_norm
-
-playwright_api = pytest.importorskip("playwright.sync_api")
 
 pytestmark = pytest.mark.browser
 
