@@ -16,6 +16,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "pidob_design"
 LAYERS = {
     "errors": 0,
     "atomic": 0,
+    "serialisation": 0,
     "design": 0,
     "symbolic": 1,
     "lti": 2,

@@ -37,6 +37,7 @@ from pidob_design.campaign.spec import (
 )
 from pidob_design.design.schema import AXES
 from pidob_design.errors import UsageError
+from pidob_design.serialisation import finite_or_none
 
 __all__ = [
     "CampaignResult",
@@ -48,11 +49,6 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
-
-
-def _finite(value: Any) -> float | None:
-    number = float(value)
-    return number if np.isfinite(number) else None
 
 
 @dataclass(frozen=True)
@@ -191,12 +187,12 @@ class MetricSummary:
         for cell in range(self.worst.size):
             cells.append(
                 {
-                    "limit": _finite(self.limit[cell]),
+                    "limit": finite_or_none(self.limit[cell]),
                     "percentiles": {
-                        f"p{item:g}": _finite(value)
+                        f"p{item:g}": finite_or_none(value)
                         for item, value in zip(percentiles, self.percentiles[cell], strict=True)
                     },
-                    "worst": _finite(self.worst[cell]),
+                    "worst": finite_or_none(self.worst[cell]),
                     "worst_sample": int(self.worst_sample[cell]),
                     "pass_rate": None if self.pass_rate is None else float(self.pass_rate[cell]),
                     "worst_record": self.worst_records[cell].to_dict(),
@@ -374,7 +370,7 @@ class CampaignResult:
                 f"{html.escape(key)} = {html.escape(format_toml_value(value))}"
                 for key, value in self.cell_values(cell).items()
             )
-            worst = _finite(primary.worst[cell])
+            worst = finite_or_none(primary.worst[cell])
             rows.append(
                 f"<tr><td>{cell}</td><td>{values}</td><td>{self.pass_rate[cell]:.1%}</td>"
                 f"<td>{'diverged' if worst is None else f'{worst:.4g}'}</td></tr>"
@@ -449,7 +445,7 @@ def aggregate_campaign(
                     noise_seed=seed,
                     disturbance_scale=scale,
                     disturbance_bias=bias,
-                    value=_finite(worst[cell]),
+                    value=finite_or_none(worst[cell]),
                     replay=replay_command(spec, cells[cell].overrides, epsilon, seed, scale, bias),
                     replay_exact=True,
                 )

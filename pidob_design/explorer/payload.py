@@ -23,6 +23,7 @@ from pidob_design.lti.observer_analysis import controller_bandwidth
 from pidob_design.lti.peak_gain import backstepping_l1_norm
 from pidob_design.lti.rate_bound import disturbance_rate_bound
 from pidob_design.lti.sweep import design_base_gains, rho_sweep
+from pidob_design.serialisation import finite_or_none
 
 __all__ = [
     "MAP_POINTS",
@@ -134,13 +135,6 @@ REQUIREMENTS: dict[str, RequirementView] = {
     ),
     "max_peak_torque": RequirementView("simulated peak torque", "torque", None, "max", "N·m"),
 }
-
-
-def _finite_or_none(value: float | None) -> float | None:
-    if value is None:
-        return None
-    number = float(value)
-    return number if math.isfinite(number) else None
 
 
 def _decade_range(values: tuple[float, ...], below: float, above: float) -> tuple[float, float]:
@@ -311,7 +305,7 @@ def explorer_payload(design: Design) -> dict[str, Any]:
     attitude: list[float | None] | None = None
     if design.controller.law == "constant":
         norms = [
-            _finite_or_none(backstepping_l1_norm(*design.controller.axis_gains(index)))
+            finite_or_none(backstepping_l1_norm(*design.controller.axis_gains(index)))
             for index in range(3)
         ]
         attitude = norms if all(value is not None for value in norms) else None
@@ -347,7 +341,7 @@ def explorer_payload(design: Design) -> dict[str, Any]:
         "ts": ts,
         "controller": {
             "law": design.controller.law,
-            "bandwidth": [_finite_or_none(value) for value in loops],
+            "bandwidth": [finite_or_none(value) for value in loops],
             "attitude_gain": attitude,
         },
         "requirements": requirements,

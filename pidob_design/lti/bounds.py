@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike
 
 from pidob_design.design.schema import AXES, Design
 from pidob_design.lti.controller_bounds import ControllerBounds, controller_error_bounds
-from pidob_design.lti.observer_bounds import ObserverBounds, finite_or_none, observer_error_bounds
+from pidob_design.lti.observer_bounds import ObserverBounds, observer_error_bounds
 from pidob_design.lti.rate_bound import (
     DisturbanceRateBound,
     body_rates,
@@ -32,6 +32,7 @@ from pidob_design.lti.rate_bound import (
     initial_disturbance,
 )
 from pidob_design.lti.switching import SwitchingAnalysis, switching_analysis
+from pidob_design.serialisation import finite_or_none
 
 __all__ = ["SUMMARY_ROWS", "AxisBounds", "BoundsReport", "Verdict", "compute_bounds"]
 

@@ -22,12 +22,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from pidob_design.lti.lyapunov_bounds import invariant_ellipsoid, quadratic_lyapunov_bound
-from pidob_design.lti.observer_bounds import finite_or_none
 from pidob_design.lti.peak_gain import (
     backstepping_l1_norm,
     backstepping_z2_l1_norm,
     euclidean_peak_gain_2d,
 )
+from pidob_design.serialisation import finite_or_none
 from pidob_design.symbolic.bridge import backstepping_error_matrices
 
 __all__ = ["CascadeBound", "ControllerBounds", "controller_error_bounds"]

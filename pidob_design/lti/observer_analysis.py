@@ -26,6 +26,7 @@ from pidob_design.design.schema import AXES, Controller, Design
 from pidob_design.errors import UsageError
 from pidob_design.lti.discrete import DiscreteCheck, check_discretisation
 from pidob_design.lti.observer_metrics import evaluate_gains, lowpass_bandwidth, stability_class
+from pidob_design.serialisation import finite_or_none
 from pidob_design.symbolic import bridge
 
 __all__ = [
@@ -43,11 +44,6 @@ _SIGNALS = {
     "zeta_to_e": ("zeta", "e"),
     "noise_to_dhat": ("n", "dhat"),
 }
-
-
-def _optional(value: Any) -> float | None:
-    number = float(value)
-    return number if math.isfinite(number) else None
 
 
 def controller_bandwidth(alpha_odd: float, alpha_even: float) -> float | None:
@@ -68,7 +64,7 @@ def controller_bandwidth(alpha_odd: float, alpha_even: float) -> float | None:
         raise ArithmeticError("e → z1 is expected to have a constant numerator")
     if not (alpha_odd > 0.0 and alpha_even > alpha_odd):
         return None
-    return _optional(lowpass_bandwidth(denominator[1], denominator[2]))
+    return finite_or_none(lowpass_bandwidth(denominator[1], denominator[2]))
 
 
 def _noise_variance(k1: float, k2: float, intensity: float) -> float | None:
@@ -450,7 +446,7 @@ def analyze_observer(
     for index, axis_name in enumerate(AXES):
         k1, k2_axis = float(metrics.k1[index]), float(metrics.k2[index])
         loop = None if controller is None else controller_bandwidth(*controller.axis_gains(index))
-        bandwidth = _optional(metrics.bandwidth[index])
+        bandwidth = finite_or_none(metrics.bandwidth[index])
         separation = None if loop is None or bandwidth is None else bandwidth / loop
         poles = tuple(complex(pole) for pole in metrics.poles[index])
         axes.append(
@@ -460,19 +456,19 @@ def analyze_observer(
                 k2=k2_axis,
                 poles=poles,
                 stability=str(classes[index]),
-                natural_frequency=_optional(metrics.natural_frequency[index]),
-                damping_ratio=_optional(metrics.damping_ratio[index]),
+                natural_frequency=finite_or_none(metrics.natural_frequency[index]),
+                damping_ratio=finite_or_none(metrics.damping_ratio[index]),
                 bandwidth=bandwidth,
-                rejection_bandwidth=_optional(metrics.rejection_bandwidth[index]),
-                ramp_error=_optional(metrics.ramp_error[index]),
-                noise_peak_gain=_optional(metrics.noise_peak_gain[index]),
-                noise_peak_frequency=_optional(metrics.noise_peak_frequency[index]),
+                rejection_bandwidth=finite_or_none(metrics.rejection_bandwidth[index]),
+                ramp_error=finite_or_none(metrics.ramp_error[index]),
+                noise_peak_gain=finite_or_none(metrics.noise_peak_gain[index]),
+                noise_peak_frequency=finite_or_none(metrics.noise_peak_frequency[index]),
                 noise_intensity=noise_intensity,
                 noise_variance=_noise_variance(k1, k2_axis, noise_intensity),
-                peak_gain_zeta_to_e=_optional(metrics.peak_gain_zeta_to_e[index]),
-                settling_time=_optional(metrics.settling_time[index]),
-                dhat_peaking=_optional(metrics.dhat_peaking[index]),
-                dhat_peaking_time=_optional(metrics.dhat_peaking_time[index]),
+                peak_gain_zeta_to_e=finite_or_none(metrics.peak_gain_zeta_to_e[index]),
+                settling_time=finite_or_none(metrics.settling_time[index]),
+                dhat_peaking=finite_or_none(metrics.dhat_peaking[index]),
+                dhat_peaking_time=finite_or_none(metrics.dhat_peaking_time[index]),
                 controller_bandwidth=loop,
                 separation_ratio=separation,
                 discrete=None

@@ -36,21 +36,14 @@ from pidob_design.lti.peak_gain import (
     zeta_to_rate_error_l1_norm,
 )
 from pidob_design.lti.rate_bound import AxisRateBound, RateComponent
+from pidob_design.serialisation import finite_or_none
 from pidob_design.symbolic.bridge import observer_error_matrices
 
-__all__ = ["MethodBound", "ObserverBounds", "finite_or_none", "observer_error_bounds"]
+__all__ = ["MethodBound", "ObserverBounds", "observer_error_bounds"]
 
 FloatArray = NDArray[np.float64]
 ERROR_ROW = np.array([0.0, 1.0])
 RATE_ROW = np.array([1.0, 0.0])
-
-
-def finite_or_none(value: float | None) -> float | None:
-    """Return ``value`` as a float, or None when it is None, NaN or infinite (JSON-safe)."""
-    if value is None:
-        return None
-    value = float(value)
-    return value if np.isfinite(value) else None
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from pidob_design.design.schema import AXES, Design, DisturbanceTerm
+from pidob_design.serialisation import finite_or_none
 
 __all__ = [
     "AxisRateBound",
@@ -95,12 +96,12 @@ class AxisRateBound:
         """Return plain JSON-ready data."""
         return {
             "axis": self.axis,
-            "value": _finite_or_none(self.value),
+            "value": finite_or_none(self.value),
             "source": self.source,
             "components": [
                 {
                     "label": item.label,
-                    "value": _finite_or_none(item.value),
+                    "value": finite_or_none(item.value),
                     "kind": item.kind,
                     "method": item.method,
                 }
@@ -148,10 +149,6 @@ class DisturbanceRateBound:
             "kinematics": self.kinematics,
             "assumptions": list(self.assumptions),
         }
-
-
-def _finite_or_none(value: float | None) -> float | None:
-    return float(value) if value is not None and np.isfinite(value) else None
 
 
 def paper_disturbance(t: ArrayLike, phi: ArrayLike, theta: ArrayLike) -> FloatArray:

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from pidob_design.lti.observer_bounds import finite_or_none
+from pidob_design.serialisation import finite_or_none
 from pidob_design.symbolic.bridge import switching_attraction_radius
 
 __all__ = ["SwitchingAnalysis", "boundary_layer_bounds", "switching_analysis"]

@@ -16,7 +16,7 @@ import numpy as np
 
 from pidob_design.design.schema import AXES
 from pidob_design.lti.bounds import BoundsReport, Verdict
-from pidob_design.lti.observer_bounds import finite_or_none
+from pidob_design.serialisation import finite_or_none
 from pidob_design.sim.results import SimulationResult
 
 __all__ = [

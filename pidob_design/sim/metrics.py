@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from pidob_design.design.schema import AXES
+from pidob_design.serialisation import finite_or_none
 
 __all__ = [
     "SETTLING_FRACTION",
@@ -121,7 +122,7 @@ def _plain(array: Array | None) -> Any:
         return None
     data = np.asarray(array, dtype=float)
     if data.ndim == 0:
-        return float(data) if np.isfinite(data) else None
+        return finite_or_none(data)
     return [_plain(item) for item in data]
 
 

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from pidob_design.design.schema import AXES, Design
 from pidob_design.errors import UsageError
+from pidob_design.serialisation import finite_or_none
 from pidob_design.sim.disturbances import DisturbanceParameters
 from pidob_design.sim.engine import simulate_batch
 from pidob_design.sim.metrics import Metrics
@@ -204,10 +205,6 @@ class WorstCase:
         }
 
 
-def _finite(value: float) -> float | None:
-    return float(value) if np.isfinite(value) else None
-
-
 @dataclass(frozen=True)
 class MonteCarloResult:
     """Monte Carlo outcome: per-sample metrics, envelopes over time and the worst case.
@@ -283,7 +280,7 @@ class MonteCarloResult:
             for metric in SUMMARY_METRICS:
                 table = self.metric_percentiles(metric)[:, axis]
                 entry[metric] = {
-                    label: _finite(value) for label, value in zip(labels, table, strict=True)
+                    label: finite_or_none(value) for label, value in zip(labels, table, strict=True)
                 }
                 if metric == "settling_time":
                     settled = np.isfinite(np.asarray(self.metrics.settling_time)[:, axis])

@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 
 from pidob_design.atomic import atomic_write_text
 from pidob_design.design.schema import AXES
+from pidob_design.serialisation import finite_or_none
 from pidob_design.sim.metrics import Metrics
 
 __all__ = ["BatchResult", "SimulationResult", "read_only"]
@@ -42,13 +43,6 @@ def read_only(array: Any) -> Any:
     result = np.array(array)
     result.setflags(write=False)
     return result
-
-
-def _number(value: Any) -> Any:
-    if value is None:
-        return None
-    value = float(value)
-    return value if np.isfinite(value) else None
 
 
 def _column_names(name: str, width: int) -> list[str]:
@@ -154,16 +148,16 @@ class SimulationResult:
             "epsilon": [float(value) for value in self.epsilon],
             "noise_seed": int(self.noise_seed),
             "step": float(self.step),
-            "sample_rate": _number(self.sample_rate),
+            "sample_rate": finite_or_none(self.sample_rate),
             "duration": float(self.time[-1]),
             "diverged": bool(self.diverged),
-            "diverged_at": _number(self.diverged_at),
+            "diverged_at": finite_or_none(self.diverged_at),
             "diverged_axis": self.diverged_axis,
             "divergence_reason": self.divergence_reason,
-            "diverged_value": _number(self.diverged_value),
-            "attitude_at_end": [_number(value) for value in self.attitude[-1]],
+            "diverged_value": finite_or_none(self.diverged_value),
+            "attitude_at_end": [finite_or_none(value) for value in self.attitude[-1]],
             "max_abs_pitch": float(self.max_abs_pitch),
-            "gimbal_warning_at": _number(self.gimbal_warning_at),
+            "gimbal_warning_at": finite_or_none(self.gimbal_warning_at),
         }
         for axis in AXES:
             data[axis] = metrics[axis]
@@ -283,13 +277,13 @@ class BatchResult:
             "kinematics": self.kinematics,
             "samples": self.samples,
             "step": float(self.step),
-            "sample_rate": _number(self.sample_rate),
+            "sample_rate": finite_or_none(self.sample_rate),
             "epsilon": self.epsilon.tolist(),
             "noise_seeds": [int(value) for value in self.noise_seeds],
             "disturbance_scale": self.disturbance_scale.tolist(),
             "disturbance_bias": self.disturbance_bias.tolist(),
             "diverged": [bool(value) for value in self.diverged],
-            "diverged_at": [_number(value) for value in self.diverged_at],
+            "diverged_at": [finite_or_none(value) for value in self.diverged_at],
             "diverged_axis": [
                 name if flag else None for name, flag in zip(axis_names, self.diverged, strict=True)
             ],
