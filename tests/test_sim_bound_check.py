@@ -29,7 +29,7 @@ import scipy.linalg
 from pidob_design.design import load_design
 from pidob_design.errors import UsageError
 from pidob_design.lti.bounds import compute_bounds
-from pidob_design.sim import BoundValidation, mismatch_epsilon, validate_bounds
+from pidob_design.sim import BoundValidation, mismatch_epsilon, simulate, validate_bounds
 from pidob_design.sim.bound_check_results import (
     ABSOLUTE_TOLERANCE,
     RELATIVE_TOLERANCE,
@@ -253,3 +253,19 @@ def test_json_html_and_verdicts(validation) -> None:
 def test_bad_epsilon_is_a_usage_error() -> None:
     with pytest.raises(UsageError, match="epsilon"):
         validate_bounds(load_design("paper"), epsilon="nominal")
+
+
+def test_a_supplied_nominal_run_gives_the_same_validation(validation) -> None:
+    # The report passes its nominal run (simulated with the no-compensation baseline) instead
+    # of a second simulation; the comparisons must not change by a single bit.
+    design = load_design("paper")
+    reused = validate_bounds(design, epsilon="design", nominal=simulate(design))
+    assert json.dumps(reused.to_dict(), sort_keys=True) == json.dumps(
+        validation.to_dict(), sort_keys=True
+    )
+
+
+def test_a_supplied_run_must_be_the_nominal_composite_one() -> None:
+    design = load_design("paper")
+    with pytest.raises(UsageError, match="nominal"):
+        validate_bounds(design, nominal=simulate(design, controller="none", baseline=False))

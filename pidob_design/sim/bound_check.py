@@ -37,6 +37,7 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from pidob_design.design.schema import AXES, Design
+from pidob_design.errors import UsageError
 from pidob_design.lti.bounds import BoundsReport, compute_bounds
 from pidob_design.lti.peak_gain import (
     backstepping_l1_norm,
@@ -403,7 +404,12 @@ def _scenario_check(design: Design, result: SimulationResult, scenario: str) -> 
     )
 
 
-def validate_bounds(design: Design, *, epsilon: ArrayLike | str | None = None) -> BoundValidation:
+def validate_bounds(
+    design: Design,
+    *,
+    epsilon: ArrayLike | str | None = None,
+    nominal: SimulationResult | None = None,
+) -> BoundValidation:
     """Simulate the design and set the simulated peaks against its bounds, per axis.
 
     Parameters
@@ -415,6 +421,9 @@ def validate_bounds(design: Design, *, epsilon: ArrayLike | str | None = None) -
         ``None``: the nominal run only (Ĵ = J). Otherwise also a run with this observer
         mismatch ε (eq. 16); ``"design"`` is the design's "with mismatch" ε
         (:func:`~pidob_design.sim.engine.mismatch_epsilon`).
+    nominal : SimulationResult, optional
+        The design's nominal composite run (Ĵ = J), when the caller already has it; it is
+        simulated here otherwise.
 
     Returns
     -------
@@ -434,7 +443,11 @@ def validate_bounds(design: Design, *, epsilon: ArrayLike | str | None = None) -
     runs = []
     if epsilon is not None:  # first, so that a bad ε is reported before the nominal run
         runs.append(("mismatch", simulate(design, epsilon=epsilon, baseline=False)))
-    runs.insert(0, ("nominal", simulate(design, epsilon=None, baseline=False)))
+    if nominal is None:
+        nominal = simulate(design, epsilon=None, baseline=False)
+    elif nominal.controller != "composite" or np.any(np.asarray(nominal.epsilon) != 0.0):
+        raise UsageError("nominal: expected the composite run with Ĵ = J (epsilon = 0)")
+    runs.insert(0, ("nominal", nominal))
     scenarios = tuple(_scenario_check(design, result, name) for name, result in runs)
     notes = (
         "bounds are ultimate (t → ∞); at a finite time each comparison adds the transient "

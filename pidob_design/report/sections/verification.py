@@ -139,7 +139,7 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
                 ),
             )
         )
-    validation = validate_bounds(design)
+    validation = validate_bounds(design, nominal=nominal)
     scenario = validation.scenarios[0].to_dict(include_bounds=False)
     shown = _validation_rows(scenario)
     failed = [item["name"] for item in shown if not item["passed"]]
