@@ -424,7 +424,6 @@ def load_design(reference: str | Path, overrides: tuple[str, ...] | list[str] = 
     try:
         return design_from_dict(merged, source)
     except DesignError as error:
-        located = locate_error(error, text, origin)
-        if overrides and any(item.split("=", 1)[0].strip() == error.key for item in overrides):
-            located = error.located(f"--set {error.key}", None)
-        raise located from None
+        if any(item.split("=", 1)[0].strip() == error.key for item in overrides):
+            raise error.located(f"--set {error.key}", None) from None
+        raise locate_error(error, text, origin) from None

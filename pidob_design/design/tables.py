@@ -177,11 +177,12 @@ def key_lines(text: str) -> dict[str, int]:
 
 
 def locate_error(error: DesignError, text: str, origin: str) -> DesignError:
+    """Attribute ``error`` to ``origin`` at the line of its key, or of the nearest enclosing
+    table (``vehicle.inertia[1]`` falls back to ``vehicle.inertia``, then ``vehicle``)."""
     if error.source and error.source.startswith("--set"):
         return error
     lines = key_lines(text)
-    key = re.sub(r"\[\d+\]$", lambda m: m.group(0), error.key)
-    candidates = [key, re.sub(r"\[\d+\]$", "", key)]
+    candidates = [error.key, re.sub(r"\[\d+\]$", "", error.key)]
     while "." in candidates[-1]:
         candidates.append(candidates[-1].rsplit(".", 1)[0])
     line = next((lines[item] for item in candidates if item in lines), None)
