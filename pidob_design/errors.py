@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["DesignError", "PidobError", "UsageError"]
+__all__ = ["DesignError", "MultipleDesignError", "PidobError", "UsageError"]
 
 
 class PidobError(Exception):
@@ -48,5 +48,27 @@ class DesignError(PidobError):
         return DesignError(self.key, self.message, source or self.source, line or self.line)
 
 
-class UsageError(PidobError):
-    """A command-line argument that cannot be accepted (names the argument)."""
+class MultipleDesignError(DesignError):
+    """Several independent problems of one design file, reported together.
+
+    Parameters
+    ----------
+    errors : sequence of DesignError
+        Each problem (two or more); ``str()`` gives one line per problem.
+    """
+
+    def __init__(self, errors: tuple[DesignError, ...] | list[DesignError]) -> None:
+        self.errors = tuple(errors)
+        first = self.errors[0]
+        super().__init__(first.key, first.message, first.source, first.line)
+
+    def __str__(self) -> str:
+        return "\n".join(str(error) for error in self.errors)
+
+    def located(self, source: str | None, line: int | None) -> MultipleDesignError:
+        """Return a copy with every problem attributed to ``source`` (and ``line``)."""
+        return MultipleDesignError([error.located(source, line) for error in self.errors])
+
+
+class UsageError(PidobError, ValueError):
+    """An argument that cannot be accepted (names the argument); also a ``ValueError``."""

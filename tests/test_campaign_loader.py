@@ -144,7 +144,7 @@ def test_bundled_robustness_campaign_is_valid(repository):
     plan = plan_campaign(spec)
     assert spec.shape == (10, 10) and spec.random.samples == 100
     assert len(plan.tasks) == 100
-    # the paper design (k1 = 10, k2 = 100, BRIEF §3.9) is one of the cells
+    # the paper design (k1 = 10, k2 = 100, docs/theory.md §13) is one of the cells
     designs = [(cell.design.observer.k1[0], cell.design.observer.k2[0]) for cell in plan.cells]
     assert (10.0, 100.0) in designs
     assert spec.metrics[0].limit(plan.cells[0].design) == 5e-3

@@ -14,7 +14,7 @@ from pidob_design.campaign import load_campaign, run_campaign
 from pidob_design.campaign.aggregate import RunStatistics, aggregate_campaign
 from pidob_design.campaign.report import campaign_figures, write_campaign_report
 from pidob_design.design.schema import AXES
-from pidob_design.report.formatting import format_number
+from pidob_design.display import format_number
 from tests.campaign_support import write_tiny_campaign
 
 MOMENT = datetime(2024, 6, 11, 12, 0, tzinfo=UTC)

@@ -122,13 +122,13 @@ def test_replay_command_reproduces_the_worst_sample(reference, capsys):
     assert arguments[:2] == ["pidob", "simulate"]
     assert main([*arguments[1:], "--no-baseline", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    late = max(data[axis]["max_error_after_transient"] for axis in AXES)
+    late = max(data["axes"][axis]["max_error_after_transient"] for axis in AXES)
     assert late == summary.worst[cell]
     row = cell * reference.spec.random.samples + record.sample
     for name in AXES:
         # the single run sums the RMS over time in another order: equal to a few ulp
         np.testing.assert_allclose(
-            data[name]["rms_error"],
+            data["axes"][name]["rms_error"],
             reference.columns[f"rms_error.{name}"][row],
             rtol=1e-14,
             atol=0,
@@ -161,11 +161,11 @@ def test_replay_command_reproduces_a_dispersed_worst_sample(tmp_path, capsys):
         assert written == stored  # repr round-trips every float bit for bit
     assert main([*arguments[1:], "--no-baseline", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    late = max(data[axis]["max_error_after_transient"] for axis in AXES)
+    late = max(data["axes"][axis]["max_error_after_transient"] for axis in AXES)
     np.testing.assert_allclose(late, summary.worst[cell], rtol=1e-12, atol=0)
     # a run alone sums its RMS like a run inside a chunk (sim.metrics): equal bit for bit
     np.testing.assert_array_equal(
-        [data[axis]["rms_error"] for axis in AXES],
+        [data["axes"][axis]["rms_error"] for axis in AXES],
         [result.columns[f"rms_error.{axis}"][row] for axis in AXES],
     )
 

@@ -42,7 +42,7 @@ def test_rho_times_law_axes_over_any_design_key(tmp_path):
     cells = load_campaign(path).cells()
     by_position = {cell.position: cell.design.observer for cell in cells}
     # rho = 2: linear (paper eq. 5) k = (20, 200); high-gain (20, 400); bandwidth ω = 20:
-    # k1 = 2ω = 40, k2 = ω² = 400 (BRIEF §3.4).
+    # k1 = 2ω = 40, k2 = ω² = 400 (docs/theory.md §6).
     assert by_position[(1, 0)].k1[0] == 20.0 and by_position[(1, 0)].k2[0] == 200.0
     assert by_position[(1, 1)].k1[0] == 20.0 and by_position[(1, 1)].k2[0] == 400.0
     assert by_position[(1, 2)].k1[0] == 40.0 and by_position[(1, 2)].k2[0] == 400.0

@@ -1,7 +1,7 @@
 """``pidob analyze``, ``pidob sweep`` and ``pidob design`` (pidob_design.cli.analysis_commands).
 
 Run in-process through ``pidob_design.cli.main``; one subprocess run checks the real entry point.
-Reference values: BRIEF §3 for the paper gains (k1 = 10, k2 = 100).
+Reference values: docs/theory.md §3–7 for the paper gains (k1 = 10, k2 = 100).
 """
 
 from __future__ import annotations
@@ -36,8 +36,8 @@ def test_analyze_json_layout_and_paper_values(capsys):
     assert list(data["axes"]) == ["roll", "pitch", "yaw"]
     roll = data["axes"]["roll"]
     assert set(roll) >= AXIS_KEYS and "discrete" not in roll
-    assert roll["bandwidth"] == pytest.approx(12.7119, abs=5e-5)  # BRIEF §3.2
-    assert roll["peak_gain_zeta_to_e"] == pytest.approx(0.1713, abs=5e-5)  # BRIEF §3.5
+    assert roll["bandwidth"] == pytest.approx(12.7119, abs=5e-5)  # docs/theory.md §4
+    assert roll["peak_gain_zeta_to_e"] == pytest.approx(0.1713, abs=5e-5)  # docs/theory.md §7
     np.testing.assert_allclose(
         sorted(roll["poles"]), [[-5.0, -8.660254037844386], [-5.0, 8.660254037844386]], rtol=1e-14
     )
@@ -91,7 +91,7 @@ def test_sweep_json(capsys):
     assert data["law"] == "linear" and len(data["rho"]) == 4 and data["rho"][0] == 1.0
     roll = data["axes"]["roll"]
     assert len(roll["bandwidth"]) == 4 and len(roll["poles"][0]) == 2
-    # BRIEF §3.4: the linear law's bandwidth saturates near √(10^0.3 − 1)·k2⁰/k1⁰ ≈ 9.976 rad/s.
+    # docs/theory.md §6: the linear law's bandwidth tends to √(10^0.3 − 1)·k2⁰/k1⁰ ≈ 9.976 rad/s.
     assert roll["asymptotes"]["bandwidth"] == pytest.approx(9.9763, abs=5e-5)
     assert roll["bandwidth"][-1] == pytest.approx(roll["asymptotes"]["bandwidth"], rel=1e-4)
 
@@ -168,3 +168,63 @@ def test_entry_point_runs_analyze():
     result = run_cli("analyze", "--k1", "10", "--k2", "100", "--json")
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout)["axes"]["pitch"]["ramp_error"] == pytest.approx(0.1, rel=1e-15)
+
+
+def test_design_and_analyze_report_the_same_noise_variance(capsys):
+    # the same gains, the same design file: the same d̂ noise variance (W from the gyro noise)
+    quad = [
+        "--set=vehicle.inertia=[0.0123, 0.0123, 0.0224]",
+        "--set=vehicle.rotor.motor_time_constant=0.03",
+        "--set=simulation.sample_rate=250",
+        "--set=simulation.noise.gyro=0.002",
+    ]
+    assert main(["design", *quad, "--wn", "30", "--zeta", "0.5", "--json"]) == 0
+    designed = json.loads(capsys.readouterr().out)
+    k1, k2 = designed["observer"]["k1"][0], designed["observer"]["k2"][0]
+    arguments = ["analyze", *quad, "--k1", repr(k1), "--k2", repr(k2)]
+    assert main([*arguments, "--json"]) == 0
+    analysed = json.loads(capsys.readouterr().out)
+    variance = designed["achieved"]["roll"]["noise_variance"]
+    assert variance == pytest.approx(analysed["axes"]["roll"]["noise_variance"], rel=1e-12)
+    # closed form W k2²/(2 k1) with W = σ²/250 Hz, σ = 0.002 rad/s
+    assert variance == pytest.approx(0.002**2 / 250.0 * k2**2 / (2.0 * k1), rel=1e-9)
+
+
+def test_design_rejection_bandwidth_with_ts_prints_discrete_and_loop_checks(capsys):
+    arguments = ["design", "--rejection-bandwidth", "15", "--zeta", "0.7", "--ts", "0.004"]
+    status, out, err = _run(capsys, *arguments)
+    assert status == 0, err
+    assert tomllib.loads(out.split("\n\n")[0])["observer"]["k2"] > 0
+    assert "ZOH spectral radius" in out and "phase margin" in out
+    assert "loop checks on design 'paper'" in out and "T = 0.004 s" in out
+    assert "limiting factor:" in out
+    status, out, _ = _run(capsys, *arguments, "--json")
+    data = json.loads(out)
+    assert data["sample_period"] == 0.004
+    assert data["achieved"]["roll"]["rejection_bandwidth"] == pytest.approx(15.0, rel=1e-12)
+    assert data["achieved"]["roll"]["discrete"]["zoh"]["stable"] is True
+    loop = data["loop"]
+    assert loop["sample_period"] == 0.004 and list(loop["axes"]) == ["roll", "pitch", "yaw"]
+    # the loop checks are `pidob loop` of the design with these gains, sampled at Ts
+    k1, k2 = data["observer"]["k1"][0], data["observer"]["k2"][0]
+    status, out, _ = _run(
+        capsys, "loop", "--set", "simulation.sample_rate=250", "--k1", repr(k1), "--k2", repr(k2),
+        "--json",
+    )  # fmt: skip
+    assert status == 0
+    assert json.loads(out)["axes"]["roll"] == loop["axes"]["roll"]
+
+
+@pytest.mark.parametrize(
+    ("arguments", "flag"),
+    [
+        (["--rejection-bandwidth", "15", "--zeta", "0.7", "--ts", "0"], "--ts"),
+        (["--rejection-bandwidth", "-3", "--zeta", "0.7"], "--rejection-bandwidth"),
+        (["--rejection-bandwidth", "15"], "--rejection-bandwidth"),
+    ],
+    ids=["zero-ts", "negative-bandwidth", "no-zeta"],
+)
+def test_design_rejection_bandwidth_errors_name_the_flag(capsys, arguments, flag):
+    status, out, err = _run(capsys, "design", *arguments)
+    assert status == 2 and out == ""
+    assert err.startswith(f"error: {flag}:") and err.count("\n") == 1

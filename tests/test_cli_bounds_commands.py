@@ -1,11 +1,12 @@
 """``pidob bounds``: JSON layout, human table and one-line errors.
 
-References: BRIEF §3.5 (‖h‖₁ ≈ 0.1713 per unit bζ) and §3.7 (z2(0) = −3 for roll).
+References: docs/theory.md §7 (‖h‖₁ ≈ 0.1713 per unit bζ) and §9 (z2(0) = −3 for roll).
 """
 
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 
@@ -35,7 +36,11 @@ def test_human_table_and_overrides(capsys: pytest.CaptureFixture[str]) -> None:
     assert lines[0].startswith("bounds for design 'paper'")
     row = next(line for line in lines if line.startswith("|e| exact"))
     assert row.split()[-3:] == ["0.1713", "0.1713", "0.1713"]
-    assert "verdicts:" in out and "FAIL" in out and "PASS" in out
+    assert "verdicts:" in out and "PASS" in out
+    # the proof's switching law is not in use: informational, never a failure
+    switching = [line for line in lines if "proof's switching law (not in use)" in line]
+    assert len(switching) == 6 and all("NOT APPLICABLE" in line for line in switching)
+    assert "FAIL" not in out and "overall: PASS" in out
 
 
 def test_bad_override_is_one_line_exit_2(capsys: pytest.CaptureFixture[str]) -> None:
@@ -46,8 +51,9 @@ def test_bad_override_is_one_line_exit_2(capsys: pytest.CaptureFixture[str]) -> 
 
 
 def test_empirical_closed_loop_block(capsys: pytest.CaptureFixture[str]) -> None:
-    # BRIEF §3.6/§3.9: late roll error ≈ 1.3e-3 rad (measured 1.2754e-3), late-time cascade
-    # within 5× of it (measured 1.83); with the design's mismatch only empirical bounds exist.
+    # docs/theory.md §8/§13: late roll error ≈ 1.3e-3 rad (measured 1.2754e-3), late-time cascade
+    # within 5× of it (measured 2.07); with the design's mismatch only empirical figures exist,
+    # and they are informational: the nominal run's guaranteed checks decide.
     assert main(["bounds", "paper", "--empirical", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert data["axes"]["roll"]["exact"] == pytest.approx(2.2 * 0.1713137435, rel=1e-9)
@@ -67,7 +73,23 @@ def test_empirical_closed_loop_block(capsys: pytest.CaptureFixture[str]) -> None
                 "ratio",
             ):
                 assert block[key] is not None and block[key] >= 0.0
-            assert block["passed"] is True
+            comparisons = block["comparisons"]
+            assert all(item["within"] is True for item in comparisons)
+            if scenario is nominal:
+                assert block["passed"] is True
+            else:
+                assert {item["verdict"] for item in comparisons} == {"not applicable"}
+                assert block["verdict"] == "not applicable" and block["passed"] is None
+    # The mismatch run's yaw error at t = 5 s still decays from what the cascade remembers of
+    # earlier inputs (measured 2.545e-4 rad, the late peak itself): the late-time figure holds
+    # it in the free response of the state at the transient; that of the initial state alone
+    # (measured 5.8e-7 rad) would leave the figure below the simulated error.
+    yaw = mismatch["axes"]["yaw"]
+    assert yaw["late_window_tail"] == pytest.approx(yaw["simulated_late_attitude_error"], rel=1e-6)
+    without_memory = (
+        yaw["late_time_attitude_bound"] - yaw["late_window_tail"] + yaw["attitude_tail"]
+    )
+    assert without_memory < yaw["simulated_late_attitude_error"] <= yaw["late_time_attitude_bound"]
     roll = nominal["axes"]["roll"]
     assert roll["simulated_late_attitude_error"] == pytest.approx(1.2754e-3, rel=1e-3)
     assert roll["attitude_bound"] == pytest.approx(
@@ -88,3 +110,32 @@ def test_empirical_table(capsys: pytest.CaptureFixture[str]) -> None:
     row = next(line for line in out.splitlines() if line.startswith("late-time bound / simulated"))
     assert len(row.split()) == 8  # label (4 words), unit, three axes
     assert out.count("checks: ") == 2
+
+
+SMALL_QUADROTOR = [
+    "--set=vehicle.inertia=[0.0123, 0.0123, 0.0224]",
+    "--set=vehicle.rotor.motor_time_constant=0.03",
+    "--set=simulation.sample_rate=250",
+    "--set=simulation.noise.gyro=0.002",
+]
+UNNEGATED_GUARANTEE = re.compile(r"(?i)(?<!not )(?<!no )(?<!not a )(?<!an a-priori )guarantee")
+
+
+def test_small_quadrotor_prints_estimates_not_guarantees(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    # a 30 ms motor lag, a 250 Hz loop and gyro noise break assumptions of every bound
+    assert main(["bounds", *SMALL_QUADROTOR]) == 0
+    text = capsys.readouterr().out
+    assert "ESTIMATES, not guarantees" in text
+    assert "unmodelled actuator lag, sampling, sensor noise" in text
+    assert UNNEGATED_GUARANTEE.findall(text) == []
+    assert main(["bounds", *SMALL_QUADROTOR, "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    for axis in ("roll", "pitch", "yaw"):
+        block = data["axes"][axis]
+        assert block["guaranteed"] == {"estimation": False, "attitude": False, "switching": False}
+        assert "sampling" in block["broken_assumptions"]["estimation"]
+    assert main(["bounds", "--json"]) == 0
+    paper = json.loads(capsys.readouterr().out)
+    assert paper["guaranteed"] is True and paper["axes"]["roll"]["guaranteed"]["attitude"]

@@ -7,6 +7,7 @@ import tomllib
 
 import pytest
 
+from pidob_design.cli import main
 from tests.conftest import run_cli
 
 
@@ -24,7 +25,7 @@ def test_show_paper_json_prints_the_papers_parameters():
     result = run_cli("show", "paper", "--json")
     assert result.returncode == 0, result.stderr
     data = json.loads(result.stdout)
-    # Paper section IV.C and Table I (BRIEF §3.9).
+    # Paper section IV.C and Table I (docs/theory.md §13).
     assert data["vehicle"]["inertia"] == [0.177, 0.177, 0.334]
     assert data["observer"] == {"k1": [10.0, 10.0, 10.0], "k2": [100.0, 100.0, 100.0]}
     assert data["controller"]["alpha"] == [5.0, 8.0, 5.0, 8.0, 4.0, 6.0]
@@ -98,3 +99,32 @@ def test_every_command_has_help():
         text = command.format_help()
         assert text.startswith(f"usage: pidob {name}"), name
         assert command.get_default("handler") is not None, name
+
+
+def test_validate_warns_about_unstable_gains_and_exits_0(capsys):
+    assert main(["validate", "paper", "--set", "observer.k2=[100, -5, 100]"]) == 0
+    captured = capsys.readouterr()
+    assert "is valid (1 stability warning)" in captured.out
+    assert captured.err.startswith("warning: observer.k2: pitch observer error dynamics unstable")
+    assert (
+        main(["validate", "paper", "--json", "--set", "controller.alpha=[5, 4, 5, 8, 4, 6]"]) == 0
+    )
+    data = json.loads(capsys.readouterr().out)
+    assert data["valid"] is True and len(data["warnings"]) == 1
+    assert data["warnings"][0].startswith("controller.alpha: roll backstepping")
+    assert main(["validate", "paper", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["warnings"] == []
+
+
+def test_validate_lists_several_errors_and_exits_2(capsys, tmp_path):
+    path = tmp_path / "typos.toml"
+    path.write_text(
+        'name = "typos"\npreset = "paper"\n[observer]\nk1 = "ten"\n[simulation]\nduraton = 1\n',
+        encoding="utf-8",
+    )
+    assert main(["validate", str(path)]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert lines == [
+        f'error: {path}:4: observer.k1: expected a number, got "ten"',
+        f"error: {path}:6: simulation.duraton: unknown key; did you mean 'duration'?",
+    ]

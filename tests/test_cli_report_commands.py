@@ -143,32 +143,63 @@ def test_compare_writes_one_side_by_side_report(
         capsys, "compare", "paper", high_gain, *SMALL, "--out", str(tmp_path), "--json"
     )
     assert code == 0
+    assert not stderr.startswith("warning")  # like designs: nothing to warn about
     folder = Path(json.loads(stdout)["folder"])
     assert folder.name == "paper-vs-high-gain"
     assert "report paper-vs-high-gain [A]: simulation + Monte Carlo" in stderr
     assert "report paper-vs-high-gain [B]: simulation + Monte Carlo" in stderr
     results = json.loads((folder / "results.json").read_text(encoding="utf-8"))
-    assert results["kind"] == "comparison"
+    assert results["kind"] == "comparison" and results["labels"] == ["A", "B"]
+    assert results["comparison"]["differences"] == []
     differences = {row["key"]: row for row in results["comparison"]["parameters"]}
     assert differences["observer.k1"]["differs"] is True
-    assert differences["observer.k1"]["B"] == [30.0, 30.0, 30.0]
+    assert differences["observer.k1"]["values"]["B"] == [30.0, 30.0, 30.0]
     assert differences["vehicle.inertia"]["differs"] is False
     for row in results["comparison"]["requirements"]:
-        a, b = row["A"]["value"], row["B"]["value"]
-        if a is None or b is None or a == b:
-            continue
-        larger = "A" if a > b else "B"
-        expected = larger if row["direction"] == "min" else ("B" if larger == "A" else "A")
-        assert row["winner"] == expected, row["id"]
-    bandwidth = next(
-        r for r in results["comparison"]["requirements"] if r["id"] == "min_observer_bandwidth"
-    )
-    assert bandwidth["winner"] == "B"  # k1 = 30, k2 = 900 tracks faster than k1 = 10, k2 = 100
+        verdicts = {label: entry["verdict"] for label, entry in row["entries"].items()}
+        if set(verdicts.values()) == {"pass", "fail"}:
+            assert row["better"] == [k for k, v in verdicts.items() if v == "pass"], row["id"]
+        else:  # nothing separates them: no winner, the signed difference B − A instead
+            assert row["better"] == [], row["id"]
+            a, b = (row["entries"][label]["value"] for label in ("A", "B"))
+            if isinstance(a, float) and isinstance(b, float):
+                assert row["difference"]["B"] == pytest.approx(b - a, rel=1e-12), row["id"]
     html = (folder / "index.html").read_text(encoding="utf-8")
-    for heading in ("Parameter differences", "Verdicts side by side", "Observer analysis"):
+    for heading in ("What the designs share", "Requirements", "Loop margins", "Guarantees"):
         assert heading in html
+    assert "Monte Carlo and divergence" in html
     assert html.count("<img ") == 3  # overlaid poles, Bode and time responses
     reader = pypdf.PdfReader(folder / "paper-vs-high-gain.pdf")
     text = " ".join(page.extract_text() for page in reader.pages)
     assert "paper vs high-gain" in " ".join(text.split())
-    assert "Winner" in text
+    assert "Separation or signed difference" in " ".join(text.split())
+
+
+@pytest.mark.slow
+def test_compare_of_unlike_designs_warns_in_its_first_lines(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """paper (0.177 kg·m², continuous, no noise) against the small quadrotor (250 Hz, noise),
+    and a third candidate: forced, the comparison warns before anything else and holds N
+    columns."""
+    small_quad = str(REPOSITORY / "analysis" / "small-quad.toml")
+    high_gain = str(REPOSITORY / "analysis" / "high-gain.toml")
+    arguments = ("compare", "paper", small_quad, high_gain, *SMALL, "--out", str(tmp_path))
+    code, _, stderr = _run(capsys, *arguments, "--force", "--no-pdf")
+    assert code == 0
+    lines = stderr.splitlines()
+    assert lines[0].startswith("warning: the designs differ in vehicle")
+    warnings = [line for line in lines if line.startswith("warning:")]
+    assert lines[: len(warnings)] == warnings  # every warning comes before any progress line
+    assert any("sampling" in line for line in warnings)
+    assert any("noise" in line for line in warnings)
+    folder = tmp_path / "paper-vs-small-quad-vs-high-gain"
+    results = json.loads((folder / "results.json").read_text(encoding="utf-8"))
+    assert results["labels"] == ["A", "B", "C"]
+    montecarlo = results["comparison"]["montecarlo"]["campaigns"]
+    assert set(montecarlo) == {"A", "B", "C"}
+    for label, document in results["designs"].items():
+        campaign = document["verification"]["montecarlo"]
+        assert montecarlo[label]["montecarlo"]["diverged"] == campaign["diverged_count"]
+    html = (folder / "index.html").read_text(encoding="utf-8")
+    assert "These designs do not share every condition" in html

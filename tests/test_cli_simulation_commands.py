@@ -22,7 +22,7 @@ def test_simulate_json_layout(capsys: pytest.CaptureFixture[str]) -> None:
     data = _json(capsys, "simulate", "paper", *SHORT, "--json")
     assert data["diverged"] is False and data["diverged_at"] is None
     for axis in ("roll", "pitch", "yaw"):
-        assert set(data[axis]) >= {
+        assert set(data["axes"][axis]) >= {
             "settling_time",
             "max_error_after_transient",
             "rms_error",
@@ -30,7 +30,7 @@ def test_simulate_json_layout(capsys: pytest.CaptureFixture[str]) -> None:
             "max_estimation_error_after_te",
             "improvement",
         }
-    assert data["roll"]["improvement"] > 1.0  # baseline run by default
+    assert data["axes"]["roll"]["improvement"] > 1.0  # baseline run by default
     assert data["rotors"]["available"] is False
     assert any("vehicle.mass" in note for note in data["notes"])
 
@@ -41,8 +41,10 @@ def test_simulate_switching_divergence_json(capsys: pytest.CaptureFixture[str]) 
     )
     assert data["diverged"] is True
     assert data["diverged_axis"] == "roll"
-    assert 4.3 < data["diverged_at"] < 4.8  # BRIEF §3.7; see tests/test_sim_engine.py
-    assert abs(data["attitude_at_end"][0]) > 1e9
+    # |φ| leaves the 90° envelope long before the 1e10 backstop (tests/test_sim_engine.py)
+    assert data["divergence_cause"] == "attitude envelope"
+    assert 0.0 < data["diverged_at"] < 1.0
+    assert np.pi / 2 < abs(data["attitude_at_end"][0]) < 2.0
 
 
 def test_simulate_out_folder(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -76,6 +78,60 @@ def test_montecarlo_json_and_reproducibility(tmp_path, capsys: pytest.CaptureFix
         "samples.csv",
         "envelope.csv",
     }
+
+
+STIFF_SMALL_QUADROTOR = [
+    "tests/fixtures/small_quadrotor.toml",
+    "--set",
+    "observer.k1=128",
+    "--set",
+    "observer.k2=6400",
+    "--samples",
+    "100",
+    "--seed",
+    "3",
+]
+
+
+@pytest.fixture(scope="module")
+def stiff_small_quadrotor_json(repository) -> dict:
+    result = run_cli("montecarlo", *STIFF_SMALL_QUADROTOR, "--json", cwd=repository)
+    assert result.returncode == 0, result.stderr
+    return json.loads(result.stdout)
+
+
+def test_montecarlo_counts_divergence_on_a_small_quadrotor(stiff_small_quadrotor_json) -> None:
+    # The stiff observer on the 250 Hz, 30 ms-lag vehicle: some samples leave the attitude
+    # envelope or grow exponentially; every statistic is over the others.
+    data = stiff_small_quadrotor_json
+    assert data["diverged_count"] > 0
+    assert data["survivor_count"] == 100 - data["diverged_count"]
+    assert data["statistics_over"] == "survivors"
+    assert len(data["divergence"]) == data["diverged_count"]
+    assert [entry["sample"] for entry in data["divergence"]] == data["diverged_samples"]
+    assert sum(data["divergence_causes"].values()) == data["diverged_count"]
+    for entry in data["divergence"]:
+        assert 0.0 < entry["at"] <= 10.0
+        assert entry["cause"] in ("attitude envelope", "exponential growth") and entry["reason"]
+        assert entry["axis"] in ("roll", "pitch", "yaw")
+    assert data["worst_case"]["sample"] not in data["diverged_samples"]
+    for axis in ("roll", "pitch", "yaw"):
+        # a survivor's late error lies inside the 90° envelope (divergence took the rest)
+        assert data["axes"][axis]["max_error_after_transient"]["p100"] < np.pi / 2
+
+
+def test_montecarlo_text_puts_the_divergence_beside_the_statistics(
+    stiff_small_quadrotor_json, repository
+) -> None:
+    result = run_cli("montecarlo", *STIFF_SMALL_QUADROTOR, "--no-progress", cwd=repository)
+    assert result.returncode == 0, result.stderr
+    count = stiff_small_quadrotor_json["diverged_count"]
+    survivors = stiff_small_quadrotor_json["survivor_count"]
+    text = result.stdout
+    assert f"{count} of 100 diverged (" in text
+    assert f"{survivors} survivors ({count} diverged)" in text
+    for entry in stiff_small_quadrotor_json["divergence"]:
+        assert f"sample {entry['sample']} at t = " in text
 
 
 @pytest.mark.parametrize(

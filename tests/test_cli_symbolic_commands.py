@@ -1,4 +1,4 @@
-"""``pidob derive`` and ``pidob audit`` (issue: symbolic derivation and paper audit)."""
+"""``pidob derive`` and ``pidob audit`` (docs/theory.md §2–12)."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ import json
 
 import pytest
 
+from pidob_design.cli import main
 from tests.conftest import run_cli
 
 
@@ -17,7 +18,7 @@ def test_derive_json_holds_the_required_keys_and_values():
     assert set(data["transfer_functions"]) == {"d_to_dhat", "d_to_e", "zeta_to_e", "noise_to_dhat"}
     assert set(data["rho_limits"]) == {"linear", "high-gain", "bandwidth"}
     assert len(data["eigenvalues"]) == 2
-    # BRIEF §3.1: k1 = 10, k2 = 100 give −5 ± 8.660j.
+    # docs/theory.md §3: k1 = 10, k2 = 100 give −5 ± 8.660j.
     poles = sorted(data["values"]["roll"]["eigenvalues"], key=lambda pole: pole[1])
     assert poles[0] == pytest.approx([-5.0, -(75**0.5)], rel=1e-12)
     assert poles[1] == pytest.approx([-5.0, 75**0.5], rel=1e-12)
@@ -55,3 +56,25 @@ def test_derive_and_audit_refuse_bad_designs():
         assert result.returncode == 2
         assert result.stderr.count("\n") == 1
         assert result.stderr.startswith("error: --set observer.k1")
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [[], ["--set=vehicle.rotor.motor_time_constant=0.03", "--set=observer.k1=40"]],
+    ids=["paper", "lagged-k1-40"],
+)
+def test_audit_and_bounds_give_the_same_switching_region(capsys, overrides):
+    # one b_e per axis: (β − b_e)/α1 is the same number in `pidob bounds` and `pidob audit`
+    assert main(["bounds", *overrides, "--json"]) == 0
+    bounds = json.loads(capsys.readouterr().out)
+    assert main(["audit", *overrides, "--json"]) == 0
+    items = {item["id"]: item for item in json.loads(capsys.readouterr().out)}
+    audited = items["switching-law-stability"]["values"]["axes"]
+    for axis, entry in zip(("roll", "pitch", "yaw"), audited, strict=True):
+        switching = bounds["axes"][axis]["switching"]
+        assert entry["radius"] == pytest.approx(switching["roa_z2"], rel=1e-12)
+        assert entry["radius"] == pytest.approx(
+            (switching["beta"] - bounds["axes"][axis]["exact"]) / switching["alpha_odd"], rel=1e-12
+        )
+    reading = items["undefined-bound-symbol"]["values"]["error_bounds"]
+    assert reading == pytest.approx([bounds["axes"][a]["exact"] for a in ("roll", "pitch", "yaw")])

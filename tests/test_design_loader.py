@@ -8,9 +8,9 @@ from pathlib import Path
 import pytest
 
 from pidob_design.design import available_presets, load_design
-from pidob_design.errors import DesignError
+from pidob_design.errors import DesignError, MultipleDesignError
 
-# Reference values: the paper, section IV.C and Table I (BRIEF §3.9).
+# Reference values: the paper, section IV.C and Table I (docs/theory.md §13).
 PAPER_INERTIA = (0.177, 0.177, 0.334)
 PAPER_ALPHA = (5.0, 8.0, 5.0, 8.0, 4.0, 6.0)
 
@@ -53,7 +53,7 @@ def test_bundled_analysis_files_load(repository, path, name):
 
 
 def test_high_gain_law_resolves_gains(repository):
-    # High-gain law: k1 = ρ k1⁰, k2 = ρ² k2⁰ (BRIEF §3.4) with ρ = 3, k1⁰ = 10, k2⁰ = 100.
+    # High-gain law: k1 = ρ k1⁰, k2 = ρ² k2⁰ (docs/theory.md §6) with ρ = 3, k1⁰ = 10, k2⁰ = 100.
     design = load_design(repository / "analysis/high-gain.toml")
     assert design.observer.k1 == pytest.approx((30.0,) * 3, rel=1e-15)
     assert design.observer.k2 == pytest.approx((900.0,) * 3, rel=1e-15)
@@ -142,7 +142,14 @@ BAD_FILES = [
     ("bad-choice", BASE + '[controller]\nlaw = "magic"\n', "controller.law", '"magic"', 3),
     ("boolean", BASE + "[observer]\nk1 = true\n", "observer.k1", "got true", 3),
     ("unknown-table", BASE + "[observer.extra]\nx = 1\n", "observer.extra", "", 2),
-    ("missing-name", "[vehicle]\ninertia = 1\n", "name", "required", None),
+    (
+        "missing-name",
+        "[vehicle]\ninertia = 1\n[observer]\nk1 = 1\nk2 = 1\n"
+        "[controller]\nalpha = [1, 2, 1, 2, 1, 2]\n",
+        "name",
+        "required",
+        None,
+    ),
     ("unknown-preset", 'preset = "nope"\n', "preset", "unknown preset", 1),
     (
         "unknown-requirement",
@@ -245,3 +252,127 @@ def test_bad_overrides(override, fragment):
         load_design("paper", [override])
     assert fragment in str(caught.value)
     assert str(caught.value).startswith("--set")
+
+
+def test_several_problems_are_listed_together_with_their_lines(tmp_path):
+    path = tmp_path / "several.toml"
+    path.write_text(
+        'name = "several"\npreset = "paper"\n[observer]\nk1 = "ten"\n[controller]\n'
+        "alpha = [5, 8, 5]\n[simulation]\nduraton = 10\n[requirements]\n"
+        "max_attitude_eror = 1e-3\n",
+        encoding="utf-8",
+    )
+    with pytest.raises(MultipleDesignError) as caught:
+        load_design(path)
+    found = [(error.key, error.line) for error in caught.value.errors]
+    assert found == [
+        ("observer.k1", 4),
+        ("controller.alpha", 6),
+        ("simulation.duraton", 8),
+        ("requirements.max_attitude_eror", 10),
+    ]
+    lines = str(caught.value).splitlines()
+    assert len(lines) == 4 and all(line.startswith(f"{path}:") for line in lines)
+    assert lines[2].endswith("unknown key; did you mean 'duration'?")
+    assert lines[3].endswith("unknown requirement; did you mean 'max_attitude_error'?")
+
+
+@pytest.mark.parametrize(
+    ("override", "suggestion"),
+    [
+        ("simulation.sample_rte=250", "'sample_rate'"),
+        ("vehicle.inertai=[1, 1, 1]", "'inertia'"),
+        ("observer.scalng={rho = 2, k2_base = 1}", "'scaling'"),
+    ],
+    ids=["sample-rate", "inertia", "scaling"],
+)
+def test_misspelt_key_names_the_closest_one(override, suggestion):
+    with pytest.raises(DesignError, match=f"unknown key; did you mean {suggestion}"):
+        load_design("paper", [override])
+
+
+def test_unrelated_unknown_key_has_no_suggestion():
+    with pytest.raises(DesignError) as caught:
+        load_design("paper", ["simulation.zzz=1"])
+    assert caught.value.message == "unknown key"
+
+
+# --- vehicle.max_torque and the gyro noise density ------------------------------------------
+
+
+def test_max_torque_is_a_positive_vector_per_axis():
+    design = load_design("paper", ["vehicle.max_torque=[0.6, 0.6, 0.15]"])
+    assert design.vehicle.max_torque == (0.6, 0.6, 0.15)
+    assert load_design("paper", ["vehicle.max_torque=0.5"]).vehicle.max_torque == (0.5,) * 3
+    assert load_design("paper").vehicle.max_torque is None
+    with pytest.raises(DesignError, match=r"vehicle\.max_torque.*positive"):
+        load_design("paper", ["vehicle.max_torque=[0.6, 0.0, 0.15]"])
+
+
+@pytest.mark.parametrize(
+    ("overrides", "period"),
+    [
+        (["simulation.sample_rate=250.0"], 1 / 250.0),
+        (["simulation.step=2e-3"], 2e-3),
+    ],
+    ids=["sampled-250Hz", "continuous-step"],
+)
+def test_gyro_density_gives_the_per_sample_deviation(overrides, period):
+    # One-sided PSD of white samples of std σ every h s: S₁ = 2σ²h, so σ = D/√(2h).
+    design = load_design("paper", [*overrides, "simulation.noise.gyro_density=8.7e-5"])
+    noise = design.simulation.noise
+    assert noise.gyro_density == 8.7e-5
+    assert noise.gyro == pytest.approx(8.7e-5 * math.sqrt(0.5 / period), rel=1e-15)
+    # the resolved design reloads as itself (both keys exported, and they agree)
+    shown = load_design("paper", [*overrides, f"simulation.noise.gyro={noise.gyro!r}",
+                                  "simulation.noise.gyro_density=8.7e-5"])  # fmt: skip
+    assert shown.simulation.noise == noise
+
+
+def test_disagreeing_gyro_std_and_density_are_refused_naming_both_keys():
+    with pytest.raises(DesignError) as raised:
+        load_design(
+            "paper",
+            [
+                "simulation.sample_rate=250.0",
+                "simulation.noise.gyro=0.002",
+                "simulation.noise.gyro_density=8.7e-5",
+            ],
+        )
+    message = str(raised.value)
+    assert "simulation.noise.gyro:" in message and "simulation.noise.gyro_density" in message
+    assert "\n" not in message
+    # within 0.1 % they agree (σ from D is 9.7269e-4 rad/s at 250 Hz)
+    load_design(
+        "paper",
+        [
+            "simulation.sample_rate=250.0",
+            "simulation.noise.gyro=0.000973",
+            "simulation.noise.gyro_density=8.7e-5",
+        ],
+    )
+
+
+def test_negative_gyro_density_is_refused_under_its_key():
+    with pytest.raises(DesignError, match=r"simulation\.noise\.gyro_density.*non-negative"):
+        load_design("paper", ["simulation.noise.gyro_density=-1e-4"])
+
+
+def test_small_quad_states_its_torque_limit_and_gyro_density(repository):
+    design = load_design(repository / "analysis" / "small-quad.toml")
+    assert design.vehicle.max_torque == (0.6, 0.6, 0.15)
+    noise = design.simulation.noise
+    # σ = D·√(f_s/2) at 250 Hz agrees with the per-sample σ the file also states
+    assert noise.gyro == 0.002
+    assert noise.gyro_density * math.sqrt(250.0 / 2) == pytest.approx(0.002, rel=1e-3)
+
+
+def test_a_density_keeps_its_density_at_another_sample_rate():
+    design = load_design(
+        "paper", ["simulation.sample_rate=250.0", "simulation.noise.gyro_density=8.7e-5"]
+    )
+    faster = design.simulation.with_sample_rate(1000.0)
+    assert faster.sample_rate == 1000.0 and faster.noise.gyro_density == 8.7e-5
+    assert faster.noise.gyro == pytest.approx(8.7e-5 * math.sqrt(500.0), rel=1e-15)
+    plain = load_design("paper", ["simulation.noise.gyro=0.002"]).simulation
+    assert plain.with_sample_rate(500.0).noise.gyro == 0.002  # a σ per sample is kept as given

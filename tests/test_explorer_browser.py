@@ -24,6 +24,7 @@ import pytest
 import scipy.signal
 
 from pidob_design.design import load_design, scaled_gains
+from pidob_design.design.requirements import REQUIREMENTS, Verdict, judge
 from pidob_design.explorer import build_explorer_page
 from pidob_design.lti.observer_analysis import analyze_observer
 from pidob_design.lti.observer_metrics import evaluate_gains
@@ -41,8 +42,8 @@ CHROMIUM_ARGS = [
     "--disable-component-update",
     "--disable-sync",
 ]
-RTOL = 1e-9  # the issue asks for 1e-6 relative; the closed forms agree far closer
-# Poles are compared at the issue's 1e-6 relative to |λ|: near the double root at ζ = 1 two
+RTOL = 1e-9  # the page promises 1e-6 relative; the closed forms agree far closer
+# Poles are compared at 1e-6 relative to |λ|: near the double root at ζ = 1 two
 # correct implementations differ by about √ε·|λ| ≈ 1e-8·|λ| (a coefficient change δ moves a
 # double root by √δ), and a slider position 10^x differs from the gain by an ulp.
 POLE_RTOL = 1e-6
@@ -240,7 +241,7 @@ def _assert_matches_analysis(readouts: dict, reference: dict, b_zeta: float, axi
     _assert_poles_equal(readouts["poles"], reference["poles"])
     for quantity in SCALAR_READOUTS:
         assert readouts[quantity] == pytest.approx(reference[quantity], rel=RTOL, abs=0.0), quantity
-    # exact bound bζ‖h‖₁ (BRIEF §3.5) and the cascade bound through ‖e → z1‖₁ (BRIEF §3.6)
+    # exact bound bζ‖h‖₁ (docs/theory.md §7) and the cascade bound through ‖e → z1‖₁ (§8)
     bound = b_zeta * reference["peak_gain_zeta_to_e"]
     assert readouts["error_bound"] == pytest.approx(bound, rel=RTOL, abs=0.0)
     gains = load_design("paper").controller.axis_gains(axis)
@@ -257,21 +258,22 @@ def _assert_matches_analysis(readouts: dict, reference: dict, b_zeta: float, axi
 
 
 def _assert_verdicts(page, axis_name: str, reference: dict) -> None:
-    """Each requirement's pass/fail follows the design's limits applied to the reference."""
+    """Each requirement's verdict follows the catalogue's rule applied to the reference."""
     requirements = load_design("paper").requirements
-    limits = {
-        "min_observer_bandwidth": ("bandwidth", "min"),
-        "max_ramp_error": ("ramp_error", "max"),
-        "max_noise_peak_gain": ("noise_peak_gain", "max"),
-        "min_damping_ratio": ("zeta", "min"),
+    quantities = {
+        "min_observer_bandwidth": "bandwidth",
+        "max_ramp_error": "ramp_error",
+        "max_noise_peak_gain": "noise_peak_gain",
+        "min_damping_ratio": "zeta",
     }
     verdicts = _verdicts(page, axis_name)
-    for name, (quantity, sense) in limits.items():
+    for name, quantity in quantities.items():
         limit = getattr(requirements, name)
-        value = reference[quantity]
-        passed = value >= limit if sense == "min" else value <= limit
-        assert verdicts[name] == ("pass" if passed else "fail"), name
-    assert verdicts["max_attitude_error"] == "na"  # simulation only
+        expected = judge(reference[quantity], limit, REQUIREMENTS[name].direction).verdict
+        assert verdicts[name] == expected.value, name
+    # the simulation requirement is judged by the page's closed-loop runs, against the engine
+    # in tests/test_explorer_cockpit_browser.py; here it has one of the catalogue's verdicts
+    assert verdicts["max_attitude_error"] in {item.value for item in Verdict}
 
 
 def test_clean_load(session):
@@ -290,7 +292,7 @@ def test_offline_no_request_beyond_file(session):
 
 def test_initial_readouts_are_the_paper_values(session):
     readouts = _readouts(session.page, "roll")
-    # BRIEF §3.1, §3.2, §3.5: −5 ± 8.660j, ωn = 10, ζ = 0.5, bandwidth 12.7119, ‖h‖₁ ≈ 0.1713
+    # docs/theory.md §3, §4, §7: −5 ± 8.660j, ωn = 10, ζ = 0.5, bandwidth 12.7119, ‖h‖₁ ≈ 0.1713
     _assert_poles_equal(readouts["poles"], [[-5.0, 75.0**0.5], [-5.0, -(75.0**0.5)]])
     assert readouts["wn"] == pytest.approx(10.0, rel=1e-15, abs=0.0)
     assert readouts["zeta"] == pytest.approx(0.5, rel=1e-15, abs=0.0)
@@ -363,7 +365,7 @@ def test_scaling_law_gives_the_laws_module_gains(session, law, rho):
     page.select_option('select[data-quantity="law"]', law)
     _fill_number(page, "rho", rho)
     readouts = _readouts(page, "yaw")
-    # reference: pidob_design.design.laws.scaled_gains (paper eq. 5 and BRIEF §3.4)
+    # reference: pidob_design.design.laws.scaled_gains (paper eq. 5 and docs/theory.md §6)
     k1, k2 = scaled_gains(law, rho, 10.0, 100.0)
     assert readouts["gain_k1"] == pytest.approx(float(k1), rel=1e-15, abs=0.0)
     assert readouts["gain_k2"] == pytest.approx(float(k2), rel=1e-15, abs=0.0)

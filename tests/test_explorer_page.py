@@ -10,6 +10,7 @@ import base64
 import html
 import json
 import re
+import stat
 import subprocess
 import sys
 from pathlib import Path
@@ -23,6 +24,7 @@ from pidob_design.cli import main
 from pidob_design.design import load_design
 from pidob_design.design.schema import AXES
 from pidob_design.explorer import UPLOT_VERSION, build_explorer_page, explore, explorer_payload
+from pidob_design.explorer.cockpit_payload import COCKPIT_SCRIPTS, cockpit_payload
 from pidob_design.explorer.payload import MAP_POINTS, map_ranges
 from pidob_design.lti.design_map import gain_grid
 from pidob_design.lti.observer_analysis import controller_bandwidth
@@ -66,12 +68,15 @@ def test_page_is_one_self_contained_document(paper_page):
     # nothing is loaded from elsewhere: no src/href attributes at all, no CSS url()
     assert not re.search(r"<(script|link|img|iframe)[^>]*\s(src|href)\s*=", document, re.I)
     assert "url(" not in document
-    assert document.count("<script") == 7  # data, uPlot, math, chart kit, map, charts, app
+    # data, uPlot, math, chart kit, map, charts, the cockpit's scripts, app
+    assert document.count("<script") == 7 + len(COCKPIT_SCRIPTS)
 
 
 def test_embedded_payload_is_the_builder_output(paper_page):
     payload = _embedded_payload(paper_page.html)
+    cockpit = payload.pop("cockpit")
     assert payload == json.loads(json.dumps(explorer_payload(load_design("paper"))))
+    assert cockpit == json.loads(json.dumps(cockpit_payload(load_design("paper"))))
     assert payload["gains"]["k1"] == [10.0, 10.0, 10.0]
     assert payload["gains"]["k2"] == [100.0, 100.0, 100.0]
     assert payload["linked"] is True
@@ -84,11 +89,14 @@ def test_user_text_is_escaped(hostile_design):
     assert "<img src=x" not in document
     assert "<b>bold</b>" not in document
     assert 'alert("name")</script>' not in document
-    assert document.count("</script>") == 7
+    assert document.count("</script>") == 7 + len(COCKPIT_SCRIPTS)
     assert str(markupsafe.escape(HOSTILE_NAME)) in document
     payload = _embedded_payload(document)
     assert payload["design"]["name"] == HOSTILE_NAME
     assert payload["design"]["description"] == HOSTILE_DESCRIPTION
+    # the candidates' file template carries the name as data, never in its TOML text
+    assert payload["cockpit"]["candidate"]["name"] == HOSTILE_NAME
+    assert HOSTILE_NAME not in payload["cockpit"]["candidate"]["body"]
 
 
 def test_controller_data_come_from_the_lti_layer(paper_page):
@@ -96,11 +104,11 @@ def test_controller_data_come_from_the_lti_layer(paper_page):
     design = load_design("paper")
     for index in range(3):
         gains = design.controller.axis_gains(index)
-        # reference: pidob_design.lti.observer_analysis.controller_bandwidth (BRIEF §3.6)
+        # reference: pidob_design.lti.observer_analysis.controller_bandwidth (docs/theory.md §8)
         assert payload["controller"]["bandwidth"][index] == pytest.approx(
             controller_bandwidth(*gains), rel=1e-15, abs=0.0
         )
-        # 1/(α1(α2 − α1)): 1/15 for roll and pitch, 1/8 for yaw (BRIEF §3.6)
+        # 1/(α1(α2 − α1)): 1/15 for roll and pitch, 1/8 for yaw (docs/theory.md §8)
         assert payload["controller"]["attitude_gain"][index] == pytest.approx(
             float(backstepping_l1_norm(*gains)), rel=1e-15, abs=0.0
         )
@@ -145,7 +153,7 @@ def test_design_loci_are_rho_sweeps(paper_page, law):
     poles = np.array(locus["poles"])
     reference = rho_sweep(law, rho, 10.0, 100.0).metrics.poles
     np.testing.assert_allclose(poles[..., 0] + 1j * poles[..., 1], reference, rtol=1e-11, atol=0)
-    if law == "linear":  # the double pole ρ = 4k2⁰/k1⁰² = 4 is on the grid (BRIEF §3.4)
+    if law == "linear":  # the double pole ρ = 4k2⁰/k1⁰² = 4 is on the grid (docs/theory.md §6)
         assert 4.0 in locus["rho"]
     # pitch and yaw have the paper's base gains too: stored once
     loci = _embedded_payload(paper_page.html)["loci"][law]
@@ -208,6 +216,7 @@ def test_cli_writes_the_page(tmp_path, capsys):
     assert main(["explore", "paper", "--set", "observer.k2=400", "--out", str(target)]) == 0
     assert capsys.readouterr().out.strip() == f"wrote {target}"
     assert _embedded_payload(target.read_text(encoding="utf-8"))["gains"]["k2"] == [400.0] * 3
+    assert stat.S_IMODE(target.stat().st_mode) == 0o644  # a page to share, not a private file
 
 
 def test_cli_default_file_name(tmp_path, monkeypatch, capsys):

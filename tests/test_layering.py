@@ -1,7 +1,9 @@
 """The house rule on imports: design → symbolic → lti → sim → explorer → report → campaign → cli.
 
 A module may import its own layer or any layer below it, never one above. matplotlib, jinja2
-and WeasyPrint belong to the presentation layers only.
+and WeasyPrint belong to the presentation layers only. The one exception: a result's ``plot()``
+method may import :mod:`pidob_design.report.result_plots` inside its body (lazily), so that
+``import pidob_design.sim`` never loads matplotlib.
 """
 
 from __future__ import annotations
@@ -16,7 +18,9 @@ PACKAGE = Path(__file__).resolve().parent.parent / "pidob_design"
 LAYERS = {
     "errors": 0,
     "atomic": 0,
+    "lazy": 0,
     "serialisation": 0,
+    "display": 0,
     "design": 0,
     "symbolic": 1,
     "lti": 2,
@@ -36,13 +40,33 @@ def _layer_of(relative: Path) -> str:
     return relative.parts[0].removesuffix(".py")
 
 
+LAZY_PLOTS = "pidob_design.report.result_plots"
+"""The one upward edge: a result's ``plot()`` imports the report's plotting inside the method."""
+
+
+def _lazy_plot_imports(tree: ast.Module) -> set[ast.ImportFrom]:
+    return {
+        node
+        for function in ast.walk(tree)
+        if isinstance(function, ast.FunctionDef) and function.name == "plot"
+        for node in ast.walk(function)
+        if isinstance(node, ast.ImportFrom) and node.module == LAZY_PLOTS
+    }
+
+
 def _imports(path: Path) -> list[str]:
     tree = ast.parse(path.read_text(encoding="utf-8"))
+    lazy = _lazy_plot_imports(tree)
     names = []
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             names.extend(alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+        elif (
+            isinstance(node, ast.ImportFrom)
+            and node.module
+            and node.level == 0
+            and node not in lazy
+        ):
             names.append(node.module)
     return names
 

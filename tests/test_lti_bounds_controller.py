@@ -1,6 +1,6 @@
-"""Backstepping bounds and the switching law's region of attraction (BRIEF §3.6, §3.7).
+"""Backstepping bounds and the switching law's region of attraction (docs/theory.md §8, §9).
 
-References: the closed forms 1/(α1(α2 − α1)) and 1/(α2 − α1) (BRIEF §3.6, 1/15 for roll);
+References: the closed forms 1/(α1(α2 − α1)) and 1/(α2 − α1) (docs/theory.md §8, 1/15 for roll);
 python-control ``lyap``; exact piecewise-constant simulation of ż = A_z z + B_z e with
 scipy.linalg.expm; scipy.integrate.solve_ivp (rtol 1e-10) of ż2 = α1 z2 − β g(z2/w) − e from
 just inside and just outside the region of attraction; the fixed point of the saturated law
@@ -83,7 +83,7 @@ def test_unstable_gains_are_flagged_with_finite_output(alphas: tuple[float, floa
 
 
 def test_paper_initial_state_lies_outside_the_region_of_attraction() -> None:
-    # BRIEF §3.7: z2(0) = α1 z1(0) − x2(0) = 5·(−0.5) − 0.5 = −3 with β1 = 1.
+    # docs/theory.md §9: z2(0) = α1 z1(0) − x2(0) = 5·(−0.5) − 0.5 = −3 with β1 = 1.
     analysis = switching_analysis(5.0, 1.0, ERROR_BOUND, z2_initial=-3.0)
     assert analysis.roa_z2 == pytest.approx((1.0 - ERROR_BOUND) / 5.0, rel=1e-14, abs=0)
     assert analysis.roa_z2 == pytest.approx(

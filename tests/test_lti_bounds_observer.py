@@ -1,9 +1,9 @@
-"""Observer error bounds (BRIEF §3.5): checked by residuals, python-control and simulation.
+"""Observer error bounds (docs/theory.md §7): checked by residuals, python-control and simulation.
 
 References: python-control ``lyap`` (independent Lyapunov solver) for the residual checks; the
 worst-case input ζ(t) = bζ sign(h(T − t)) simulated exactly (piecewise-constant input,
 scipy.linalg.expm) and with scipy.integrate.solve_ivp at rtol 1e-11 between its switching
-times; seeded random, ramp and sinusoidal inputs; BRIEF §3.5 for the paper's ratios
+times; seeded random, ramp and sinusoidal inputs; docs/theory.md §7 for the paper's ratios
 (≈ 0.1713, 0.183 and 9.3–10.3 per unit bζ for k1 = 10, k2 = 100).
 """
 
@@ -99,8 +99,8 @@ def test_ellipsoid_decay_rate_is_the_minimiser(gains: tuple[float, float]) -> No
     assert ellipsoid.gain**2 >= brute * (1 - 1e-3)
 
 
-def test_paper_gains_match_brief_ratios() -> None:
-    # BRIEF §3.5: exact ≈ 0.1713, ellipsoid 0.183, textbook Lyapunov about 9.3–10.3.
+def test_paper_gains_match_reference_ratios() -> None:
+    # docs/theory.md §7: exact ≈ 0.1713, ellipsoid 0.183, textbook Lyapunov about 9.3–10.3.
     bounds = observer_error_bounds(10.0, 100.0, 1.0)
     assert bounds.exact.error == pytest.approx(0.1713, rel=0, abs=5e-5)
     assert bounds.ellipsoid.error == pytest.approx(0.183, rel=0, abs=5e-4)
@@ -203,7 +203,7 @@ def test_sinusoids_and_ramps_stay_within_the_bounds(frequency: float) -> None:
         max_step=0.01,
     )
     assert np.max(np.abs(solution.y[1])) <= bounds.exact.error
-    # a ramp disturbance d = a t has ζ = a: e → a k1/k2 (BRIEF §3.3), below the bound
+    # a ramp disturbance d = a t has ζ = a: e → a k1/k2 (docs/theory.md §5), below the bound
     ramp = solve_ivp(
         lambda _t, x: A @ x + B * RATE_BOUND, (0.0, 5.0), np.zeros(2), rtol=1e-10, atol=1e-12
     )

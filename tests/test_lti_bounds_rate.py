@@ -1,4 +1,4 @@
-"""Where bζ comes from: the disturbance-rate bounds over the envelope (issue 5).
+"""Where bζ comes from: the disturbance-rate bounds over the envelope (docs/theory.md §7.4).
 
 References: the paper's eq. 15 typed out again here and differentiated along seeded random
 states of the envelope by central finite differences (paper kinematics: Euler rates = body

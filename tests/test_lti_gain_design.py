@@ -130,3 +130,111 @@ def test_per_axis_toml_and_json(paper_design):
     assert data["specification"] == {"damping_ratio": 0.7, "separation_ratio": 5.0}
     assert set(data["achieved"]) == {"roll", "pitch", "yaw"}
     json.dumps(data, allow_nan=False)
+
+
+SMALL_QUADROTOR = (
+    "vehicle.inertia=[0.0123, 0.0123, 0.0224]",
+    "vehicle.rotor.motor_time_constant=0.03",
+    "simulation.sample_rate=250",
+    "simulation.noise.gyro=0.002",
+)
+
+
+def test_achieved_noise_variance_uses_the_design_noise_intensity():
+    # small quadrotor: gyro σ = 0.002 rad/s per 250 Hz tick ⇒ W = σ²/250 = 1.6e-8 (rad/s)²·s;
+    # n → d̂ = k2 s/(s² + k1 s + k2) has variance W k2²/(2 k1) (closed form of the Lyapunov solve).
+    quad = load_design("paper", SMALL_QUADROTOR)
+    designed = design_gains(natural_frequency=30.0, damping_ratio=2.0 / 3.0, controller=quad)
+    k1, k2 = designed.k1[0], designed.k2[0]
+    intensity = 0.002**2 / 250.0
+    assert designed.achieved.noise_intensity == pytest.approx(intensity, rel=1e-15)
+    roll = designed.achieved.axis("roll")
+    assert roll.noise_variance == pytest.approx(intensity * k2**2 / (2.0 * k1), rel=1e-9)
+    given = design_gains(natural_frequency=30.0, damping_ratio=2.0 / 3.0, noise_intensity=2.0)
+    assert given.achieved.axis("roll").noise_variance == pytest.approx(
+        2.0 * k2**2 / (2.0 * k1), rel=1e-9
+    )
+    with pytest.raises(SpecificationError, match="noise_intensity"):
+        design_gains(natural_frequency=30.0, damping_ratio=0.5, noise_intensity=0.0)
+
+
+# --- rejection bandwidth, sample period and the loop checks ---------------------------------
+
+
+@pytest.mark.parametrize("zeta", [0.3, 0.7, 1.0, 2.5], ids=["z0.3", "z0.7", "z1", "z2.5"])
+@pytest.mark.parametrize("target", [2.0, 15.0, 400.0], ids=["slow", "quad", "fast"])
+def test_rejection_bandwidth_and_damping_solve_back(zeta, target):
+    # Reference: scipy brentq on |e/d|² − 10^(−3/10) with e/d = s(s + k1)/(s² + k1 s + k2)
+    # evaluated by numpy (unique crossing from below: lti.observer_metrics), rtol 1e-9.
+    import numpy as np
+    from scipy.optimize import brentq
+
+    design = design_gains(rejection_bandwidth=target, damping_ratio=zeta)
+    k1, k2 = design.k1[0], design.k2[0]
+
+    def excess(omega: float) -> float:
+        s = 1j * omega
+        return abs(s * (s + k1) / (s * s + k1 * s + k2)) ** 2 - 10 ** (-0.3)
+
+    crossing = brentq(excess, 1e-6 * target, 1e3 * target, xtol=1e-14 * target, rtol=1e-15)
+    assert crossing == pytest.approx(target, rel=1e-9)
+    assert k1 == pytest.approx(2.0 * zeta * np.sqrt(k2), rel=1e-14)
+    # closed form: ω_r² = k2·y with y the positive root of (1−c)y² + (4ζ²(1−c) + 2c)y − c = 0
+    c = 10 ** (-0.3)
+    root = max(np.roots([1 - c, 4 * zeta**2 * (1 - c) + 2 * c, -c]).real)
+    assert target**2 == pytest.approx(k2 * root, rel=1e-12)
+    assert design.achieved.axis("yaw").rejection_bandwidth == pytest.approx(target, rel=1e-12)
+
+
+def test_rejection_bandwidth_needs_a_damping_ratio():
+    with pytest.raises(SpecificationError, match="exactly one of these pairs"):
+        design_gains(rejection_bandwidth=10.0, bandwidth=20.0)
+
+
+def test_sample_period_gives_the_discrete_check_of_the_poles():
+    # Reference: z = exp(p·Ts) for the ZOH, z = 1 + p·Ts for forward Euler (lti.discrete).
+    import numpy as np
+
+    designed = design_gains(natural_frequency=30.0, damping_ratio=0.7, sample_period=0.004)
+    roll = designed.achieved.axis("roll")
+    poles = np.roots([1.0, designed.k1[0], designed.k2[0]])
+    assert roll.discrete.zoh_spectral_radius == pytest.approx(
+        max(abs(np.exp(poles * 0.004))), rel=1e-12
+    )
+    assert roll.discrete.euler_spectral_radius == pytest.approx(
+        max(abs(1 + poles * 0.004)), rel=1e-12
+    )
+    assert designed.to_dict()["sample_period"] == 0.004
+    assert (
+        design_gains(natural_frequency=30.0, damping_ratio=0.7).achieved.axis("roll").discrete
+        is None
+    )
+    with pytest.raises(SpecificationError, match="sample_period"):
+        design_gains(natural_frequency=30.0, damping_ratio=0.7, sample_period=0.0)
+
+
+def test_a_design_gets_the_loop_checks_at_the_given_sample_period():
+    # The loop of the designed gains is `analyze_loop` of the design with them, sampled at Ts.
+    from dataclasses import replace
+
+    import numpy as np
+
+    from pidob_design.lti.loop import analyze_loop
+
+    quad = load_design("paper", SMALL_QUADROTOR)
+    designed = design_gains(
+        rejection_bandwidth=15.0, damping_ratio=0.7, controller=quad, sample_period=0.002
+    )
+    assert designed.loop.sample_period == pytest.approx(0.002, rel=1e-15)
+    resampled = replace(quad, simulation=replace(quad.simulation, sample_rate=500.0))
+    reference = analyze_loop(resampled, k1=np.asarray(designed.k1), k2=np.asarray(designed.k2))
+    assert designed.loop.to_dict() == reference.to_dict()
+    data = designed.to_dict()
+    assert (
+        data["loop"]["axes"]["roll"]["phase_margin"] == reference.axis("roll").margins.phase_margin
+    )
+    # without Ts: the design's own 250 Hz
+    own = design_gains(rejection_bandwidth=15.0, damping_ratio=0.7, controller=quad)
+    assert own.loop.sample_period == pytest.approx(1 / 250.0, rel=1e-15)
+    assert own.achieved.sample_period == pytest.approx(1 / 250.0, rel=1e-15)
+    assert json.loads(json.dumps(data))["loop"]["stable"] is True

@@ -1,6 +1,6 @@
 """ObserverAnalysis (pidob_design.lti.observer_analysis) of designs and bare gains.
 
-References: BRIEF §3.1–3.3 and §3.6 (paper gains, backstepping e → z1 = −1/((s+α1)(s+α2−α1))),
+References: docs/theory.md §3–5 and §8 (paper gains, backstepping e → z1 = −1/((s+α1)(s+α2−α1))),
 python-control 0.10 (``poles``, ``damp``, ``bandwidth``, ``ss2tf``/``tf`` frequency response,
 ``lyap``) (the Lyapunov residual is checked).
 """
@@ -28,7 +28,7 @@ def test_paper_design_per_axis_values(paper_analysis):
     assert paper_analysis.design_name == "paper"
     assert paper_analysis.stable
     roll = paper_analysis.axis("roll")
-    # BRIEF §3.1 and §3.2 for k1 = 10, k2 = 100.
+    # docs/theory.md §3 and §4 for k1 = 10, k2 = 100.
     np.testing.assert_allclose(
         sorted(roll.poles, key=lambda pole: pole.imag),
         [-5 - 8.660254037844386j, -5 + 8.660254037844386j],
@@ -103,7 +103,7 @@ def test_design_noise_and_sample_rate_set_the_defaults():
 
 def test_separation_ratio_uses_the_backstepping_loop_bandwidth(paper_analysis):
     for index, axis in enumerate(paper_analysis.axes):
-        alpha_odd, alpha_even = (5.0, 8.0) if index < 2 else (4.0, 6.0)  # BRIEF §3.9
+        alpha_odd, alpha_even = (5.0, 8.0) if index < 2 else (4.0, 6.0)  # docs/theory.md §13
         # e → z1 = −1/((s + α1)(s + α2 − α1)); normalised to unit DC gain for control.bandwidth
         # (which compares signed magnitudes and so needs a positive DC gain).
         loop = control.tf(

@@ -1,8 +1,8 @@
 """Vectorised observer metrics (pidob_design.lti.observer_metrics) against independent references.
 
-References: the closed forms of BRIEF §3 (eigenvalues, transfer functions, ramp error, noise
-peak, 12.7119 rad/s bandwidth, ‖h‖₁ ≈ 0.1713), python-control 0.10 (``poles``, ``damp``,
-``bandwidth``, ``frequency_response``, ``step_info``, ``initial_response``, ``dcgain``,
+References: the closed forms of docs/theory.md §3–7 (eigenvalues, transfer functions, ramp
+error, noise peak, 12.7119 rad/s bandwidth, ‖h‖₁ ≈ 0.1713), python-control 0.10 (``poles``,
+``damp``, ``bandwidth``, ``frequency_response``, ``step_info``, ``initial_response``, ``dcgain``,
 ``lyap``, ``norm``), scipy.linalg.expm, and mpmath at 50 digits for extreme gains.
 """
 
@@ -32,9 +32,9 @@ from pidob_design.lti.observer_metrics import (
 mpmath.mp.dps = 50
 LEVEL = 10.0 ** (-3.0 / 20.0)  # |G| at −3 dB, python-control's dbdrop = −3
 
-# Named gain sets (k1 in 1/s, k2 in 1/s²) covering the regimes of issue 4.
+# Named gain sets (k1 in 1/s, k2 in 1/s²) covering under-, critically and overdamped regimes.
 CASES = {
-    "paper": (10.0, 100.0),  # BRIEF §3.1: ζ = 0.5
+    "paper": (10.0, 100.0),  # docs/theory.md §3: ζ = 0.5
     "critical": (20.0, 100.0),  # k1² = 4k2 exactly, double pole −10
     "overdamped": (50.0, 100.0),
     "light": (2e-3, 100.0),  # ζ = 1e-4
@@ -56,19 +56,19 @@ def _sorted(values) -> np.ndarray:
     return values[np.lexsort((values.imag, values.real))]
 
 
-def test_paper_gains_match_brief_section_3():
+def test_paper_gains_match_closed_forms():
     metrics = evaluate_gains(10.0, 100.0)
-    # BRIEF §3.1: −5 ± 8.660j, ωn = 10 rad/s, ζ = 0.5 (not the paper's −10 and −9.90).
+    # docs/theory.md §3: −5 ± 8.660j, ωn = 10 rad/s, ζ = 0.5 (not the paper's −10 and −9.90).
     np.testing.assert_allclose(
         _sorted(metrics.poles), [-5 - 8.660254037844386j, -5 + 8.660254037844386j], rtol=1e-15
     )
     np.testing.assert_allclose(metrics.natural_frequency, 10.0, rtol=1e-15)
     np.testing.assert_allclose(metrics.damping_ratio, 0.5, rtol=1e-15)
-    # BRIEF §3.2: bandwidth 12.7119 rad/s; noise peak k2/k1 = 10 at √k2 = 10 rad/s.
+    # docs/theory.md §4: bandwidth 12.7119 rad/s; noise peak k2/k1 = 10 at √k2 = 10 rad/s.
     np.testing.assert_allclose(metrics.bandwidth, 12.7119, atol=5e-5)
     np.testing.assert_allclose(metrics.noise_peak_gain, 10.0, rtol=1e-15)
     np.testing.assert_allclose(metrics.noise_peak_frequency, 10.0, rtol=1e-15)
-    # BRIEF §3.3: ramp error a·k1/k2 per unit slope; §3.5: ‖h‖₁ ≈ 0.1713.
+    # docs/theory.md §5: ramp error a·k1/k2 per unit slope; §7: ‖h‖₁ ≈ 0.1713.
     np.testing.assert_allclose(metrics.ramp_error, 0.1, rtol=1e-15)
     np.testing.assert_allclose(metrics.peak_gain_zeta_to_e, 0.1713, atol=5e-5)
     assert bool(metrics.stable)
@@ -214,7 +214,7 @@ def test_noise_variance_solves_the_lyapunov_equation(name):
 
 
 def _error_response(k1: float, k2: float, time: float, initial) -> np.ndarray:
-    A = np.array([[-k1, 1.0], [-k2, 0.0]])  # BRIEF §2, per axis, x = (η, e)
+    A = np.array([[-k1, 1.0], [-k2, 0.0]])  # docs/theory.md §2, per axis, x = (η, e)
     return scipy.linalg.expm(A * time) @ np.asarray(initial, dtype=float)
 
 

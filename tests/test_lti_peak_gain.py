@@ -2,8 +2,8 @@
 
 References: mpmath.quad at 30 digits over the lobes between zeros located with
 mpmath.findroot (the impulse responses are written out independently here, from the partial
-fractions of the transfer functions of BRIEF §3.2 and §3.6); scipy.integrate.quad at
-epsabs 1e-14 on the same lobes; BRIEF §3.5 (‖h‖₁ ≈ 0.1713 for k1 = 10, k2 = 100) and §3.6
+fractions of the transfer functions of docs/theory.md §4 and §8); scipy.integrate.quad at
+epsabs 1e-14 on the same lobes; docs/theory.md §7 (‖h‖₁ ≈ 0.1713 for k1 = 10, k2 = 100) and §8
 (1/15 for the roll gains α1 = 5, α2 = 8).
 """
 
@@ -21,12 +21,11 @@ from pidob_design.lti.peak_gain import (
     backstepping_z2_l1_norm,
     damped_sinusoid_l1_norm,
     euclidean_peak_gain_2d,
-    impulse_response_l1_norm,
-    l1_norm_of_transfer,
     zeta_to_error_l1_norm,
     zeta_to_rate_error_l1_norm,
 )
 from pidob_design.symbolic import bridge
+from tests.references import impulse_response_l1_norm, l1_norm_of_transfer
 
 mpmath.mp.dps = 30
 
@@ -117,8 +116,8 @@ def test_zeta_to_rate_error_matches_mpmath_lobe_quadrature(gains: tuple[float, f
     assert float(zeta_to_rate_error_l1_norm(*gains)) == pytest.approx(reference, rel=1e-12, abs=0)
 
 
-def test_paper_gains_match_brief_and_scipy_quad() -> None:
-    # BRIEF §3.5: ‖h‖₁ ≈ 0.1713 for k1 = 10, k2 = 100.
+def test_paper_gains_match_closed_form_and_scipy_quad() -> None:
+    # docs/theory.md §7: ‖h‖₁ ≈ 0.1713 for k1 = 10, k2 = 100.
     sigma, omega = 5.0, np.sqrt(75.0)
 
     def response(t: float) -> float:
@@ -189,7 +188,7 @@ def test_backstepping_norms_match_quadrature(alphas: tuple[float, float]) -> Non
 
     reference = quad(lambda t: abs(response(t)), 0, np.inf, epsabs=1e-14, epsrel=1e-12)[0]
     assert float(backstepping_l1_norm(*alphas)) == pytest.approx(reference, rel=1e-10, abs=0)
-    # the symbolic bridge derives the same closed form (BRIEF §3.6)
+    # the symbolic bridge derives the same closed form (docs/theory.md §8)
     assert float(backstepping_l1_norm(*alphas)) == pytest.approx(
         float(bridge.backstepping_l1_norm(*alphas)), rel=1e-14, abs=0
     )
@@ -198,7 +197,7 @@ def test_backstepping_norms_match_quadrature(alphas: tuple[float, float]) -> Non
 
 
 def test_backstepping_roll_value_and_unstable_flag() -> None:
-    # BRIEF §3.6: ‖e → z1‖₁ = 1/(α1(α2 − α1)) = 1/15 for roll.
+    # docs/theory.md §8: ‖e → z1‖₁ = 1/(α1(α2 − α1)) = 1/15 for roll.
     assert float(backstepping_l1_norm(5.0, 8.0)) == pytest.approx(1 / 15, rel=1e-15, abs=0)
     assert np.all(np.isinf(backstepping_l1_norm([5.0, 5.0, -1.0], [5.0, 4.0, 3.0])))
     assert np.all(np.isinf(backstepping_z2_l1_norm([5.0, 0.0], [4.0, 3.0])))

@@ -1,6 +1,6 @@
 """ρ sweeps and the bandwidth–noise frontier (pidob_design.lti.sweep).
 
-References: BRIEF §3.4 (linear law saturates at −k2⁰/k1⁰; high-gain scales poles by ρ; the
+References: docs/theory.md §6 (linear law saturates at −k2⁰/k1⁰; high-gain scales poles by ρ; the
 bandwidth law is ζ = 1), the design layer's plain-numpy twin of the scaling laws, and a
 numerical minimisation (scipy.optimize) for the frontier.
 """
@@ -8,6 +8,7 @@ numerical minimisation (scipy.optimize) for the frontier.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
 import math
@@ -40,8 +41,8 @@ def test_sweep_gains_agree_with_the_design_layer_twin(law):
     np.testing.assert_allclose(sweep.metrics.k2, k2, rtol=1e-15)
 
 
-def test_linear_law_saturates_as_the_brief_says():
-    # BRIEF §3.4: one pole → −∞, the other → −k2⁰/k1⁰ = −10; bandwidth saturates; k1/k2 fixed.
+def test_linear_law_saturates():
+    # docs/theory.md (6.4): one pole → −∞, the other → −k2⁰/k1⁰ = −10; k1/k2 fixed.
     sweep = rho_sweep("linear", [1e8], 10.0, 100.0)
     limits = sweep.asymptotes
     slow = sweep.metrics.poles[0, np.argmin(np.abs(sweep.metrics.poles[0]))]
@@ -169,3 +170,39 @@ def test_sweep_uses_scaling_base_gains():
     result = sweep_design(design, "linear", [2.0], axes=("roll",))
     assert result.axes[0].k1_base == 10.0
     np.testing.assert_allclose(result.axes[0].metrics.k1, design.observer.k1[0], rtol=1e-15)
+
+
+def test_sweep_tables_for_pandas(paper_design):
+    sweep = sweep_design(paper_design, "linear", rho_values(1.0, 100.0, 5))
+    roll = sweep.axes[0]
+    frame = roll.to_pandas()
+    assert frame.shape == (5, len(roll.columns()))
+    # Linear law (paper eq. 5): k1 = ρ k1⁰, k2 = ρ k2⁰ from the paper gains (10, 100).
+    np.testing.assert_allclose(frame["k1"], 10.0 * sweep.rho, rtol=1e-15)
+    np.testing.assert_allclose(frame["k2"], 100.0 * sweep.rho, rtol=1e-15)
+    np.testing.assert_array_equal(frame["bandwidth"], roll.metrics.bandwidth)
+    # The CSV writes exact float reprs: reading it back gives the same table.
+    rows = list(csv.DictReader(io.StringIO(roll.to_csv())))
+    assert [float(row["noise_excess"]) for row in rows] == frame["noise_excess"].tolist()
+    long = sweep.to_pandas()
+    assert long.shape == (15, len(roll.columns()) + 1)
+    assert long["axis"].tolist() == ["roll"] * 5 + ["pitch"] * 5 + ["yaw"] * 5
+    np.testing.assert_array_equal(long["settling_time"][10:], sweep.axes[2].metrics.settling_time)
+
+
+def test_frontier_table_for_pandas():
+    frontier = bandwidth_noise_frontier([2.0, 20.0])
+    frame = frontier.to_pandas()
+    assert frame.shape == (2, 4)
+    # The frontier's gains in closed form: k2 = ω², k1 = 2ζω at ζ = FRONTIER_DAMPING_RATIO.
+    np.testing.assert_allclose(frame["k2"], [4.0, 400.0], rtol=1e-15)
+    np.testing.assert_allclose(
+        frame["k1"], [4.0 * frontier.damping_ratio, 40.0 * frontier.damping_ratio], rtol=1e-15
+    )
+
+
+def test_sweep_html_escapes_names(paper_design):
+    sweep = sweep_design(paper_design, "linear", rho_values(1.0, 100.0, 3))
+    page = dataclasses.replace(sweep, design_name="<script>x</script>")._repr_html_()
+    assert "<script>" not in page and "&lt;script&gt;x&lt;/script&gt;: linear law" in page
+    assert page.count("<table>") == 3 and "unbounded" not in page  # linear limits are finite

@@ -24,10 +24,11 @@ from PIL import Image
 from playwright.sync_api import sync_playwright
 
 from pidob_design.design import load_design
+from pidob_design.display import format_number, format_percent
 from pidob_design.report import build_report, provenance
 from pidob_design.report.builder import ReportOutput, Stopwatch, compute_report, draw_figures
-from pidob_design.report.formatting import format_number, format_percent
 from pidob_design.report.sections import available_sections
+from tests.report_pages import check_pages_read_well
 
 pytestmark = pytest.mark.slow
 
@@ -127,10 +128,14 @@ def test_pdf_is_a4_with_page_numbers_and_contents(report: BuiltReport) -> None:
     assert float(box.width) == pytest.approx(595.28, abs=0.5)  # A4, 210 mm in pt
     assert float(box.height) == pytest.approx(841.89, abs=0.5)
     assert f"Page 1 of {pages}" in report.pdf_text
+    # page 1 is the decision summary alone; the contents follow on page 2
     first_page = _normalise(reader.pages[0].extract_text())
+    assert "Decision summary" in first_page and "What would change the verdict" in first_page
+    assert "contents" not in first_page.lower()
+    contents = _normalise(reader.pages[1].extract_text())
     for section in available_sections():
         # the contents list every section with the page it starts on
-        assert re.search(rf"{re.escape(section.title)}\W*\.*\s*\d+", first_page), section.title
+        assert re.search(rf"{re.escape(section.title)}\W*\.*\s*\d+", contents), section.title
     assert MALICIOUS in report.pdf_text  # printed as text, not interpreted
 
 
@@ -153,7 +158,9 @@ def _key_numbers(results: dict[str, Any]) -> dict[str, str]:
         "late error, composite": format_number(late["nominal"]["roll"]),
         "late error, mismatch": format_number(late["mismatch"]["roll"]),
         "Monte Carlo p95": format_number(
-            results["verification"]["montecarlo"]["roll"]["max_error_after_transient"]["p95"]
+            results["verification"]["montecarlo"]["axes"]["roll"]["max_error_after_transient"][
+                "p95"
+            ]
         ),
         "linear-law bandwidth limit": format_number(scaling["bandwidth_limit"]),
         "bandwidth margin": format_percent(requirements["min_observer_bandwidth"]["margin"]),
@@ -270,6 +277,11 @@ def test_browser_every_section_heading_and_anchor(browser_page: tuple, report: B
     )
     assert broken == 0
     assert page.title() == f"Design review: {MALICIOUS}"
+
+
+def test_pages_read_well(report: BuiltReport, tmp_path: Path) -> None:
+    """No empty table, no text past the right margin, the decision summary on one page."""
+    check_pages_read_well(report.output.folder, report.output.slug, tmp_path)
 
 
 def test_pdf_pages_render_with_content(report: BuiltReport, tmp_path: Path) -> None:

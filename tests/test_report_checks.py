@@ -1,60 +1,48 @@
-"""Verdict items (pidob_design.report.checks)."""
+"""Verdict items (pidob_design.report.checks): the catalogue's rule, worst axis and worst run."""
 
 from __future__ import annotations
 
 import pytest
 
-from pidob_design.design.schema import Requirements
-from pidob_design.report.checks import (
-    REQUIREMENTS,
-    check_item,
-    requirement_check,
-    requirement_checks,
-    worst_axis,
+from pidob_design.design.requirements import (
+    Verdict,
+    judge,
+    judge_condition,
+    not_applicable,
 )
+from pidob_design.report.checks import check_item, requirement_check, requirement_checks
 
 AXES = ("roll", "pitch", "yaw")
 
 
-def test_every_schema_requirement_has_a_reading() -> None:
-    assert set(REQUIREMENTS) == set(Requirements.__dataclass_fields__)
-
-
 @pytest.mark.parametrize(
-    ("values", "direction", "expected"),
+    ("value", "limit", "direction", "verdict", "margin"),
     [
-        pytest.param([1.0, 3.0, 2.0], "max", (3.0, "pitch"), id="max-picks-largest"),
-        pytest.param([1.0, 3.0, 0.5], "min", (0.5, "yaw"), id="min-picks-smallest"),
-        pytest.param([1.0, None, 0.5], "min", (None, "pitch"), id="missing-is-worst"),
-    ],
-)
-def test_worst_axis(values: list, direction: str, expected: tuple) -> None:
-    assert worst_axis(values, direction, AXES) == expected
-
-
-@pytest.mark.parametrize(
-    ("value", "limit", "direction", "passed", "margin"),
-    [
-        pytest.param(12.0, 10.0, "min", True, 0.2, id="min-pass"),
-        pytest.param(8.0, 10.0, "min", False, -0.2, id="min-fail"),
-        pytest.param(0.1, 0.15, "max", True, 1.0 / 3.0, id="max-pass"),
-        pytest.param(0.2, 0.15, "max", False, -1.0 / 3.0, id="max-fail"),
-        pytest.param(0.15, 0.15, "max", True, 0.0, id="max-equal-passes"),
+        pytest.param(12.0, 10.0, "min", Verdict.PASS, 0.2, id="min-pass"),
+        pytest.param(8.0, 10.0, "min", Verdict.FAIL, -0.2, id="min-fail"),
+        pytest.param(0.1, 0.15, "max", Verdict.PASS, 1.0 / 3.0, id="max-pass"),
+        pytest.param(0.2, 0.15, "max", Verdict.FAIL, -1.0 / 3.0, id="max-fail"),
+        pytest.param(0.15, 0.15, "max", Verdict.PASS, 0.0, id="max-equal-passes"),
     ],
 )
 def test_check_item_margin(
-    value: float, limit: float, direction: str, passed: bool, margin: float
+    value: float, limit: float, direction: str, verdict: Verdict, margin: float
 ) -> None:
-    item = check_item("x", "x", value, limit, direction)
-    assert item["passed"] is passed
+    # margin = slack/|limit| with slack = limit − value (max) or value − limit (min)
+    item = check_item("x", "x", judge(value, limit, direction), direction=direction)
+    assert item["verdict"] == verdict.value and item["passed"] is verdict.passed
     assert item["margin"] == pytest.approx(margin, rel=1e-12, abs=1e-15)
+    assert item["value"] == value and item["limit"] == limit
 
 
-def test_check_item_without_value_fails_and_qualitative_keeps_verdict() -> None:
-    assert check_item("x", "x", None, 1.0, "max")["passed"] is False
-    item = check_item("y", "y", None, None, None, passed=True)
-    assert item["passed"] is True
-    assert item["margin"] is None
+def test_a_missing_value_is_not_evaluated_and_informational_checks_decide_nothing() -> None:
+    missing = check_item("x", "x", judge(None, 1.0, "max", reason="no run"))
+    assert missing["verdict"] == "not evaluated" and missing["passed"] is None
+    assert missing["reason"] == "no run"
+    item = check_item("y", "y", judge_condition(True, "holds"))
+    assert item["passed"] is True and item["margin"] is None
+    unused = check_item("z", "z", not_applicable("law not in use"))
+    assert unused["verdict"] == "not applicable" and unused["passed"] is None
 
 
 def test_requirement_checks_only_for_active_and_known() -> None:
@@ -63,8 +51,31 @@ def test_requirement_checks_only_for_active_and_known() -> None:
         values, {"max_ramp_error": 0.15, "max_peak_torque": 1.0}, AXES, source="observer"
     )
     assert [item["id"] for item in checks] == ["max_ramp_error"]
-    assert checks[0]["axis"] == "pitch"
-    assert checks[0]["passed"] is False
-    single = requirement_check("min_damping_ratio", [0.5, 0.5, 0.7], 0.4, AXES, source="o")
-    assert single["value"] == 0.5
-    assert single["unit"] == ""
+    assert checks[0]["axis"] == "pitch" and checks[0]["run"] is None
+    assert checks[0]["verdict"] == "fail" and checks[0]["value"] == 0.2
+    single = requirement_check("min_damping_ratio", {"": [0.5, 0.5, 0.7]}, 0.4, AXES, source="o")
+    assert single["value"] == 0.5 and single["unit"] == "" and single["direction"] == "min"
+
+
+def test_the_worst_run_decides_and_is_named() -> None:
+    # The nominal run passes everywhere; the mismatch run exceeds the limit on roll only.
+    runs = {"nominal run": [1.3e-3, 2.2e-3, 1e-6], "mismatch run": [5.1e-3, 3.1e-3, 2.5e-3]}
+    item = requirement_check("max_attitude_error", runs, 5e-3, AXES, source="verification")
+    assert item["verdict"] == "fail"
+    assert (item["run"], item["axis"], item["value"]) == ("mismatch run", "roll", 5.1e-3)
+    assert item["reason"].startswith("mismatch run, roll: ")
+    assert item["margin"] == pytest.approx((5e-3 - 5.1e-3) / 5e-3, rel=1e-12)
+    assert item["basis"] == "simulation" and item["unit"] == "rad"
+
+
+def test_a_missing_axis_leaves_a_passing_requirement_not_evaluated() -> None:
+    item = requirement_check(
+        "min_observer_bandwidth",
+        {"": [12.0, None, 15.0]},
+        10.0,
+        AXES,
+        source="observer",
+        reason="observer unstable",
+    )
+    assert item["verdict"] == "not evaluated" and item["axis"] == "pitch"
+    assert "observer unstable" in item["reason"]

@@ -62,3 +62,86 @@ def test_decimate_is_identity_for_short_traces() -> None:
     kept_time, kept = decimate(time, values, max_points=100)
     np.testing.assert_array_equal(kept_time, time)
     np.testing.assert_array_equal(kept, values)
+
+
+@pytest.mark.parametrize(
+    ("time_points", "value_points"),
+    [(5000, 4999), (5000, 618), (618, 5000), (3, 2)],
+    ids=["one-short", "diverged-early", "time-short", "tiny"],
+)
+def test_decimate_cuts_a_truncated_run_to_the_common_length(
+    time_points: int, value_points: int
+) -> None:
+    time = np.linspace(0.0, 10.0, time_points)
+    values = np.cos(np.arange(value_points) / 50.0)
+    kept_time, kept = decimate(time, values, max_points=200)
+    common = min(time_points, value_points)
+    assert kept_time.shape == kept.shape and kept.size <= min(common, 202)
+    assert kept_time[-1] == time[common - 1]
+    assert set(np.round(kept, 15)) <= set(np.round(values[:common], 15))
+
+
+def test_zero_phase_lowpass_has_the_squared_butterworth_gain_and_no_lag() -> None:
+    # Forward-backward filtering applies |H(f)|² with zero phase; for a Butterworth of order n,
+    # |H(f)|² = 1 / (1 + (f/fc)^(2n)) (Oppenheim & Schafer, Discrete-Time Signal Processing,
+    # section 7.1). A 0.5 Hz sine through fc = 2 Hz, n = 2 keeps 1/(1 + 0.25⁴) of its
+    # amplitude, in phase (checked away from the ends, where the padding acts).
+    from pidob_design.report.figures import zero_phase_lowpass
+
+    time = np.arange(0.0, 20.0, 1e-3)
+    rng = np.random.default_rng(4)
+    sine = np.sin(2 * np.pi * 0.5 * time)
+    noisy = sine + 0.3 * rng.standard_normal(time.size)
+    gain = 1.0 / (1.0 + 0.25**4)
+    filtered = zero_phase_lowpass(time, sine, 2.0)
+    middle = slice(2000, -2000)
+    np.testing.assert_allclose(filtered[middle], gain * sine[middle], atol=2e-4)
+    smoothed = zero_phase_lowpass(time, noisy, 2.0)
+    assert np.std(smoothed[middle] - gain * sine[middle]) < 0.1 * np.std(noisy - sine)
+
+
+def test_zero_phase_lowpass_keeps_what_it_cannot_filter() -> None:
+    from pidob_design.report.figures import zero_phase_lowpass
+
+    time = np.linspace(0.0, 1.0, 101)  # 100 Hz: a 60 Hz cut-off is above Nyquist
+    values = np.cos(time)
+    np.testing.assert_array_equal(zero_phase_lowpass(time, values, 60.0), values)
+    trace = np.column_stack((values, values))
+    trace[60:, 1] = np.nan  # a run stopped by divergence: filtered up to where it stops
+    result = zero_phase_lowpass(time, trace, 5.0)
+    assert np.all(np.isnan(result[60:, 1])) and np.all(np.isfinite(result[:60]))
+
+
+@pytest.mark.parametrize(
+    ("low", "high", "expected"),
+    [
+        pytest.param(-3000.0, 1.0, [-1000.0, -10.0, 0.0], id="root-locus-x"),
+        pytest.param(-5000.0, 5000.0, [-1000.0, -10.0, 0.0, 10.0, 1000.0], id="symmetric"),
+        pytest.param(-50.0, 0.5, [-10.0, -1.0, 0.0], id="two-decades"),
+    ],
+)
+def test_symlog_ticks_label_few_decades(low: float, high: float, expected: list[float]) -> None:
+    from pidob_design.report.figures import symlog_decade_ticks
+
+    _, grid = new_figure(1, 1)
+    axes = grid[0, 0]
+    axes.set_xscale("symlog", linthresh=1.0)
+    axes.set_xlim(low, high)
+    symlog_decade_ticks(axes, "x", low, high, max_labels=2)
+    assert list(axes.get_xticks()) == expected
+    labels = [item.get_text() for item in axes.get_xticklabels()]
+    assert labels[expected.index(0.0)] == "0"
+    assert all(("−" in text) == (value < 0) for text, value in zip(labels, expected, strict=True))
+
+
+def test_legend_outside_gathers_each_label_once_below_the_axes() -> None:
+    from pidob_design.report.figures import legend_outside
+
+    figure, grid = new_figure(1, 2)
+    for plot in grid.flat:
+        plot.plot([0, 1], [0, 1], label="roll")
+        plot.plot([0, 1], [1, 0], label="pitch")
+    legend_outside(figure, grid)
+    (legend,) = figure.legends
+    assert [text.get_text() for text in legend.get_texts()] == ["roll", "pitch"]
+    assert all(plot.get_legend() is None for plot in grid.flat)

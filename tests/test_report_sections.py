@@ -20,8 +20,8 @@ from pidob_design.report.sections import SECTION_MODULES, available_sections, mi
 MALICIOUS = "<script>alert(1)</script>"
 
 
-def test_every_section_of_the_issue_is_available() -> None:
-    # issue 7 lists sections 1–9; all capabilities are installed in this tree
+def test_every_report_section_is_available() -> None:
+    # the report has sections 1–9; all capabilities are installed in this tree
     assert [section.key for section in available_sections()] == list(SECTION_MODULES)
     assert missing_sections() == {}
 
@@ -33,14 +33,40 @@ def test_a_capability_that_does_not_import_leaves_its_section_out(
 
     def failing(name: str, *args: object) -> object:
         if name.endswith(".bounds"):
-            raise ImportError("No module named 'pidob_design.lti.bounds'")
+            raise ModuleNotFoundError("No module named 'cvxpy'", name="cvxpy")
         return real_import(name, *args)
 
     monkeypatch.setattr(registry.importlib, "import_module", failing)
     keys = [section.key for section in available_sections()]
     assert "bounds" not in keys
     assert keys == [key for key in SECTION_MODULES if key != "bounds"]
-    assert "bounds" in missing_sections()
+    assert missing_sections()["bounds"] == "ModuleNotFoundError: No module named 'cvxpy'"
+
+
+@pytest.mark.parametrize(
+    "error",
+    [
+        ModuleNotFoundError("No module named 'pidob_design.lti.bounds'", name="pidob_design.lti"),
+        ImportError("cannot import name 'compute_bounds' from 'pidob_design.lti.bounds'"),
+        SyntaxError("invalid syntax"),
+    ],
+    ids=["missing-package-module", "broken-name", "syntax-error"],
+)
+def test_a_broken_import_inside_the_package_fails_loudly(
+    monkeypatch: pytest.MonkeyPatch, error: Exception
+) -> None:
+    real_import = importlib.import_module
+
+    def failing(name: str, *args: object) -> object:
+        if name.endswith(".bounds"):
+            raise error
+        return real_import(name, *args)
+
+    monkeypatch.setattr(registry.importlib, "import_module", failing)
+    with pytest.raises(type(error)):
+        available_sections()
+    with pytest.raises(type(error)):
+        missing_sections()
 
 
 def test_report_without_a_section_has_no_trace_of_it(paper_design: Design) -> None:

@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 
 from pidob_design.design import load_design
-from pidob_design.sim.actuators import GRAVITY, RotorMixer, build_mixer, rotor_constants
+from pidob_design.sim.actuators import (
+    GRAVITY,
+    RotorMixer,
+    build_mixer,
+    clip_torque,
+    rotor_constants,
+)
+from pidob_design.sim.closedloop import ClosedLoopModel
 
 
 def test_paper_rotor_constants() -> None:
@@ -68,3 +75,42 @@ def test_build_mixer_needs_mass() -> None:
         load_design("paper", ["vehicle.mass=5.0", "vehicle.rotor.speed_max=100.0"]).vehicle
     )
     assert "speed_max" in note
+
+
+# --- vehicle.max_torque --------------------------------------------------------------------
+
+
+def test_clip_torque_saturates_each_axis_on_its_own() -> None:
+    # sat(τ_i) = min(max(τ_i, −τmax_i), τmax_i), written out per element.
+    rng = np.random.default_rng(5)
+    torque = rng.normal(scale=1.0, size=(50, 3))
+    limit = np.array([0.6, 0.6, 0.15])
+    expected = [
+        [max(-m, min(m, value)) for value, m in zip(row, limit, strict=True)] for row in torque
+    ]
+    np.testing.assert_array_equal(clip_torque(torque, limit), expected)
+
+
+@pytest.mark.parametrize(
+    ("overrides", "has_mixer"),
+    [([], False), (["vehicle.mass=1.5", "vehicle.rotor.speed_max=700.0"], True)],
+    ids=["no-mixer", "with-mixer"],
+)
+def test_both_limits_apply_to_the_delivered_torque(overrides: list[str], has_mixer: bool) -> None:
+    design = load_design("paper", [*overrides, "vehicle.max_torque=[0.5, 0.4, 0.05]"])
+    model = ClosedLoopModel(design, "composite", np.zeros((1, 3)))
+    command = np.array([[2.0, -3.0, 0.01], [0.1, -0.1, 1.0]])
+    delivered, speeds, saturated = model.actuate(command)
+    clipped = clip_torque(command, [0.5, 0.4, 0.05])
+    if has_mixer:
+        # the mixer allocates the clipped command, never the raw one
+        reference = model.mixer.allocate(clipped)
+        np.testing.assert_array_equal(delivered, reference.torque)
+        np.testing.assert_array_equal(speeds, reference.speed)
+        np.testing.assert_array_equal(saturated, reference.saturated)
+        # within the clipped command's reach the mixer delivers it (rounding only)
+        np.testing.assert_allclose(delivered[1], clipped[1], rtol=0, atol=1e-12)
+    else:
+        np.testing.assert_array_equal(delivered, clipped)
+        assert speeds is None and saturated is None
+        assert np.all(np.abs(delivered) <= [0.5, 0.4, 0.05])

@@ -1,11 +1,11 @@
-"""Closed-loop check of the bounds (pidob_design.sim.bound_check; issue 5, "Validation").
+"""Closed-loop check of the bounds (pidob_design.sim.bound_check; docs/theory.md §7.5).
 
 References:
-- BRIEF §3.5: exact bound bζ‖h‖₁ with ‖h‖₁ ≈ 0.1713 for k1 = 10, k2 = 100.
-- BRIEF §3.6: ‖e → z1‖₁ = 1/(α1(α2 − α1)) = 1/15 for roll and pitch (α = 5, 8), 1/8 for yaw
+- docs/theory.md §7: exact bound bζ‖h‖₁ with ‖h‖₁ ≈ 0.1713 for k1 = 10, k2 = 100.
+- docs/theory.md §8: ‖e → z1‖₁ = 1/(α1(α2 − α1)) = 1/15 for roll and pitch (α = 5, 8), 1/8 for yaw
   (α = 4, 6); "the cascade bound |φ| ≤ b_e/15 matches the simulated steady attitude error
   (about 1.3e-3 rad) closely".
-- BRIEF §3.9: the paper scenario (eq. 15 disturbance, late window t > 5 s, attitude error
+- docs/theory.md §13: the paper scenario (eq. 15 disturbance, late window t > 5 s, attitude error
   1–3e-3 rad with the observer).
 - Hand derivation for the paper kinematics (φ̇ = p, θ̇ = q): ζ_roll = cos(φ + θ)(p + q) +
   0.2 cos t, ζ_pitch = 0.5 cos((φ + θ)/2)(p + q) + 0.4 cos 2t (time derivative of eq. 15).
@@ -13,7 +13,8 @@ References:
 Measured on the paper design (10 s, step 1e-3 s), recorded in the assertions below:
 nominal late |e| 0.0206 / 0.0456 rad/s² (roll / pitch, t ≥ t_e) against exact bounds
 0.377 / 0.240; late |z1| 1.275e-3 / 2.155e-3 rad against cascade bounds 2.51e-2 / 1.60e-2;
-late-time cascade 2.33e-3 / 4.60e-3 rad, ratio 1.83 / 2.13; with the design's mismatch
+late-time cascade 2.64e-3 / 6.66e-3 rad, ratio 2.07 / 3.09 (restarted from the simulated state
+at t = 5 s, whose free response adds 3.06e-4 / 2.07e-3 rad); with the design's mismatch
 ε ≈ (0.112, 0.029, 0.088) late |z1| 5.08e-3 / 3.06e-3 / 2.53e-3 rad.
 """
 
@@ -27,6 +28,7 @@ import pytest
 import scipy.linalg
 
 from pidob_design.design import load_design
+from pidob_design.design.requirements import Verdict
 from pidob_design.errors import UsageError
 from pidob_design.lti.bounds import compute_bounds
 from pidob_design.sim import BoundValidation, mismatch_epsilon, simulate, validate_bounds
@@ -37,13 +39,20 @@ from pidob_design.sim.bound_check_results import (
 )
 
 AXIS_IDS = ["roll", "pitch"]
-CASCADE_GAIN = {"roll": 1.0 / 15.0, "pitch": 1.0 / 15.0, "yaw": 1.0 / 8.0}  # BRIEF §3.6
+CASCADE_GAIN = {"roll": 1.0 / 15.0, "pitch": 1.0 / 15.0, "yaw": 1.0 / 8.0}  # docs/theory.md §8
+
+
+MEASURED_MISMATCH = [
+    "mismatch.epsilon=[0.11161680437328586, 0.028741611283359447, 0.08810926699833871]"
+]
+"""The mismatch ε the figures below were measured with: a roll-heavy draw of U(−0.2, 0.2),
+pinned so that they do not follow the paper preset's drawn ε (``mismatch_epsilon``)."""
 
 
 @pytest.fixture(scope="module")
 def validation() -> BoundValidation:
-    """The paper design, nominal and with the design's mismatch ε (one run each)."""
-    return validate_bounds(load_design("paper"), epsilon="design")
+    """The paper design, nominal and with the measured mismatch ε (one run each)."""
+    return validate_bounds(load_design("paper", MEASURED_MISMATCH), epsilon="design")
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +62,7 @@ def a_priori():
 
 @pytest.mark.parametrize("axis", AXIS_IDS)
 def test_late_estimation_error_within_exact_bound(validation, a_priori, axis) -> None:
-    # (a) simulated |e| for t ≥ t_e ≤ the guaranteed exact bound bζ‖h‖₁ (BRIEF §3.5), and so
+    # (a) simulated |e| for t ≥ t_e ≤ the guaranteed exact bound bζ‖h‖₁ (docs/theory.md §7), and so
     # ≤ the ellipsoid and Lyapunov bounds; recomputed from the raw traces.
     nominal = validation.scenario("nominal")
     check, prior = nominal.axis(axis), a_priori.axis(axis).observer
@@ -73,7 +82,7 @@ def test_late_estimation_error_within_exact_bound(validation, a_priori, axis) ->
 
 @pytest.mark.parametrize("axis", AXIS_IDS)
 def test_late_attitude_error_within_cascade_bound(validation, a_priori, axis) -> None:
-    # (b) late |φ|, |θ| (t ≥ 5 s) ≤ b_e/15 with b_e = bζ‖h‖₁ (BRIEF §3.6), checked against the
+    # (b) late |φ|, |θ| (t ≥ 5 s) ≤ b_e/15, b_e = bζ‖h‖₁ (docs/theory.md (8.6)), checked against the
     # engine's own metric accumulator.
     nominal = validation.scenario("nominal")
     check, index = nominal.axis(axis), ("roll", "pitch", "yaw").index(axis)
@@ -125,13 +134,14 @@ def test_empirical_rate_matches_analytic_derivative(validation) -> None:
 
 @pytest.mark.parametrize("axis", AXIS_IDS)
 def test_late_time_cascade_close_to_simulated(validation, axis) -> None:
-    # (c) the cascade with the rate measured for t ≥ 5 s bounds the simulated late error and
-    # is within 5× of it (measured 1.83 roll, 2.13 pitch); BRIEF §3.6's reading with b_e the
-    # simulated late |e| is within 1.3× (measured 1.08, 1.29) and ≈ 1.3e-3 rad on roll.
+    # (c) the cascade with the rate measured for t ≥ 5 s, restarted from the simulated state at
+    # t = 5 s, bounds the simulated late error and is within 5× of it (measured 2.07 roll, 3.09
+    # pitch); docs/theory.md §8's reading with b_e the simulated late |e| is within 1.3×
+    # (measured 1.08, 1.29) and ≈ 1.3e-3 rad on roll.
     check = validation.scenario("nominal").axis(axis)
     assert check.simulated_late_attitude_error <= check.late_time_attitude_bound
     assert 1.0 <= check.ratio <= 5.0
-    np.testing.assert_allclose(check.ratio, {"roll": 1.83, "pitch": 2.13}[axis], rtol=0.01)
+    np.testing.assert_allclose(check.ratio, {"roll": 2.07, "pitch": 3.09}[axis], rtol=0.01)
     assert 1.0 <= check.observed_error_ratio <= 1.3
     if axis == "roll":
         np.testing.assert_allclose(check.observed_error_attitude_bound, 1.3e-3, rtol=0.1)
@@ -139,13 +149,72 @@ def test_late_time_cascade_close_to_simulated(validation, axis) -> None:
 
 def test_late_time_bound_agrees_with_compute_bounds(validation) -> None:
     # The late-time cascade, formed here from the closed-form norms, equals the attitude
-    # bound compute_bounds gives for the same empirical rate (plus the transient tail).
+    # bound compute_bounds gives for the same empirical rate (plus the free response of the
+    # state at the transient).
     nominal = validation.scenario("nominal")
     rates = [item.empirical_late_rate for item in nominal.axes]
     report = compute_bounds(load_design("paper"), empirical_rate=rates, empirical_method="late")
     for check, reference in zip(nominal.axes, report.empirical, strict=True):
-        expected = reference.attitude_bound + check.attitude_tail
+        expected = reference.attitude_bound + check.late_window_tail
         np.testing.assert_allclose(check.late_time_attitude_bound, expected, rtol=1e-12, atol=0)
+
+
+def _cascade_free_peak(alpha: tuple[float, float], state: np.ndarray, samples: int) -> float:
+    """Peak of |z1| of the linear cascade (η, e, z1, z2) (docs/theory.md §2 with k1 = 10,
+    k2 = 100, and (8.3)) from ``state``, stepped on the simulation's 1e-3 s grid by scipy's
+    expm: the independent reference of the free responses."""
+    odd, even = alpha
+    matrix = np.array(
+        [
+            [-10.0, 1.0, 0.0, 0.0],
+            [-100.0, 0.0, 0.0, 0.0],
+            [0.0, 0.0, -odd, 1.0],
+            [0.0, -1.0, 0.0, -(even - odd)],
+        ]
+    )
+    step, peak = scipy.linalg.expm(matrix * 1e-3), 0.0
+    for _ in range(samples):
+        peak, state = max(peak, abs(state[2])), step @ state
+    return peak
+
+
+@pytest.mark.parametrize(
+    ("scenario", "axis"),
+    [("nominal", "yaw"), ("nominal", "roll"), ("mismatch", "yaw")],
+    ids=["nominal-yaw", "nominal-roll", "mismatch-yaw"],
+)
+def test_late_window_tail_is_the_free_response_of_the_state_at_the_transient(
+    validation, scenario, axis
+) -> None:
+    # The late-time figure restarts the cascade at t = 5 s: its tail is the free response of the
+    # simulated (η, e, z1, z2)(5 s). Reference: the same state stepped by expm over t = 5 … 10 s.
+    # On nominal yaw (ζ = 0, m = 0) nothing drives the cascade, so this tail equals the free
+    # response of the initial state (the transient tail) and the simulated late |ψ| itself.
+    check = validation.scenario(scenario)
+    run, index = check.simulation, ("roll", "pitch", "yaw").index(axis)
+    start = int(np.flatnonzero(run.time >= 5.0)[0])
+    observer_error = (
+        run.lumped_disturbance - run.disturbance_estimate
+        if scenario == "mismatch"
+        else run.estimation_error
+    )
+    state = np.array(
+        [
+            run.rates[start, index] - run.rate_estimate[start, index],
+            observer_error[start, index],
+            run.attitude_error[start, index],
+            run.rate_tracking_error[start, index],
+        ]
+    )
+    alpha = load_design("paper").controller.axis_gains(index)
+    reference = _cascade_free_peak(alpha, state, run.time.size - start)
+    item = check.axis(axis)
+    np.testing.assert_allclose(item.late_window_tail, reference, rtol=1e-3, atol=0)
+    if scenario == "nominal" and axis == "yaw":
+        np.testing.assert_allclose(item.late_window_tail, item.attitude_tail, rtol=1e-6)
+        np.testing.assert_allclose(
+            item.late_window_tail, item.simulated_late_attitude_error, rtol=1e-6
+        )
 
 
 def test_transient_tail_against_nonlinear_run(validation) -> None:
@@ -156,7 +225,7 @@ def test_transient_tail_against_nonlinear_run(validation) -> None:
     yaw = nominal.axis("yaw")
     np.testing.assert_allclose(yaw.simulated_late_attitude_error, yaw.attitude_tail, rtol=1e-6)
     np.testing.assert_allclose(yaw.simulated_late_error, yaw.error_tail, rtol=1e-4)
-    matrix = np.array([[-10.0, 1.0], [-100.0, 0.0]])  # BRIEF §2, k1 = 10, k2 = 100
+    matrix = np.array([[-10.0, 1.0], [-100.0, 0.0]])  # docs/theory.md §2, k1 = 10, k2 = 100
     step, state, peak = scipy.linalg.expm(matrix * 1e-3), scipy.linalg.expm(matrix * 5.0), 0.0
     state = state @ [0.0, 0.25]
     for _ in range(5001):  # t = 5 … 10 s on the simulation's 1e-3 s grid
@@ -166,7 +235,7 @@ def test_transient_tail_against_nonlinear_run(validation) -> None:
 
 
 def test_envelope_assumption_holds(validation) -> None:
-    # bζ (BRIEF §3.5 chain, default envelope 0.6 rad, 1 rad/s) holds only inside its envelope:
+    # bζ (docs/theory.md §7.4, default envelope 0.6 rad, 1 rad/s) holds only inside its envelope:
     # the simulated state stays inside (measured max 0.513 rad and 0.869 rad/s).
     envelope = validation.scenario("nominal").envelope
     assert [item.kind for item in envelope] == ["assumption", "assumption"]
@@ -175,15 +244,19 @@ def test_envelope_assumption_holds(validation) -> None:
 
 
 def test_mismatch_has_only_empirical_bounds(validation) -> None:
-    # (d) with Ĵ ≠ J (issue 5: "say so, and report the empirical rate, labelled empirical")
+    # (d) with Ĵ ≠ J there is no a-priori rate (docs/theory.md §10): only empirical figures
     mismatch = validation.scenario("mismatch")
-    design = load_design("paper")
+    design = load_design("paper", MEASURED_MISMATCH)
     np.testing.assert_allclose(mismatch.epsilon, mismatch_epsilon(design), rtol=0, atol=0)
     assert not mismatch.a_priori_bound
     assert "no a-priori bound" in mismatch.a_priori_statement
     assert mismatch.envelope == ()
     assert {item.kind for item in mismatch.comparisons} == {"empirical"}
-    assert all(item.passed for item in mismatch.comparisons)
+    # empirical figures decide nothing: informational, each simulated peak within its figure
+    assert {item.verdict for item in mismatch.comparisons} == {Verdict.NOT_APPLICABLE}
+    assert all(item.within is True for item in mismatch.comparisons)
+    assert mismatch.verdict is Verdict.NOT_APPLICABLE and mismatch.passed is None
+    assert validation.verdict is Verdict.PASS  # the nominal run's guaranteed checks decide
     assert {item.observer.rate.source for item in mismatch.bounds.empirical} == {"empirical"}
     data = mismatch.to_dict()
     roll = data["axes"]["roll"]
@@ -208,23 +281,38 @@ def test_mismatch_attitude_needs_the_model_error_term(validation) -> None:
 
 
 @pytest.mark.parametrize(
-    ("simulated", "bound", "passed"),
+    ("simulated", "bound", "verdict"),
     [
-        (1.0, 1.0, True),
-        (1.0 + 0.5 * RELATIVE_TOLERANCE, 1.0, True),
-        (1.0 + 2.0 * RELATIVE_TOLERANCE, 1.0, False),
-        (0.5 * ABSOLUTE_TOLERANCE, 0.0, True),
-        (0.0, float("nan"), False),
-        (0.0, float("inf"), False),
-        (float("nan"), 1.0, False),
+        (1.0, 1.0, Verdict.PASS),
+        (1.0 + 0.5 * RELATIVE_TOLERANCE, 1.0, Verdict.PASS),
+        (1.0 + 2.0 * RELATIVE_TOLERANCE, 1.0, Verdict.FAIL),
+        (0.5 * ABSOLUTE_TOLERANCE, 0.0, Verdict.PASS),
+        (0.0, float("nan"), Verdict.NOT_EVALUATED),
+        (0.0, float("inf"), Verdict.NOT_EVALUATED),
+        (float("nan"), 1.0, Verdict.FAIL),
     ],
     ids=["equal", "within-rtol", "beyond-rtol", "within-atol", "nan-bound", "inf-bound", "nan"],
 )
-def test_compare_to_bound(simulated: float, bound: float, passed: bool) -> None:
-    item = compare_to_bound("x", "roll", simulated, bound, "empirical", "rad", "test")
-    assert item.passed is passed
-    assert item.verdict().passed is passed
-    json.dumps(item.to_dict(), allow_nan=False)
+def test_compare_to_bound(simulated: float, bound: float, verdict: Verdict) -> None:
+    # no finite bound: nothing to compare, never a pass; a simulated value that is not
+    # finite fails
+    item = compare_to_bound("x", "roll", simulated, bound, "guaranteed", "rad", "test")
+    assert item.verdict is verdict and item.within is verdict.passed
+    assert item.as_check().verdict is verdict and item.as_check().reason == item.reason
+    data = item.to_dict()
+    assert data["verdict"] == verdict.value and data["passed"] is verdict.passed
+    assert data["within"] is verdict.passed
+    json.dumps(data, allow_nan=False)
+    # against an estimate or an empirical figure the same comparison decides nothing: it is
+    # informational, and what it found is kept in `within` and the reason
+    for kind in ("estimate", "empirical"):
+        informational = compare_to_bound("x", "roll", simulated, bound, kind, "rad", "test")
+        assert informational.verdict is Verdict.NOT_APPLICABLE and informational.passed is None
+        assert informational.within is verdict.passed
+        assert informational.reason.startswith(f"informational ({kind} figure")
+        assert {True: "within", False: "exceeds", None: "nothing compared"}[
+            verdict.passed
+        ] in informational.reason
 
 
 def test_json_html_and_verdicts(validation) -> None:
@@ -258,7 +346,7 @@ def test_bad_epsilon_is_a_usage_error() -> None:
 def test_a_supplied_nominal_run_gives_the_same_validation(validation) -> None:
     # The report passes its nominal run (simulated with the no-compensation baseline) instead
     # of a second simulation; the comparisons must not change by a single bit.
-    design = load_design("paper")
+    design = load_design("paper", MEASURED_MISMATCH)
     reused = validate_bounds(design, epsilon="design", nominal=simulate(design))
     assert json.dumps(reused.to_dict(), sort_keys=True) == json.dumps(
         validation.to_dict(), sort_keys=True

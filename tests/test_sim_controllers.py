@@ -47,7 +47,7 @@ def test_law_is_printed_eqs_8_to_10(law: BacksteppingLaw, rng: np.random.Generat
 
 @pytest.mark.parametrize("seed", [0, 1, 2], ids=["state-0", "state-1", "state-2"])
 def test_paper_z_dynamics_match_bridge(law: BacksteppingLaw, seed: int) -> None:
-    # ż1 = −α1 z1 + z2 and ż2 = −(α2 − α1) z2 − e (BRIEF §3.6), matrices from the sympy bridge.
+    # ż1 = −α1 z1 + z2 and ż2 = −(α2 − α1) z2 − e (docs/theory.md (8.3)) from the sympy bridge.
     rng = np.random.default_rng(seed)
     attitude, rates, disturbance, estimate = rng.normal(size=(4, 3))
     torque = law.torque(attitude, rates, estimate)

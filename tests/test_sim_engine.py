@@ -24,6 +24,7 @@ from pidob_design.sim.disturbances import DisturbanceModel, DisturbanceParameter
 from pidob_design.sim.integrator import rk4_step
 from pidob_design.sim.metrics import Metrics
 from pidob_design.sim.plant import angular_acceleration
+from pidob_design.sim.sampling import draw_samples
 
 SHORT = ["simulation.duration=2.0", "simulation.transient=1.0"]
 
@@ -34,9 +35,9 @@ def paper_run():
     return simulate(load_design("paper"))
 
 
-def test_paper_late_error_brief_3_9(paper_run) -> None:
-    # BRIEF §3.9: late (t > 5 s) attitude error ≈ 5e-2 rad without compensation, 1–3e-3 rad
-    # with it; §3.6: the cascade bound b_e/15 gives ≈ 1.3e-3 rad on roll.
+def test_paper_late_error(paper_run) -> None:
+    # docs/theory.md §13: late (t > 5 s) attitude error ≈ 5e-2 rad without compensation, 1–3e-3 rad
+    # with it; §8: the cascade bound b_e/15 gives ≈ 1.3e-3 rad on roll.
     late = paper_run.metrics.max_error_after_transient
     baseline = paper_run.metrics.baseline_max_error_after_transient
     assert not paper_run.diverged
@@ -84,19 +85,34 @@ def test_full_kinematics_matches_dop853() -> None:
 
 
 def test_switching_law_diverges_from_paper_state() -> None:
-    # BRIEF §3.7: with β1 = 1 and z2(0) = −3, |z2| > (β1 − b_e)/α1 and the loop diverges;
-    # z2 then grows as e^{α1 t} (α1 = 5), so |φ| gains a factor e^5 per second.
-    result = simulate(load_design("paper", ['controller.law="switching"']), baseline=False)
-    assert result.diverged
-    assert result.diverged_axis == "roll"
-    assert 4.3 < result.diverged_at < 4.8, result.diverged_at
-    roll = np.abs(result.attitude[:, 0])
-    ratio = roll[np.searchsorted(result.time, 4.0)] / roll[np.searchsorted(result.time, 3.0)]
+    # docs/theory.md §9: with β1 = 1 and z2(0) = −3, |z2| > (β1 − b_e)/α1 and the loop diverges;
+    # z2 then grows as e^{α1 t} (α1 = 5), so |φ| gains a factor e^5 per second. With the
+    # attitude envelope lifted only the numerical backstop (1e10) stops the run.
+    switching = 'controller.law="switching"'
+    unlimited = simulate(
+        load_design("paper", [switching, "simulation.divergence.attitude_limit=1e12"]),
+        baseline=False,
+    )
+    assert unlimited.diverged and unlimited.divergence_cause == "state limit"
+    assert unlimited.diverged_axis == "roll"
+    assert 4.3 < unlimited.diverged_at < 4.8, unlimited.diverged_at
+    roll = np.abs(unlimited.attitude[:, 0])
+    ratio = roll[np.searchsorted(unlimited.time, 4.0)] / roll[np.searchsorted(unlimited.time, 3.0)]
     np.testing.assert_allclose(ratio, np.exp(5.0), rtol=0.02)
     assert roll[-1] > 1e9
-    np.testing.assert_allclose(result.time[-1], result.diverged_at, rtol=1e-12)
+    np.testing.assert_allclose(unlimited.time[-1], unlimited.diverged_at, rtol=1e-12)
+    # the physical rule stops it where |φ| first exceeds 90°, on the same trajectory
+    result = simulate(load_design("paper", [switching]), baseline=False)
+    assert result.diverged and result.divergence_cause == "attitude envelope"
+    assert result.diverged_axis == "roll" and "attitude envelope" in result.divergence_reason
+    crossing = int(np.argmax(roll > np.pi / 2))
+    assert result.diverged_at == unlimited.time[crossing]
+    assert result.time[-1] == result.diverged_at
+    np.testing.assert_array_equal(result.attitude, unlimited.attitude[: crossing + 1])
+    assert abs(result.diverged_value) > np.pi / 2 > abs(result.attitude[-2, 0])
     assert result.to_dict()["diverged"] is True
-    assert result.to_dict()["roll"]["max_error_after_transient"] is None
+    assert result.to_dict()["divergence_cause"] == "attitude envelope"
+    assert result.to_dict()["axes"]["roll"]["max_error_after_transient"] is None
 
 
 def test_chattering_of_pure_sign_and_its_boundary_layer() -> None:
@@ -228,8 +244,9 @@ def test_results_are_read_only_and_exportable(paper_run, tmp_path) -> None:
     header = (tmp_path / "traces.csv").read_text().splitlines()[0].split(",")
     assert header[:4] == ["time", "attitude_roll", "attitude_pitch", "attitude_yaw"]
     data = json.loads((tmp_path / "metrics.json").read_text())
-    assert set(data) >= {"diverged", "diverged_at", "roll", "pitch", "yaw"}
-    assert set(data["roll"]) >= {
+    assert set(data) >= {"diverged", "diverged_at", "axes"}
+    assert set(data["axes"]) == {"roll", "pitch", "yaw"}
+    assert set(data["axes"]["roll"]) >= {
         "settling_time",
         "max_error_after_transient",
         "rms_error",
@@ -245,6 +262,11 @@ def test_mismatch_epsilon_rule() -> None:
     drawn = mismatch_epsilon(load_design("paper"))
     assert np.all(np.abs(drawn) <= 0.2)
     np.testing.assert_array_equal(drawn, mismatch_epsilon(load_design("paper")))
+    # the one Monte Carlo sampler: sample 0 of the root seed simulation.seed, bit for bit
+    reseeded = load_design("paper", ["simulation.seed=3"])
+    sample = draw_samples(3, 0, 1, epsilon=reseeded.mismatch.interval)
+    np.testing.assert_array_equal(mismatch_epsilon(reseeded), sample.epsilon[0])
+    assert not np.array_equal(mismatch_epsilon(reseeded), drawn)
 
 
 @pytest.mark.parametrize(
@@ -333,3 +355,104 @@ def test_a_sample_alone_has_the_metrics_it_has_in_a_batch(overrides: list[str]) 
         for value in error[:, axis].tolist():
             total += value * value
         assert batch.metrics.rms_error[1, axis] == (total / error.shape[0]) ** 0.5
+
+
+# --- torque saturation (vehicle.max_torque) ------------------------------------------------
+
+SATURATED = [*SHORT, "vehicle.max_torque=[0.5, 0.4, 0.09]"]
+
+
+def _saturated_reference(t: float, x: np.ndarray) -> np.ndarray:
+    """The paper loop (eqs. 1, 3, 11, 15; Ĵ = J, paper kinematics) with τ clipped to ±τmax,
+    written out from the equations, independently of the simulator."""
+    inertia = np.array([0.177, 0.177, 0.334])
+    limit = np.array([0.5, 0.4, 0.09])
+    alpha = np.array([[5.0, 8.0], [5.0, 8.0], [4.0, 6.0]])
+    attitude, rates, rate_estimate, estimate = x[0:3], x[3:6], x[6:9], x[9:12]
+    p, q, r = rates
+    products = np.array([q * r, p * r, p * q])
+    ixx, iyy, izz = inertia
+    coefficients = np.array([(iyy - izz) / ixx, (izz - ixx) / iyy, (ixx - iyy) / izz])
+    z1 = -attitude
+    z2 = alpha[:, 0] * z1 - rates
+    command = -coefficients * inertia * products + inertia * (
+        alpha[:, 1] * z2 - alpha[:, 0] ** 2 * z1 - estimate
+    )
+    torque = np.minimum(np.maximum(command, -limit), limit)
+    total = attitude[0] + attitude[1]
+    disturbance = np.array(
+        [0.5 + np.sin(total) + 0.2 * np.sin(t), 0.5 + np.sin(total / 2) + 0.2 * np.sin(2 * t), 0.25]
+    )
+    acceleration = coefficients * products + torque / inertia + disturbance
+    innovation = rates - rate_estimate
+    observer = coefficients * products + torque / inertia + 10.0 * innovation + estimate
+    return np.concatenate((rates, acceleration, observer, 100.0 * innovation))
+
+
+def test_saturated_run_matches_the_equations_integrated_by_scipy() -> None:
+    # Reference: solve_ivp (LSODA, rtol 1e-10) on the clipped loop written out above. The
+    # clip's kinks cost the fixed-step RK4 accuracy near them; 1e-5 rad is far below the
+    # 0.1 rad by which ignoring the clip moves the attitude.
+    design = load_design("paper", SATURATED)
+    run = simulate(design, baseline=False)
+    x0 = np.concatenate(([0.5, 0.5, 0.0], [0.5, 0.5, 0.0], np.zeros(6)))
+    reference = solve_ivp(
+        _saturated_reference, (0.0, 2.0), x0, method="LSODA", rtol=1e-10, atol=1e-12,
+        t_eval=run.time, max_step=1e-3,
+    )  # fmt: skip
+    np.testing.assert_allclose(run.attitude, reference.y[0:3].T, rtol=0, atol=1e-5)
+    free = simulate(load_design("paper", SHORT), baseline=False)
+    assert np.abs(free.attitude - run.attitude).max() > 0.1
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [[], ["simulation.sample_rate=250.0"], ["vehicle.rotor.motor_time_constant=0.02"]],
+    ids=["continuous", "sampled", "torque-lag"],
+)
+def test_peak_torque_equals_max_torque_and_the_observer_is_told_the_clipped_torque(
+    overrides: list[str],
+) -> None:
+    # The unsaturated command peaks near 2.5 N·m on roll and pitch and 0.13 N·m on yaw, so
+    # every axis must sit on its limit; a simulator (or compiled kernel) that ignores
+    # vehicle.max_torque exceeds it. (Yaw needs J d = 0.0835 N·m to hold its set-point.)
+    limit = np.array([0.5, 0.4, 0.09])
+    design = load_design("paper", [*SATURATED, *overrides])
+    run = simulate(design, baseline=False)
+    assert not run.diverged
+    assert np.all(np.abs(run.torque_command).max(axis=0) > 1.2 * limit)
+    np.testing.assert_allclose(run.metrics.peak_torque, limit, rtol=1e-9)
+    if "vehicle.rotor.motor_time_constant=0.02" not in overrides:
+        np.testing.assert_array_equal(run.torque, np.clip(run.torque_command, -limit, limit))
+        # Ĵ = J and the observer told the clipped torque: the lumped disturbance it sees,
+        # ω̇ − (Ĵ⁻¹(ω×Ĵω) + Ĵ⁻¹τ), is d itself; told the raw command it would hold
+        # (τ − τ_cmd)/J too, up to 11 rad/s² here.
+        np.testing.assert_allclose(run.lumped_disturbance, run.disturbance, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "rate", [250.0, 1000.0], ids=["250Hz", "1kHz"]
+)  # fmt: skip
+def test_gyro_noise_from_a_density_has_that_one_sided_psd(rate: float) -> None:
+    # Reference: scipy.signal.welch (one-sided, scaling="density") of the gyro noise the engine
+    # draws, 2**17 ticks. Its mean level over the open band (0, f_s/2) must be D² within 2 %:
+    # ~250 Hann segments × 512 bins average down to ≈ 0.3 % scatter.
+    from scipy.signal import welch
+
+    from pidob_design.lti.observer_analysis import design_noise_intensity
+    from pidob_design.sim.engine import _NoiseSource
+
+    density = 8.7e-5
+    design = load_design(
+        "paper", [f"simulation.sample_rate={rate!r}", f"simulation.noise.gyro_density={density!r}"]
+    )
+    source = _NoiseSource([11], 0.0, design.simulation.noise.gyro)
+    gyro = np.array([source.draw()[1][0, 0] for _ in range(2**17)])
+    frequencies, power = welch(gyro, fs=rate, nperseg=1024, scaling="density")
+    inside = (frequencies > 0.0) & (frequencies < rate / 2)
+    np.testing.assert_allclose(power[inside].mean(), density**2, rtol=0.02)
+    # flat: no band of 1/8 of the spectrum departs from D² by more than 10 %
+    bands = power[inside][: 8 * (inside.sum() // 8)].reshape(8, -1).mean(axis=1)
+    np.testing.assert_allclose(bands, density**2, rtol=0.10)
+    # the analysis's intensity is the two-sided W = σ²h = D²/2
+    assert design_noise_intensity(design) == pytest.approx(density**2 / 2, rel=1e-12)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from pidob_design.sim.integrator import DivergenceMonitor, plan_steps, rk4_step
+from pidob_design.sim.integrator import plan_steps, rk4_step
 
 
 def _linear_solution(step: float) -> tuple[np.ndarray, np.ndarray]:
@@ -58,19 +58,3 @@ def test_plan_steps(duration: float, step: float, rate: float | None, expected: 
     assert (plan.steps, plan.substeps) == expected[1:]
     assert plan.step <= step * (1 + 1e-12)
     np.testing.assert_allclose(plan.times[-1], plan.duration, rtol=1e-12)
-
-
-def test_divergence_monitor_reports_first_axis_and_time() -> None:
-    monitor = DivergenceMonitor(3, [0, 1, 2, 0, 1, 2], limit=1e3)
-    state = np.zeros((3, 6))
-    assert not monitor.check(0.1, state).any()
-    state[1, 4] = 2e3
-    state[2, 2] = np.nan
-    new = monitor.check(0.2, state)
-    np.testing.assert_array_equal(new, [False, True, True])
-    np.testing.assert_array_equal(monitor.axis, [-1, 1, 2])
-    np.testing.assert_array_equal(monitor.column, [-1, 4, 2])
-    np.testing.assert_allclose(monitor.time[1:], 0.2, rtol=0)
-    state[1, 0] = 5e3
-    assert not monitor.check(0.3, state).any()  # a sample is reported once
-    np.testing.assert_allclose(monitor.value[1], 2e3, rtol=0)

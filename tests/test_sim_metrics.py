@@ -5,14 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pidob_design.sim.metrics import (
-    MetricAccumulator,
-    max_after,
-    rms,
-    settling_band,
-    settling_time,
-    sign_change_rate,
-)
+from pidob_design.sim.metrics import MetricAccumulator, settling_band, settling_time
+from tests.references import max_after, rms, sign_change_rate
 
 
 def test_settling_time_of_a_known_decay() -> None:
@@ -79,6 +73,6 @@ def test_metrics_to_dict_is_json_safe() -> None:
     accumulator.update(times, values, values, values, values)
     metrics = accumulator.result().sample(0).with_baseline([2.0, 2.0, 2.0])
     data = metrics.to_dict()
-    assert data["roll"]["settling_time"] is None  # never settles: NaN → None
-    np.testing.assert_allclose(data["pitch"]["improvement"], 2.0, rtol=1e-15)
+    assert data["axes"]["roll"]["settling_time"] is None  # never settles: NaN → None
+    np.testing.assert_allclose(data["axes"]["pitch"]["improvement"], 2.0, rtol=1e-15)
     assert data["rotors"] == {"available": False, "peak_speed": None, "time_saturated": None}

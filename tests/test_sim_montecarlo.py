@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import json
 
@@ -9,6 +10,7 @@ import numpy as np
 import pytest
 
 from pidob_design.design import load_design
+from pidob_design.display import format_number
 from pidob_design.errors import UsageError
 from pidob_design.sim import draw_samples, run_montecarlo, simulate
 from pidob_design.sim.disturbances import DisturbanceParameters
@@ -48,7 +50,8 @@ def test_same_seed_same_numbers(design, campaign) -> None:
 
 
 def test_draws_are_prefix_stable_and_in_range() -> None:
-    small, large = draw_samples(5, 3, (-0.2, 0.2)), draw_samples(50, 3, (-0.2, 0.2))
+    small = draw_samples(3, 0, 5, epsilon=(-0.2, 0.2))
+    large = draw_samples(3, 0, 50, epsilon=(-0.2, 0.2))
     np.testing.assert_array_equal(small.epsilon, large.epsilon[:5])
     np.testing.assert_array_equal(small.noise_seeds, large.noise_seeds[:5])
     assert np.all(np.abs(large.epsilon) <= 0.2)
@@ -81,7 +84,13 @@ def test_envelopes_bracket_the_median(campaign) -> None:
     data = campaign.to_dict()
     assert data["samples"] == 12 and data["diverged_count"] == 0
     assert data["worst_case"]["sample"] == campaign.worst.sample
-    assert set(data["roll"]["max_error_after_transient"]) == {"p0", "p5", "p50", "p95", "p100"}
+    assert set(data["axes"]["roll"]["max_error_after_transient"]) == {
+        "p0",
+        "p5",
+        "p50",
+        "p95",
+        "p100",
+    }
     json.dumps(data, allow_nan=False)
 
 
@@ -111,6 +120,39 @@ def test_progress_bar_only_on_a_terminal() -> None:
 
 def test_bad_counts() -> None:
     with pytest.raises(UsageError, match="samples"):
-        draw_samples(0, 1, (-0.2, 0.2))
+        draw_samples(1, 0, 0, epsilon=(-0.2, 0.2))
     with pytest.raises(UsageError, match="epsilon_interval"):
-        draw_samples(2, 1, (0.3, 0.2))
+        draw_samples(1, 0, 2, epsilon=(0.3, 0.2))
+    with pytest.raises(UsageError, match="samples"):
+        run_montecarlo(load_design("paper", SHORT), 0, 1)
+
+
+def test_montecarlo_tables_for_pandas(campaign) -> None:
+    samples = campaign.to_pandas()
+    assert samples.shape[0] == 12 and samples.index.name == "sample"
+    np.testing.assert_array_equal(samples["epsilon_pitch"], campaign.samples.epsilon[:, 1])
+    np.testing.assert_array_equal(samples["noise_seed"], campaign.samples.noise_seeds)
+    np.testing.assert_array_equal(
+        samples["max_error_after_transient_yaw"], campaign.metrics.max_error_after_transient[:, 2]
+    )
+    np.testing.assert_array_equal(
+        samples["disturbance_bias_roll"], campaign.samples.disturbance_bias[:, 0]
+    )
+    envelope = campaign.to_pandas("envelope")
+    assert envelope.shape == (campaign.time.size, 2 * 3 * len(campaign.percentiles))
+    median = campaign.percentiles.index(50.0)
+    np.testing.assert_array_equal(
+        envelope["attitude_roll_p50"], campaign.attitude_envelope[median, :, 0]
+    )
+    with pytest.raises(UsageError, match="table: expected 'samples' or 'envelope'"):
+        campaign.to_pandas("cells")
+
+
+def test_montecarlo_html_shows_the_percentiles_and_escapes_the_name(campaign) -> None:
+    page = dataclasses.replace(campaign, design_name="<script>x</script>")._repr_html_()
+    assert "<script>" not in page and "&lt;script&gt;x&lt;/script&gt;: 12 samples" in page
+    assert page.count("<tr>") == 4  # header and one row per axis
+    p95 = campaign.metric_percentiles("max_error_after_transient")[
+        campaign.percentiles.index(95.0), 1
+    ]
+    assert f"<td>{format_number(p95, 3)}</td>" in page

@@ -34,7 +34,7 @@ def test_fig3_estimation_error_is_d_minus_estimate(figures) -> None:
 
 
 def test_fig4_ordering_of_late_errors(figures) -> None:
-    # BRIEF §3.9: no compensation ≈ 5e-2 rad, composite 1–3e-3 rad; the ideal law (e = 0 in
+    # docs/theory.md §13: no compensation ≈ 5e-2 rad, composite 1–3e-3 rad; the ideal law (e = 0 in
     # ż2 = −(α2 − α1) z2 − e) decays as e^{−3t}, ≈ 3e-7 rad at t = 5 s.
     late = figures.late_error
     assert np.all(late["no_compensation"][:2] > 3e-2)

@@ -1,8 +1,8 @@
 """The paper audit: every verdict is computed, and flips when the claim is made correct.
 
-References: BRIEF §3.1 (true poles −5 ± 8.660j for k1 = 10, k2 = 100), §3.4 (linear law limit
-−k2⁰/k1⁰, ramp error k1⁰/k2⁰), §3.6 (paper α: poles −5, −3 and −4, −2), §3.7 (switching law
-region (β − b_e)/α1 = 0.2 against z2(0) = −3), §3.8 (typos).
+References: docs/theory.md §3 (true poles −5 ± 8.660j for k1 = 10, k2 = 100), §6 (linear law limit
+−k2⁰/k1⁰, ramp error k1⁰/k2⁰), §8 (paper α: poles −5, −3 and −4, −2), §9 (switching law
+region (β − b_e)/α1 = 0.2 against z2(0) = −3), §12 (typos).
 """
 
 from __future__ import annotations
@@ -18,11 +18,15 @@ from sympy.physics import units
 from pidob_design.errors import UsageError
 from pidob_design.symbolic.audit import PAPER_CLAIMS, AuditItem, AuditReport, audit_paper
 from pidob_design.symbolic.backstepping import alpha_odd, switching_gain
-from pidob_design.symbolic.observer import gain_1, gain_2
+from pidob_design.symbolic.observer import gain_1, gain_2, observer_model
 from pidob_design.symbolic.paper_claims import (
     claim_alpha_even,
     claim_alpha_odd,
+    claim_angle_rate,
     claim_error,
+    claim_proof_bound,
+    claim_reference_rate,
+    claim_z1,
     claim_z2,
 )
 from pidob_design.symbolic.scaling import base_gain_1, base_gain_2, scale
@@ -40,38 +44,43 @@ EXPECTED_PAPER_VERDICTS = {
     "rescaled-dynamics": "holds",
     "rho-convergence": "fails",
     "constant-gain-condition": "fails",
+    "lyapunov-derivative-z1": "fails",
+    "control-law-feedforward": "fails",
     "constant-gain-paper-values": "holds",
     "lyapunov-derivative-eq14": "fails",
+    "inequality-after-eq14": "fails",
+    "undefined-bound-symbol": "ambiguous",
     "switching-law-stability": "fails",
     "simulation-vs-proof-gain": "ambiguous",
     "inertia-unit": "fails",
     "mismatch-interval": "ambiguous",
-    "theorem-reference": "ambiguous",
+    "theorem-reference": "fails",
     "vehicle-mass": "ambiguous",
+    "equation-references": "fails",
 }
 
 
 def test_paper_verdicts(report):
     assert {item.id: item.verdict for item in report.items} == EXPECTED_PAPER_VERDICTS
-    assert dict(report.counts) == {"holds": 4, "fails": 6, "ambiguous": 4}
+    assert dict(report.counts) == {"holds": 4, "fails": 11, "ambiguous": 4}
 
 
 def test_eigenvalue_evidence(report):
     values = report["observer-eigenvalues"].values
     point = values["points"][0]
-    # BRIEF §3.1: −5 ± 8.660j derived; the paper's −k1 = −10 and −k1k2/(k2 + 1) = −9.901.
+    # docs/theory.md §3: −5 ± 8.660j derived; the paper's −k1 = −10 and −k1k2/(k2 + 1) = −9.901.
     np.testing.assert_allclose(
         sorted(point["derived"], key=lambda z: z.imag),
         [-5 - 5j * np.sqrt(3), -5 + 5j * np.sqrt(3)],
         rtol=1e-14,
     )
     np.testing.assert_allclose(sorted(point["claimed"].real), [-10.0, -1000 / 101], rtol=1e-14)
-    assert "-5-8.66j, -5+8.66j" in report["observer-eigenvalues"].evidence
+    assert "-5 - 8.66j, -5 + 8.66j" in report["observer-eigenvalues"].evidence
 
 
 def test_rho_convergence_evidence(report):
     values = report["rho-convergence"].values
-    # BRIEF §3.4: the slow pole tends to −k2⁰/k1⁰ = −10 and the ramp error stays k1⁰/k2⁰ = 0.1 s.
+    # docs/theory.md (6.4): the slow pole → −k2⁰/k1⁰ = −10 and the ramp error stays k1⁰/k2⁰ = 0.1 s.
     assert values["slowest_pole"][-1].real == pytest.approx(-10.0, rel=1e-5)
     np.testing.assert_allclose(values["ramp_error_per_slope"], 0.1, rtol=1e-14)
     assert values["bandwidth"][-1] == pytest.approx(10 * np.sqrt(10**0.3 - 1), rel=1e-5)
@@ -79,7 +88,7 @@ def test_rho_convergence_evidence(report):
 
 def test_backstepping_evidence(report):
     poles = report["constant-gain-paper-values"].values["poles"]
-    # BRIEF §3.6: roll/pitch −5, −3; yaw −4, −2.
+    # docs/theory.md §8: roll/pitch −5, −3; yaw −4, −2.
     np.testing.assert_allclose(np.sort(poles[0]), [-5, -3], rtol=1e-15)
     np.testing.assert_allclose(np.sort(poles[2]), [-4, -2], rtol=1e-15)
     counterexample = max(
@@ -94,7 +103,7 @@ def test_backstepping_evidence(report):
     assert lyapunov["derived_value"] == pytest.approx(42.25, rel=1e-14)
     assert lyapunov["claimed_value"] == pytest.approx(-3.0, rel=1e-14)
     axes = report["switching-law-stability"].values["axes"]
-    # BRIEF §3.7: (β − b_e)/α1 = 0.2 rad/s with β = 1, b_e = 0, against |z2(0)| = 3.
+    # docs/theory.md §9: (β − b_e)/α1 = 0.2 rad/s with β = 1, b_e = 0, against |z2(0)| = 3.
     assert axes[0]["radius"] == pytest.approx(0.2, rel=1e-15)
     assert not axes[0]["inside"]
     # Closed form z2(t) = (z2(0) + β/α1) e^{α1 t} − β/α1 for z2 < 0, e = 0, at t = 5 s.
@@ -143,6 +152,29 @@ CORRECTED = {
     "mismatch-interval": {"mismatch_interval": (-0.2, 0.2)},
     "theorem-reference": {"stated_results": ("Theorem 1",)},
     "vehicle-mass": {"vehicle_mass": 1.5},
+    # z1 = x1ᵈ − x1 gives V̇ = z1(ẋ1ᵈ − ẋ1)
+    "lyapunov-derivative-z1": {
+        "first_lyapunov_derivative": claim_z1 * (claim_reference_rate - claim_angle_rate)
+    },
+    # the tracking law: + I_xx ẍ1ᵈ
+    "control-law-feedforward": {
+        "roll_law": PAPER_CLAIMS.roll_law
+        + observer_model().inertia[0, 0] * sp.Symbol("xddot_1^d", real=True)
+    },
+    # the bound that follows from eq. 14 with |e| ≤ b, β > b: V̇ ≤ −(β − b)|z2| < 0 for z2 ≠ 0
+    "inequality-after-eq14": {
+        "switching_inequality": sp.Piecewise(
+            (-(switching_gain - claim_proof_bound) * sp.Abs(claim_z2) / 2, sp.Ne(claim_z2, 0)),
+            (sp.Integer(1), True),
+        )
+    },
+    "undefined-bound-symbol": {"defined_symbols": ("b_{e,t_e}", "t_e")},
+    "equation-references": {
+        "equation_references": tuple(
+            (where, {38: 15, 7: 3, 4: 3}.get(number, number), role)
+            for where, number, role in PAPER_CLAIMS.equation_references
+        )
+    },
 }
 
 BROKEN = {
@@ -167,6 +199,54 @@ def test_holding_verdicts_flip_to_fails(item_id):
     assert EXPECTED_PAPER_VERDICTS[item_id] == "holds"
     fabricated = PAPER_CLAIMS.with_changes(**BROKEN[item_id])
     assert audit_paper(claims=fabricated)[item_id].verdict == "fails"
+
+
+def test_proof_evidence(report):
+    # x1ᵈ = 0.1 sin t without feed-forward: z1 = ẍ1ᵈ/((s + α1)(s + α2 − α1)), |·| at s = j for
+    # α = (5, 8) is 1/(√26·√10) (hand calculation).
+    feedforward = report["control-law-feedforward"].values
+    assert feedforward["reference_coefficient"] == "1"
+    assert feedforward["tracking_error_amplitude"] == pytest.approx(
+        0.1 / np.sqrt(26.0 * 10.0), rel=1e-12
+    )
+    # V = ½z1², z1 = x1ᵈ − x1: claimed − derived = z1(ẋ1 − ẋ1ᵈ) − z1(ẋ1ᵈ − ẋ1)
+    z1_item = report["lyapunov-derivative-z1"].values
+    expected = 2 * claim_z1 * (claim_angle_rate - claim_reference_rate)
+    assert z1_item["difference"] == str(sp.factor(expected))
+    assert z1_item["claimed_with_virtual_control"] == "alpha_1*z_1**2"
+    # eq. 14 at z2 > 0 with e = −b: V̇ = z2(b − β); the claim −2 z2 b fails for β = 2b (z2 = b
+    # = 0.5, β = 1: V̇ − bound = 0.5·(0.5 − 1) + 2·0.5·0.5 = 0.25).
+    branches = {item["branch"]: item for item in report["inequality-after-eq14"].values["branches"]}
+    assert not branches["z2 > 0"]["holds"] and branches["z2 < 0"]["holds"]
+    assert branches["z2 > 0"]["counterexample"]["margin"] == pytest.approx(0.25, rel=1e-14)
+    assert report["undefined-bound-symbol"].values["undefined"] == ["b_{e,t_e}", "t_e"]
+    wrong = [
+        (item["cited"], item["matching"])
+        for item in report["equation-references"].values["references"]
+        if not item["correct"]
+    ]
+    assert wrong == [(4, [3]), (38, [15]), (7, [3]), (4, [3])]
+
+
+def test_a_reference_to_a_missing_equation_fails():
+    # a paper whose references are right, but for one to an equation (17) it does not have
+    references = (("Section III", 3, "observer"), ("Section IV.C", 17, "disturbance"))
+    fabricated = PAPER_CLAIMS.with_changes(equation_references=references)
+    item = audit_paper(claims=fabricated)["equation-references"]
+    assert item.verdict == "fails" and "no (17)" in item.evidence
+    fabricated = PAPER_CLAIMS.with_changes(equation_references=references[:1])
+    assert audit_paper(claims=fabricated)["equation-references"].verdict == "holds"
+
+
+def test_per_axis_error_bounds_reach_the_region_and_the_reading_of_b_e():
+    report = audit_paper(error_bound=(0.5, 0.25, float("nan")), settling_time=(1.0, 2.0, None))
+    axes = report["switching-law-stability"].values["axes"]
+    # (β − b_e)/α1 with β = 1, α1 = 5, 5, 4; no bound on yaw: no region
+    assert [axes[0]["radius"], axes[1]["radius"]] == pytest.approx([0.1, 0.15], rel=1e-14)
+    assert np.isnan(axes[2]["radius"]) and not axes[2]["inside"]
+    assert "yaw b_e = – rad/s², t_e = – s" in report["undefined-bound-symbol"].evidence
+    with pytest.raises(UsageError, match="settling_time"):
+        audit_paper(settling_time=float("inf"))
 
 
 def test_vehicle_mass_hover_speed():

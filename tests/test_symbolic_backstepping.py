@@ -1,7 +1,7 @@
 """Backstepping z-dynamics (paper eqs. 8–14) against hand forms and numeric evaluation.
 
-References: BRIEF §3.6 (ż1 = −α1 z1 + z2, ż2 = −(α2 − α1) z2 − e, stable iff α2 > α1, e → z1
-= −1/((s + α1)(s + α2 − α1)), ‖·‖₁ = 1/(α1(α2 − α1))), BRIEF §3.7 (switching law
+References: docs/theory.md §8 (ż1 = −α1 z1 + z2, ż2 = −(α2 − α1) z2 − e, stable iff α2 > α1, e → z1
+= −1/((s + α1)(s + α2 − α1)), ‖·‖₁ = 1/(α1(α2 − α1))), docs/theory.md §9 (switching law
 ż2 = α1 z2 − β sign(z2) − e, region |z2| < (β − b_e)/α1), scipy ``solve_ivp`` for the region.
 """
 
@@ -30,7 +30,7 @@ def loop():
     return backstepping_error_dynamics()
 
 
-def test_z_dynamics_match_brief(loop):
+def test_z_dynamics_match_hand_derivation(loop):
     z1, z2 = loop.state
     e, ref = loop.estimation_error, loop.reference_acceleration
     assert sp.expand(loop.rates[0] - (-alpha_odd * z1 + z2)) == 0
@@ -85,7 +85,7 @@ def test_matrices_poles_and_stability(loop):
     assert sp.Matrix(loop.B_z) == sp.Matrix([[0], [-1]])
     assert set(loop.eigenvalues) == {-alpha_odd, alpha_odd - alpha_even}
     assert loop.stability_condition == sp.StrictGreaterThan(alpha_even, alpha_odd)
-    # e → z1 (BRIEF §3.6) and its L1 norm.
+    # e → z1 (docs/theory.md §8) and its L1 norm.
     expected = -1 / ((s + alpha_odd) * (s + alpha_even - alpha_odd))
     assert sp.cancel(loop.error_to_z1 - expected) == 0
     assert sp.simplify(loop.error_to_z1_l1_norm - 1 / (alpha_odd * (alpha_even - alpha_odd))) == 0
@@ -101,7 +101,7 @@ def test_routh_first_column_cubic():
 def test_lyapunov_derivative(loop):
     z1, z2 = loop.state
     e = loop.estimation_error
-    # V = ½(z1² + z2²): V̇ = z1 ż1 + z2 ż2 with the BRIEF §3.6 dynamics.
+    # V = ½(z1² + z2²): V̇ = z1 ż1 + z2 ż2 with the docs/theory.md §8 dynamics.
     expected = z1 * (-alpha_odd * z1 + z2) + z2 * (-(alpha_even - alpha_odd) * z2 - e)
     assert sp.expand(loop.lyapunov_derivative - expected) == 0
     # V̇ < 0 for e = 0 iff the quadratic form is negative definite: α1(α2 − α1) > 1/4.
@@ -117,7 +117,7 @@ def test_switching_law_dynamics_and_region():
     switching = switching_law_dynamics()
     z2 = sp.Symbol("z_2", real=True)
     e = sp.Symbol("e_x", real=True)
-    # BRIEF §3.7.
+    # docs/theory.md §9.
     assert sp.expand(switching.z2_rate - (alpha_odd * z2 - switching_gain * sp.sign(z2) - e)) == 0
     assert (
         sp.simplify(switching.attraction_radius - (switching_gain - error_bound) / alpha_odd) == 0

@@ -2,7 +2,7 @@
 
 References: sympy ``subs``/``evalf`` at 30 digits of the derived expressions (symbolic path),
 ``numpy.linalg.eigvals`` of the derived matrices, python-control ``poles``/``bandwidth`` and
-closed forms of BRIEF §3.1–3.6.
+closed forms of docs/theory.md §3–8.
 """
 
 from __future__ import annotations
@@ -81,7 +81,7 @@ def test_poles_match_symbolic_eigvals_and_control(k1, k2):
 
 
 def test_poles_paper_gains():
-    # BRIEF §3.1: k1 = 10, k2 = 100 gives −5 ± 8.660j, ωn = 10 rad/s, ζ = 0.5.
+    # docs/theory.md §3: k1 = 10, k2 = 100 gives −5 ± 8.660j, ωn = 10 rad/s, ζ = 0.5.
     poles = bridge.observer_poles(10.0, 100.0)
     _assert_same_roots(poles, [-5 - 5 * np.sqrt(3) * 1j, -5 + 5 * np.sqrt(3) * 1j], rtol=1e-14)
     assert float(bridge.observer_natural_frequency(10.0, 100.0)) == pytest.approx(10.0, rel=1e-15)
@@ -163,7 +163,7 @@ def test_scaled_gains_match_design_laws(law):
 
 
 def test_bandwidth_matches_python_control():
-    # BRIEF §3.2: for k1 = 10, k2 = 100 the d → d̂ bandwidth is 12.7119 rad/s.
+    # docs/theory.md §4: for k1 = 10, k2 = 100 the d → d̂ bandwidth is 12.7119 rad/s.
     assert float(bridge.observer_bandwidth(10.0, 100.0)) == pytest.approx(12.7119, abs=5e-5)
     for k1, k2 in [*GAINS, (1e5, 1e6)]:
         numerator, denominator = bridge.transfer_function_coefficients("d_to_dhat", k1, k2)
@@ -180,7 +180,7 @@ def test_noise_peak_and_ramp_error(k1, k2):
         w = 1j * np.exp(log_frequency)
         return -np.log(abs(np.polyval(numerator, w) / np.polyval(denominator, w)))
 
-    # Closed form k2/k1 at √k2 (BRIEF §3.2), against a bounded numerical maximisation.
+    # Closed form k2/k1 at √k2 (docs/theory.md §4), against a bounded numerical maximisation.
     search = minimize_scalar(
         negative_log_magnitude,
         bounds=(np.log(1e-3 * np.sqrt(k2)), np.log(1e3 * np.sqrt(k2))),
@@ -190,7 +190,7 @@ def test_noise_peak_and_ramp_error(k1, k2):
     assert float(gain) == pytest.approx(np.exp(-search.fun), rel=1e-12)
     assert float(frequency) == pytest.approx(np.exp(search.x), rel=1e-6)
     assert float(gain) == pytest.approx(k2 / k1, rel=1e-14)
-    # Ramp: final value of e for ζ = a/s equals a·G_ζe(0) = a k1/k2 (BRIEF §3.3).
+    # Ramp: final value of e for ζ = a/s equals a·G_ζe(0) = a k1/k2 (docs/theory.md §5).
     num, den = bridge.transfer_function_coefficients("zeta_to_e", k1, k2)
     assert float(bridge.observer_ramp_error(k1, k2, 3.0)) == pytest.approx(
         3.0 * num[-1] / den[-1], rel=1e-14
@@ -221,7 +221,7 @@ def test_backstepping_bridge_matches_symbolic(a1, a2):
 
 
 def test_backstepping_paper_gains():
-    # BRIEF §3.6: roll/pitch (5, 8) poles −5, −3; yaw (4, 6) poles −4, −2; ‖h‖₁ = 1/15 for roll.
+    # docs/theory.md §8: roll/pitch (5, 8) poles −5, −3; yaw (4, 6) −4, −2; ‖h‖₁ = 1/15 for roll.
     np.testing.assert_allclose(
         np.sort(bridge.backstepping_poles(5.0, 8.0)), [-5.0, -3.0], rtol=1e-15
     )
@@ -232,7 +232,7 @@ def test_backstepping_paper_gains():
     numerator, denominator = bridge.backstepping_transfer_coefficients([5.0, 4.0], [8.0, 6.0])
     np.testing.assert_allclose(numerator, [[-1.0], [-1.0]], rtol=0)
     np.testing.assert_allclose(denominator, [[1.0, 8.0, 15.0], [1.0, 6.0, 8.0]], rtol=1e-15)
-    # BRIEF §3.7: α1 = 5, β = 1, b_e = 0 gives the radius 0.2 rad/s < |z2(0)| = 3.
+    # docs/theory.md §9: α1 = 5, β = 1, b_e = 0 gives the radius 0.2 rad/s < |z2(0)| = 3.
     assert float(bridge.switching_attraction_radius(5.0, 1.0, 0.0)) == pytest.approx(0.2, rel=1e-15)
 
 

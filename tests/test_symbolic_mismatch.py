@@ -1,6 +1,6 @@
-"""The lumped disturbance under inertia mismatch (BRIEF §2, paper eq. 16).
+"""The lumped disturbance under inertia mismatch (docs/theory.md §10, paper eq. 16).
 
-References: the formula of BRIEF §2, d_lumped = d + [Ĵ⁻¹(ω × Ĵω) − J⁻¹(ω × Jω)] + (J⁻¹ − Ĵ⁻¹)τ,
+References: docs/theory.md (10.1), d_lumped = d + [Ĵ⁻¹(ω × Ĵω) − J⁻¹(ω × Jω)] + (J⁻¹ − Ĵ⁻¹)τ,
 assembled here by hand; a central finite difference along the plant's trajectory for its
 derivative.
 """
@@ -20,7 +20,7 @@ def mismatch():
     return inertia_mismatch()
 
 
-def test_lumped_disturbance_matches_brief_formula(mismatch):
+def test_lumped_disturbance_matches_hand_formula(mismatch):
     model = observer_model()
     J, J_hat = sp.Matrix(model.inertia), sp.Matrix(model.inertia_model)
     omega, tau = sp.Matrix(model.omega), sp.Matrix(model.torque)

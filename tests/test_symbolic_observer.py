@@ -1,6 +1,6 @@
 """The symbolic observer derivation (paper eqs. 1–4) against hand derivations and numerics.
 
-References: BRIEF §2 (block form of A, per-axis 2×2 system), BRIEF §3.1–3.3 (characteristic
+References: docs/theory.md §2 (block form of A, per-axis 2×2 system), §3–5 (characteristic
 polynomial, eigenvalues, ωn, ζ, transfer functions, noise peak, ramp error), python-control
 ``ss``/``tf``/``bandwidth``/``dcgain`` for the numeric checks.
 """
@@ -38,7 +38,7 @@ def derivation():
 
 def test_block_form_matches_paper_eq4(derivation):
     model = observer_model()
-    # BRIEF §2 / paper eq. 4: A = [[−L1, I3], [−L2, 0]], B = [0; I3], built here by hand.
+    # docs/theory.md §2 / paper eq. 4: A = [[−L1, I3], [−L2, 0]], B = [0; I3], built here by hand.
     expected_A = sp.Matrix.vstack(
         sp.Matrix.hstack(-model.proportional_gain, sp.eye(3)),
         sp.Matrix.hstack(-model.integral_gain, sp.zeros(3)),
@@ -58,7 +58,8 @@ def test_nominal_inertia_cancels_gyroscopic_and_torque_terms(derivation):
 
 
 def test_per_axis_split(derivation):
-    # BRIEF §2: with L1 = k1 I, L2 = k2 I the 6×6 system is three copies of [[−k1, 1], [−k2, 0]].
+    # docs/theory.md (2.2): with L1 = k1 I, L2 = k2 I the 6×6 system is three copies of
+    # [[−k1, 1], [−k2, 0]].
     assert sp.Matrix(derivation.A_axis) == sp.Matrix([[-k1, 1], [-k2, 0]])
     assert sp.Matrix(derivation.B_axis) == sp.Matrix([[0], [1]])
     order = [0, 3, 1, 4, 2, 5]
@@ -75,7 +76,8 @@ def test_per_axis_split(derivation):
 
 
 def test_characteristic_polynomial_and_closed_forms(derivation):
-    # BRIEF §3.1: s² + k1 s + k2, eigenvalues −k1/2 ± √(k1² − 4k2)/2, ωn = √k2, ζ = k1/(2√k2).
+    # docs/theory.md (3.1)–(3.2): s² + k1 s + k2, λ = −k1/2 ± √(k1² − 4k2)/2, ωn = √k2,
+    # ζ = k1/(2√k2).
     poly = derivation.characteristic_polynomial
     assert sp.expand(poly.as_expr() - (s**2 + k1 * s + k2)) == 0
     assert descending_string(poly) == "s**2 + k_1*s + k_2"
@@ -89,7 +91,7 @@ def test_characteristic_polynomial_and_closed_forms(derivation):
 
 
 HAND_TRANSFER_FUNCTIONS = {
-    # BRIEF §3.2, per axis.
+    # docs/theory.md §4, per axis.
     "d_to_dhat": k2 / (s**2 + k1 * s + k2),
     "d_to_e": s * (s + k1) / (s**2 + k1 * s + k2),
     "zeta_to_e": (s + k1) / (s**2 + k1 * s + k2),
@@ -142,7 +144,7 @@ def test_noise_enters_through_gains_and_gyroscopic_jacobian(derivation):
 
 
 def test_noise_peak_and_bandwidth_closed_forms(derivation):
-    # BRIEF §3.2: the n → d̂ peak is k2/k1 at ω = √k2.
+    # docs/theory.md §4: the n → d̂ peak is k2/k1 at ω = √k2.
     assert derivation.noise_peak_frequency == sp.sqrt(k2)
     assert sp.simplify(derivation.noise_peak_gain - k2 / k1) == 0
     # The bandwidth solves |G_{d→d̂}(jω)|² = 10^(−3/10), checked at random gains with mpmath
@@ -166,7 +168,7 @@ def test_noise_peak_and_bandwidth_closed_forms(derivation):
 
 
 def test_ramp_steady_error(derivation):
-    # BRIEF §3.3: a ramp of slope a leaves e_ss = a k1/k2; python-control dcgain of ζ → e.
+    # docs/theory.md §5: a ramp of slope a leaves e_ss = a k1/k2; python-control dcgain of ζ → e.
     assert sp.simplify(derivation.ramp_steady_error - derivation.ramp_slope * k1 / k2) == 0
     gain = control.dcgain(control.tf([1, 10], [1, 10, 100]))
     assert float(

@@ -1,6 +1,6 @@
-"""ρ-scaling laws and their limits (BRIEF §3.4), symbolic limits against numerics.
+"""ρ-scaling laws and their limits (docs/theory.md §6), symbolic limits against numerics.
 
-References: BRIEF §3.4 (linear law: one pole → −∞, the other → −k2⁰/k1⁰, ramp error k1⁰/k2⁰
+References: docs/theory.md §6 (linear law: one pole → −∞, the other → −k2⁰/k1⁰, ramp error k1⁰/k2⁰
 constant; high-gain: both poles ∝ ρ, ζ fixed; bandwidth law: double pole −ω_o, ζ = 1), paper
 eq. 5 for the rescaled matrices, python-control ``bandwidth`` for the bandwidth limit.
 """

@@ -1,6 +1,6 @@
 """The design-facing summary and audit views (``pidob derive`` / ``pidob audit`` payloads).
 
-References: the bridge (itself checked in tests/test_symbolic_bridge.py) and BRIEF §3.1, §3.4.
+References: the bridge (itself checked in tests/test_symbolic_bridge.py) and docs/theory.md §3, §6.
 """
 
 from __future__ import annotations
@@ -32,12 +32,12 @@ def test_summary_keys_and_values(paper_design):
     assert set(summary["rho_limits"]) == {"linear", "high-gain", "bandwidth"}
     assert summary["rho_limits"]["linear"]["limits"] == ["-oo", "-k_2^0/k_1^0"]
     roll = summary["values"]["roll"]
-    # BRIEF §3.1: −5 ± 8.660j, ωn = 10 rad/s, ζ = 0.5 for the paper's gains.
+    # docs/theory.md §3: −5 ± 8.660j, ωn = 10 rad/s, ζ = 0.5 for the paper's gains.
     np.testing.assert_allclose(
         np.array(roll["eigenvalues"]) @ [1, 1j], bridge.observer_poles(10.0, 100.0), rtol=1e-15
     )
     assert roll["damping_ratio"] == pytest.approx(0.5, rel=1e-15)
-    # BRIEF §3.4: linear-law limit −k2⁰/k1⁰ = −10 and ramp error k1⁰/k2⁰ = 0.1 s.
+    # docs/theory.md §6: linear-law limit −k2⁰/k1⁰ = −10 and ramp error k1⁰/k2⁰ = 0.1 s.
     assert roll["rho_limits"]["linear"]["eigenvalue_limits"] == ["-inf", pytest.approx(-10.0)]
     assert roll["rho_limits"]["linear"]["ramp_error_limit_per_slope"] == pytest.approx(0.1)
     assert summary["values"]["yaw"]["backstepping"]["poles"] == pytest.approx([-4.0, -2.0])

@@ -15,7 +15,6 @@ Reduction rules:
 
 from __future__ import annotations
 
-import html
 import json
 import os
 import shlex
@@ -35,9 +34,11 @@ from pidob_design.campaign.spec import (
     MetricSpec,
     format_toml_value,
 )
+from pidob_design.design.requirements import passes
 from pidob_design.design.schema import AXES
+from pidob_design.display import format_number, html_block, html_table
 from pidob_design.errors import UsageError
-from pidob_design.serialisation import finite_or_none
+from pidob_design.serialisation import Serialisable, finite_or_none
 
 __all__ = [
     "CampaignResult",
@@ -52,7 +53,7 @@ Array = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
-class RunStatistics:
+class RunStatistics(Serialisable):
     """How a campaign run went (not part of the results: it varies between runs).
 
     Attributes
@@ -77,6 +78,8 @@ class RunStatistics:
     wall_time: float
     sample_seconds_run: float
 
+    json_properties = ("throughput",)
+
     @property
     def throughput(self) -> float | None:
         """Closed-loop sample-seconds per wall-second (``None`` when nothing ran)."""
@@ -84,22 +87,9 @@ class RunStatistics:
             return None
         return self.sample_seconds_run / self.wall_time
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready statistics."""
-        return {
-            "executor": self.executor,
-            "workers": self.workers,
-            "chunks": self.chunks,
-            "chunks_run": self.chunks_run,
-            "chunks_reused": self.chunks_reused,
-            "wall_time": self.wall_time,
-            "sample_seconds_run": self.sample_seconds_run,
-            "throughput": self.throughput,
-        }
-
 
 @dataclass(frozen=True)
-class SampleRecord:
+class SampleRecord(Serialisable):
     """One sample's random inputs and how to replay it with ``pidob simulate``.
 
     Attributes
@@ -130,24 +120,6 @@ class SampleRecord:
     value: float | None
     replay: str
     replay_exact: bool
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready record."""
-        return {
-            "cell": self.cell,
-            "sample": self.sample,
-            "epsilon": list(self.epsilon),
-            "noise_seed": self.noise_seed,
-            "disturbance_scale": _maybe_list(self.disturbance_scale),
-            "disturbance_bias": _maybe_list(self.disturbance_bias),
-            "value": self.value,
-            "replay": self.replay,
-            "replay_exact": self.replay_exact,
-        }
-
-
-def _maybe_list(values: tuple[float, ...] | None) -> list[float] | None:
-    return None if values is None else list(values)
 
 
 @dataclass(frozen=True)
@@ -367,20 +339,18 @@ class CampaignResult:
         rows = []
         for cell in self.best_cells():
             values = ", ".join(
-                f"{html.escape(key)} = {html.escape(format_toml_value(value))}"
+                f"{key} = {format_toml_value(value)}"
                 for key, value in self.cell_values(cell).items()
             )
             worst = finite_or_none(primary.worst[cell])
-            rows.append(
-                f"<tr><td>{cell}</td><td>{values}</td><td>{self.pass_rate[cell]:.1%}</td>"
-                f"<td>{'diverged' if worst is None else f'{worst:.4g}'}</td></tr>"
-            )
-        return (
-            f"<div><strong>Campaign {html.escape(self.spec.name)}</strong>: "
-            f"{self.pass_rate.size} cells × {self.spec.random.samples} samples"
-            f"<table><tr><th>cell</th><th>values</th><th>pass rate</th>"
-            f"<th>worst {html.escape(primary.metric.title)}</th></tr>{''.join(rows)}</table></div>"
+            rate = format_number(100.0 * float(self.pass_rate[cell]), 3)
+            rows.append([str(cell), values, f"{rate} %", "diverged" if worst is None else worst])
+        title = (
+            f"Campaign {self.spec.name}: {self.pass_rate.size} cells × "
+            f"{self.spec.random.samples} samples"
         )
+        columns = ("cell", "values", "pass rate", f"worst {primary.metric.title}")
+        return html_block(title, html_table(columns, rows))
 
 
 def aggregate_campaign(
@@ -419,9 +389,9 @@ def aggregate_campaign(
         )
         pass_rate = None
         if np.isfinite(limits).any():
-            within = (
-                values <= limits[:, None] if metric.lower_is_better else (values >= limits[:, None])
-            )
+            direction = "max" if metric.lower_is_better else "min"
+            with np.errstate(invalid="ignore"):
+                within = passes(values, limits[:, None], direction)
             within |= np.isnan(limits)[:, None]
             within &= ~diverged
             passed &= within

@@ -13,16 +13,29 @@ library or dask provide.
   existing scheduler at ``tcp://HOST:PORT``. dask is imported only here, when one is built.
   A worker that dies mid-chunk has its chunk rescheduled by dask; the LocalCluster it builds
   allows :data:`ALLOWED_FAILURES` such losses per chunk (``distributed.scheduler.allowed-
-  failures``). A remote scheduler applies its own setting.
+  failures``). A remote scheduler applies its own setting. A cluster left with no workers for
+  ``worker_timeout`` seconds stops the campaign with one line; its stored chunks are kept for
+  ``--resume``.
+
+Worker processes die with their client: :class:`ProcessExecutor` workers ask Linux to kill
+them when their parent dies (``prctl(PR_SET_PDEATHSIG)``) and, everywhere, watch their
+parent's pid and exit when it changes.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
+import ctypes
 import itertools
 import logging
 import multiprocessing
 import os
+import re
+import signal
+import sys
+import threading
+import time
 import uuid
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any, Protocol, TypeVar
@@ -32,10 +45,12 @@ from pidob_design.errors import UsageError
 __all__ = [
     "ALLOWED_FAILURES",
     "EXECUTOR_NAMES",
+    "WORKER_TIMEOUT",
     "DaskExecutor",
     "Executor",
     "LocalExecutor",
     "ProcessExecutor",
+    "check_scheduler_address",
     "in_flight",
     "make_executor",
 ]
@@ -46,6 +61,48 @@ Result = TypeVar("Result")
 EXECUTOR_NAMES: tuple[str, ...] = ("local", "processes", "dask")
 ALLOWED_FAILURES = 6
 """Worker losses tolerated per chunk on a LocalCluster built here before it is abandoned."""
+WORKER_TIMEOUT = 60.0
+"""Seconds a dask cluster may have no workers before the campaign stops (default)."""
+
+_PR_SET_PDEATHSIG = 1
+_PARENT_POLL = 0.5
+_ADDRESS = re.compile(
+    r"^(?:(?:tcp|tls|ucx|ws|wss)://)?(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$"
+)
+
+
+def check_scheduler_address(address: str) -> str:
+    """Return ``address`` if it reads as ``[PROTOCOL://]HOST:PORT``, else refuse it.
+
+    Raises
+    ------
+    UsageError
+        Naming ``--scheduler`` and the address.
+    """
+    match = _ADDRESS.match(address)
+    if match is None or not 0 < int(match.group(1)) < 65536:
+        raise UsageError(
+            f"--scheduler: {address!r} is not a scheduler address; expected "
+            "[tcp://]HOST:PORT, e.g. tcp://10.0.0.5:8786"
+        )
+    return address
+
+
+def _die_with_parent(parent: int) -> None:
+    """Worker initializer: end this process when the process ``parent`` ends."""
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    if os.getppid() != parent:
+        os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(_PARENT_POLL)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="pidob-parent-watch", daemon=True).start()
 
 
 class Executor(Protocol):
@@ -104,7 +161,10 @@ class ProcessExecutor(_Closing):
     def __init__(self, workers: int | None = None) -> None:
         self.workers = workers or _available_cpus()
         self._pool = concurrent.futures.ProcessPoolExecutor(
-            max_workers=self.workers, mp_context=multiprocessing.get_context("spawn")
+            max_workers=self.workers,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=_die_with_parent,
+            initargs=(os.getpid(),),
         )
 
     def run(
@@ -165,6 +225,9 @@ class DaskExecutor(_Closing):
         Use this client (for example one already open in a notebook); it is not closed.
     connect_timeout : str
         How long to try reaching ``scheduler``, as a dask time string.
+    worker_timeout : float
+        Seconds the cluster may have no workers before :meth:`run` stops with a
+        :class:`~pidob_design.errors.UsageError`.
     """
 
     name = "dask"
@@ -176,7 +239,11 @@ class DaskExecutor(_Closing):
         *,
         client: Any = None,
         connect_timeout: str = "10s",
+        worker_timeout: float = WORKER_TIMEOUT,
     ) -> None:
+        if not worker_timeout > 0:
+            raise UsageError(f"--worker-timeout: must be positive, got {worker_timeout}")
+        self.worker_timeout = float(worker_timeout)
         try:
             import dask
             import distributed
@@ -190,9 +257,10 @@ class DaskExecutor(_Closing):
         if client is not None:
             self._client = client
         elif scheduler is not None:
+            check_scheduler_address(scheduler)
             try:
                 self._client = distributed.Client(scheduler, timeout=connect_timeout)
-            except (OSError, TimeoutError) as error:
+            except (OSError, TimeoutError, ValueError) as error:
                 raise UsageError(f"--scheduler {scheduler}: cannot connect ({error})") from None
         else:
             with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
@@ -217,11 +285,16 @@ class DaskExecutor(_Closing):
         """Keep :func:`in_flight` tasks on the cluster and yield results as they complete.
 
         A chunk lost with its worker is rescheduled by dask on another one.
+
+        Raises
+        ------
+        UsageError
+            When the cluster has had no workers for ``worker_timeout`` seconds (the chunks
+            already yielded are stored by the caller; ``--resume`` continues).
         """
         token = uuid.uuid4().hex[:8]
         waiting = enumerate(tasks)
         futures: dict[str, tuple[Any, Task]] = {}
-        completed = self._distributed.as_completed(with_results=True)
         window = in_flight(max(self.workers, sum(self._client.nthreads().values())))
 
         def submit() -> None:
@@ -230,18 +303,45 @@ class DaskExecutor(_Closing):
                     function, task, key=f"pidob-chunk-{number:06d}-{token}", pure=False
                 )
                 futures[future.key] = (future, task)
-                completed.add(future)
 
         submit()
+        poll = min(1.0, self.worker_timeout / 4)
+        idle_since: float | None = None
         try:
-            for future, result in completed:
-                _, task = futures.pop(future.key)
-                yield task, result
+            while futures:
+                pending = [future for future, _ in futures.values()]
+                try:
+                    done = self._distributed.wait(
+                        pending, timeout=poll, return_when="FIRST_COMPLETED"
+                    ).done
+                except TimeoutError:
+                    done = set()
+                if not done:
+                    idle_since = self._check_workers(idle_since)
+                    continue
+                idle_since = None
+                for future in done:
+                    _, task = futures.pop(future.key)
+                    yield task, future.result()
                 submit()
         finally:
             remaining = [future for future, _ in futures.values()]
             if remaining:
                 self._client.cancel(remaining)
+
+    def _check_workers(self, idle_since: float | None) -> float | None:
+        """Track how long the cluster has had no workers; stop after ``worker_timeout`` s."""
+        if self._client.nthreads():
+            return None
+        now = time.monotonic()
+        if idle_since is None:
+            return now
+        if now - idle_since >= self.worker_timeout:
+            raise UsageError(
+                f"the dask cluster has had no workers for {self.worker_timeout:g} s; stopped "
+                "(completed chunks are stored: rerun with --resume when workers are back)"
+            )
+        return idle_since
 
     def close(self) -> None:
         """Close the client and the LocalCluster started here."""
@@ -268,14 +368,19 @@ def _available_cpus() -> int:
 
 
 def make_executor(
-    name: str, *, workers: int | None = None, scheduler: str | None = None
+    name: str,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    worker_timeout: float = WORKER_TIMEOUT,
 ) -> LocalExecutor | ProcessExecutor | DaskExecutor:
     """Build the executor called ``name`` ("local", "processes" or "dask").
 
     Raises
     ------
     UsageError
-        For an unknown name, a ``scheduler`` with a non-dask executor, or workers < 1.
+        For an unknown name, a ``scheduler`` with a non-dask executor or that is not an
+        address, or workers < 1.
     """
     if name not in EXECUTOR_NAMES:
         raise UsageError(f"--executor: expected one of {', '.join(EXECUTOR_NAMES)}, got {name!r}")
@@ -283,8 +388,10 @@ def make_executor(
         raise UsageError(f"--workers: must be at least 1, got {workers}")
     if scheduler is not None and name != "dask":
         raise UsageError("--scheduler needs --executor dask")
+    if scheduler is not None:
+        check_scheduler_address(scheduler)
     if name == "local":
         return LocalExecutor()
     if name == "processes":
         return ProcessExecutor(workers)
-    return DaskExecutor(scheduler, workers)
+    return DaskExecutor(scheduler, workers, worker_timeout=worker_timeout)

@@ -51,8 +51,20 @@ from pidob_design.campaign.spec import (
     MetricSpec,
     RandomFactors,
 )
+from pidob_design.design.limits import (
+    MAX_CAMPAIGN_CELLS,
+    MAX_CAMPAIGN_SAMPLES,
+    MAX_SEED,
+    check_campaign_size,
+)
 from pidob_design.design.loader import apply_override
-from pidob_design.design.tables import TableReader, describe_value, locate_error, read_toml
+from pidob_design.design.tables import (
+    TableReader,
+    describe_value,
+    locate_error,
+    read_file,
+    read_toml,
+)
 from pidob_design.errors import DesignError
 from pidob_design.sim.controllers import COMPENSATIONS
 
@@ -81,7 +93,7 @@ def _axis(table: TableReader) -> GridAxis:
         return GridAxis(key=key, values=tuple(values), label=label)
     start = table.number("start", required=True)
     stop = table.number("stop", required=True)
-    count = table.integer("count", 0, minimum=1)
+    count = table.integer("count", 0, minimum=1, maximum=MAX_CAMPAIGN_CELLS)
     if not table.has("count"):
         raise DesignError(table.key("count"), "required but missing")
     spacing = table.choice("spacing", "linear", SPACINGS)
@@ -96,7 +108,7 @@ def _axis(table: TableReader) -> GridAxis:
 
 
 def _random(table: TableReader) -> RandomFactors:
-    samples = table.integer("samples", 100, minimum=1)
+    samples = table.integer("samples", 100, minimum=1, maximum=MAX_CAMPAIGN_SAMPLES)
     chunk_size = table.integer("chunk_size", min(samples, 100), minimum=1)
     epsilon = table.interval("epsilon", None) if table.has("epsilon") else None
     if epsilon is not None and epsilon[0] <= -1.0:
@@ -105,7 +117,7 @@ def _random(table: TableReader) -> RandomFactors:
     bias = table.interval("disturbance_bias", None) if table.has("disturbance_bias") else None
     factors = RandomFactors(
         samples=samples,
-        seed=table.integer("seed", 0),
+        seed=table.integer("seed", 0, maximum=MAX_SEED),
         chunk_size=min(chunk_size, samples),
         streams=table.choice("streams", "common", STREAM_MODES),
         epsilon=epsilon,
@@ -230,6 +242,7 @@ def campaign_from_dict(
         origin=origin,
         text=text,
     )
+    check_campaign_size(spec.cell_count, spec.random.samples, spec.random.chunk_size)
     root.finish()
     return spec
 
@@ -250,12 +263,7 @@ def load_campaign(path: str | Path, overrides: tuple[str, ...] | list[str] = ())
         Naming the key, the value, the file and the line.
     """
     origin = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise DesignError("", "no such campaign file", source=origin) from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as error:
-        raise DesignError("", f"cannot read: {error.__class__.__name__}", origin) from None
+    text = read_file(path, "campaign")
     data = read_toml(text, origin)
     for override in overrides:
         data = apply_override(data, override)

@@ -13,7 +13,7 @@ tables, the page template, the figure style and WeasyPrint), with these sections
 
 Every number in the text and tables is read from the JSON form of the result
 (:meth:`CampaignResult.to_dict`) and formatted with
-:func:`pidob_design.report.formatting.format_number`; the figures are drawn from the arrays.
+:func:`pidob_design.display.format_number`; the figures are drawn from the arrays.
 The folder is written atomically (built under a temporary name, then renamed).
 """
 
@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from pidob_design.campaign.aggregate import CampaignResult
 from pidob_design.campaign.spec import format_toml_value
+from pidob_design.display import format_number
 from pidob_design.report.blocks import (
     BulletList,
     Callout,
@@ -44,7 +45,6 @@ from pidob_design.report.blocks import (
 from pidob_design.report.builder import write_folder
 from pidob_design.report.context import RenderContext
 from pidob_design.report.figures import TEXT_WIDTH, Figure, finish, new_figure, report_style
-from pidob_design.report.formatting import format_number
 from pidob_design.report.pdf import html_to_pdf
 from pidob_design.report.provenance import git_commit, package_versions
 from pidob_design.report.render import Document, render_html

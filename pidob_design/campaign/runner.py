@@ -10,6 +10,7 @@ loses only the chunks in flight, and ``resume=True`` runs only the missing ones.
 
 from __future__ import annotations
 
+import shutil
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -20,14 +21,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pidob_design import __version__
+from pidob_design.atomic import exclusive_folder, publish_directory
 from pidob_design.campaign.aggregate import CampaignResult, RunStatistics, aggregate_campaign
 from pidob_design.campaign.executors import Executor, LocalExecutor
-from pidob_design.campaign.sampling import SampleDraws, draw_samples
+from pidob_design.campaign.sampling import MonteCarloSamples, draw_samples
 from pidob_design.campaign.spec import BASELINE_METRICS, ENGINE_METRICS, CampaignSpec, GridCell
 from pidob_design.campaign.store import STORE_FORMAT, ChunkStore
 from pidob_design.design import design_from_dict
 from pidob_design.design.schema import AXES
-from pidob_design.sim.disturbances import DisturbanceParameters
 from pidob_design.sim.engine import simulate_batch
 from pidob_design.sim.results import BatchResult
 
@@ -98,21 +99,21 @@ class ChunkTask:
 
 
 def _columns_of(
-    task: ChunkTask, draws: SampleDraws, batch: BatchResult, count: int
+    task: ChunkTask, draws: MonteCarloSamples, batch: BatchResult, count: int
 ) -> dict[str, NDArray]:
     """One column per input, flag and metric component (``count`` rows)."""
     columns: dict[str, NDArray] = {
         "cell": np.full(count, task.cell, dtype=np.int64),
-        "sample": draws.sample,
-        "noise_seed": draws.noise_seed,
+        "sample": np.array(draws.indices),
+        "noise_seed": np.array(draws.noise_seeds),
     }
     for axis, name in enumerate(AXES):
         columns[f"epsilon.{name}"] = draws.epsilon[:, axis]
-    for label, values in (
-        ("disturbance_scale", draws.disturbance_scale),
-        ("disturbance_bias", draws.disturbance_bias),
+    for label, values, interval in (
+        ("disturbance_scale", draws.disturbance_scale, draws.scale_interval),
+        ("disturbance_bias", draws.disturbance_bias, draws.bias_interval),
     ):
-        if values is not None:
+        if interval is not None:
             for axis, name in enumerate(AXES):
                 columns[f"{label}.{name}"] = values[:, axis]
     columns["diverged"] = np.asarray(batch.diverged, dtype=bool)
@@ -146,14 +147,11 @@ def run_chunk(task: ChunkTask) -> dict[str, NDArray]:
         disturbance_bias=task.disturbance_bias,
     )
     count = task.stop - task.start
-    nominal = DisturbanceParameters.nominal(count)
-    scale = nominal.scale if draws.disturbance_scale is None else draws.disturbance_scale
-    bias = nominal.bias if draws.disturbance_bias is None else draws.disturbance_bias
     batch = simulate_batch(
         design,
         draws.epsilon,
-        draws.noise_seed,
-        DisturbanceParameters(scale=scale, bias=bias),
+        draws.noise_seeds,
+        draws.disturbance_parameters(),
         task.controller,
         record=(),
         baseline=task.baseline,
@@ -265,6 +263,45 @@ def run_campaign(
     """
     plan = campaign if isinstance(campaign, CampaignPlan) else plan_campaign(campaign)
     executor = executor or LocalExecutor()
+    target = Path(folder)
+    work = working_folder(target, plan.fingerprint, resume=resume)
+    with exclusive_folder(work):
+        result = _run_in(plan, work, executor, resume=resume, progress=progress)
+    if work != target:
+        publish_directory(work, target)
+    return result
+
+
+def working_folder(folder: Path, fingerprint: str, *, resume: bool) -> Path:
+    """Where a run into ``folder`` stores its chunks: ``folder`` itself, or beside it.
+
+    A run without ``resume`` into a folder that already holds results builds in the sibling
+    ``.NAME.rerun`` (started afresh) and replaces ``folder`` only when it has finished, so an
+    interrupted rerun leaves the previous results whole. ``resume`` continues that sibling
+    when it holds the same campaign (same fingerprint), and otherwise ``folder``.
+    """
+    rerun = folder.parent / f".{folder.name}.rerun"
+    if resume:
+        manifest = ChunkStore(rerun).read_manifest() if rerun.is_dir() else None
+        if manifest is not None and manifest.get("fingerprint") == fingerprint:
+            return rerun
+        return folder
+    if not folder.is_dir() or not any(folder.iterdir()):
+        return folder
+    if rerun.exists():
+        with exclusive_folder(rerun):
+            shutil.rmtree(rerun)
+    return rerun
+
+
+def _run_in(
+    plan: CampaignPlan,
+    folder: Path,
+    executor: Executor,
+    *,
+    resume: bool,
+    progress: Progress | None,
+) -> CampaignResult:
     store = ChunkStore(folder)
     store.start(plan.manifest(), resume=resume)
     expected = {task.index: task.metadata(plan.fingerprint) for task in plan.tasks}

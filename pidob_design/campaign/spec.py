@@ -18,9 +18,11 @@ import numpy as np
 
 from pidob_design import __version__
 from pidob_design.design import Design, load_design
+from pidob_design.design.requirements import REQUIREMENTS
 from pidob_design.design.schema import AXES, Requirements
 from pidob_design.design.tables import locate_error
 from pidob_design.errors import DesignError
+from pidob_design.serialisation import to_jsonable
 from pidob_design.sim.metrics import Metrics
 
 __all__ = [
@@ -189,7 +191,9 @@ class MetricSpec:
         """Whether the worst sample is the largest value (true unless a lower limit is set)."""
         if self.lower is not None:
             return False
-        return not (self.requirement or "").startswith("min_")
+        if self.requirement is None:
+            return True
+        return REQUIREMENTS[self.requirement].direction != "min"
 
     def limit(self, design: Design) -> float | None:
         """The limit in force for ``design``, or ``None`` when the metric is only collected."""
@@ -339,10 +343,12 @@ class CampaignSpec:
         It covers the package version, each cell's resolved design, the random factors and
         the chunking, but not the metrics, limits or report options, which only affect the
         aggregation. ``extra`` adds engine options that change the chunks (for example whether
-        a baseline runs).
+        a baseline runs). ``format`` is the version of the sampling and divergence rules
+        (2: the one Monte Carlo sampler and the physical divergence rule), so chunks drawn or
+        judged by an earlier rule are never reused.
         """
         data = {
-            "format": 1,
+            "format": 2,
             "version": __version__,
             "controller": self.controller,
             "extra": extra or {},
@@ -381,9 +387,9 @@ class CampaignSpec:
                 "seed": self.random.seed,
                 "chunk_size": self.random.chunk_size,
                 "streams": self.random.streams,
-                "epsilon": _listed(self.random.epsilon),
-                "disturbance_scale": _listed(self.random.disturbance_scale),
-                "disturbance_bias": _listed(self.random.disturbance_bias),
+                "epsilon": to_jsonable(self.random.epsilon),
+                "disturbance_scale": to_jsonable(self.random.disturbance_scale),
+                "disturbance_bias": to_jsonable(self.random.disturbance_bias),
             },
             "metrics": [
                 {
@@ -401,10 +407,6 @@ class CampaignSpec:
             "best_cells": self.best_cells,
             "origin": self.origin,
         }
-
-
-def _listed(pair: tuple[float, float] | None) -> list[float] | None:
-    return None if pair is None else list(pair)
 
 
 def _line_of(text: str, key: str) -> int | None:

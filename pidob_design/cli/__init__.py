@@ -10,13 +10,16 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import signal
 import sys
 from collections.abc import Sequence
 
+import pidob_design
 from pidob_design import __version__
+from pidob_design.cli.outputs import check_arguments
 from pidob_design.errors import PidobError
 
-__all__ = ["COMMAND_MODULES", "build_parser", "main"]
+__all__ = ["COMMAND_MODULES", "build_parser", "describe_failure", "main"]
 
 COMMANDS: dict[str, tuple[str, str]] = {
     "validate": ("design_commands", "check a design file"),
@@ -27,10 +30,12 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "sweep": ("analysis_commands", "sweep the observer gains along a ρ-scaling law"),
     "design": ("analysis_commands", "design k1, k2 from two specifications"),
     "bounds": ("bounds_commands", "guaranteed error bounds and the switching-law check"),
+    "loop": ("loop_commands", "margins and robustness of the whole closed loop"),
     "simulate": ("simulation_commands", "simulate the nonlinear closed loop"),
     "montecarlo": ("simulation_commands", "Monte Carlo over mismatch, disturbance and noise"),
+    "fly": ("fly_commands", "fly the controller in rotorpy, an independent 6-DoF simulator"),
     "report": ("report_commands", "write design-review reports (HTML, PDF, results.json)"),
-    "compare": ("report_commands", "compare two designs side by side (HTML and PDF)"),
+    "compare": ("report_commands", "compare designs side by side, fairly (HTML and PDF)"),
     "explore": ("explorer_commands", "write the offline k1/k2 explorer page"),
     "campaign": ("campaign_commands", "run a Monte Carlo / gain-grid campaign"),
 }
@@ -80,19 +85,47 @@ def _command_in(arguments: list[str]) -> str | None:
     return next((word for word in arguments if not word.startswith("-")), None)
 
 
+def describe_failure(error: BaseException) -> str:
+    """One line for a failure of the system rather than of the input's values.
+
+    An ``OSError`` names its path; a ``RecursionError``, ``OverflowError`` or ``MemoryError``
+    says which limit was met. Used once, here at the command-line boundary.
+    """
+    if isinstance(error, OSError):
+        reason = error.strerror or str(error) or error.__class__.__name__
+        if error.filename is None:
+            return reason
+        paths = str(error.filename)
+        if error.filename2 is not None:
+            paths += f" → {error.filename2}"
+        return f"{paths}: {reason}"
+    if isinstance(error, RecursionError):
+        return "the input is nested too deeply to process (Python's recursion limit)"
+    if isinstance(error, OverflowError):
+        return f"a number is too large to compute with ({error})"
+    if isinstance(error, MemoryError):
+        return "out of memory: the computation asked for is too large for this machine"
+    return str(error)  # pragma: no cover - only the types above are passed
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``pidob`` with ``argv`` (default ``sys.argv[1:]``) and return the exit status."""
+    if signal.getsignal(signal.SIGINT) is pidob_design.exit_while_starting:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     arguments = list(sys.argv[1:] if argv is None else argv)
-    command = _command_in(arguments)
-    parser = build_parser(command if command in COMMANDS else "validate")
-    options = parser.parse_args(arguments)
-    debug = options.debug or getattr(options, "sub_debug", False)
+    debug = "--debug" in arguments
     try:
+        command = _command_in(arguments)
+        parser = build_parser(command if command in COMMANDS else "validate")
+        options = parser.parse_args(arguments)
+        debug = options.debug or getattr(options, "sub_debug", False)
+        check_arguments(parser, options)
         return int(options.handler(options) or 0)
     except PidobError as error:
         if debug:
             raise
-        print(f"error: {error}", file=sys.stderr)
+        for message in str(error).splitlines() or [""]:  # several problems: one line each
+            print(f"error: {message}", file=sys.stderr)
         return 2
     except BrokenPipeError:
         sys.stderr.close()
@@ -102,3 +135,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print("error: interrupted", file=sys.stderr)
         return 130
+    except (OSError, RecursionError, OverflowError, MemoryError) as error:
+        if debug:
+            raise
+        print(f"error: {describe_failure(error)}", file=sys.stderr)
+        return 2

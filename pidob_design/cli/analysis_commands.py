@@ -23,10 +23,14 @@ from pidob_design.cli.common import (
     load_design_from_args,
     print_json,
 )
+from pidob_design.cli.outputs import count, output_file
+from pidob_design.design.limits import MAX_SWEEP_POINTS
 from pidob_design.design.schema import AXES, SCALING_LAWS, Observer
+from pidob_design.display import format_cell
 from pidob_design.errors import UsageError
 from pidob_design.lti.gain_design import SPECIFICATION_PAIRS, SpecificationError, design_gains
-from pidob_design.lti.observer_analysis import analyze_observer, format_value
+from pidob_design.lti.loop import LoopAnalysis
+from pidob_design.lti.observer_analysis import analyze_observer
 from pidob_design.lti.sweep import rho_values, sweep_design
 
 __all__ = ["register"]
@@ -34,6 +38,7 @@ __all__ = ["register"]
 _SPECIFICATION_FLAGS = {
     "natural_frequency": "--wn",
     "bandwidth": "--bandwidth",
+    "rejection_bandwidth": "--rejection-bandwidth",
     "noise_ceiling": "--noise-ceiling",
     "ramp_error_ceiling": "--ramp-ceiling",
     "separation_ratio": "--separation",
@@ -144,11 +149,12 @@ def sweep(arguments: argparse.Namespace) -> int:
 
             def cell(values: np.ndarray, index: int = index) -> str:
                 value = float(values[index])
-                return format_value(value if math.isfinite(value) else None)
+                return format_cell(value if math.isfinite(value) else None, 6, plain=True)
 
             rows.append(
-                [cell(axis_sweep.rho), cell(metrics.k1), cell(metrics.k2), format_value(poles),
-                 cell(metrics.damping_ratio), cell(metrics.bandwidth), cell(metrics.ramp_error),
+                [cell(axis_sweep.rho), cell(metrics.k1), cell(metrics.k2),
+                 format_cell(poles, 6, plain=True), cell(metrics.damping_ratio),
+                 cell(metrics.bandwidth), cell(metrics.ramp_error),
                  cell(metrics.noise_peak_gain), cell(metrics.peak_gain_zeta_to_e),
                  cell(metrics.settling_time)]
             )  # fmt: skip
@@ -198,7 +204,10 @@ def design(arguments: argparse.Namespace) -> int:
             noise_ceiling=arguments.noise_ceiling,
             ramp_error_ceiling=arguments.ramp_ceiling,
             separation_ratio=arguments.separation,
+            rejection_bandwidth=arguments.rejection_bandwidth,
             controller=source,
+            noise_intensity=_finite(arguments.noise_intensity, "--noise-intensity", positive=True),
+            sample_period=_finite(arguments.ts, "--ts", positive=True),
         )
     except SpecificationError as error:
         flag = _SPECIFICATION_FLAGS.get(error.argument, error.argument)
@@ -216,9 +225,33 @@ def design(arguments: argparse.Namespace) -> int:
     ]
     sys.stdout.write(f"\nachieved (separation ratio against the controller of {source.name!r}):\n")
     sys.stdout.write(_table(["quantity", "unit", *AXES], rows))
+    sys.stdout.write(
+        f"\nnoise variance for white rate noise of intensity "
+        f"{result.achieved.noise_intensity:g} (rad/s)²·s, as `pidob analyze` uses.\n"
+    )
     for note in result.notes:
         sys.stdout.write(f"note: {note}\n")
+    if result.loop is not None:
+        _write_loop(result.loop, source.name)
     return 0
+
+
+def _write_loop(analysis: LoopAnalysis, name: str) -> None:
+    """The loop checks of the designed gains: the table of ``pidob loop`` and its verdicts."""
+    timing = (
+        "continuous time"
+        if analysis.sample_period is None
+        else f"sampled at T = {analysis.sample_period:g} s"
+    )
+    sys.stdout.write(
+        f"\nloop checks on design {name!r} with these gains ({timing}, as `pidob loop`):\n"
+    )
+    rows = [[label, unit, *cells] for label, unit, cells in analysis.table_rows()]
+    sys.stdout.write(_table(["quantity", "unit", *AXES], rows))
+    verdict = "stable" if analysis.stable else "UNSTABLE"
+    sys.stdout.write(f"closed loop: {verdict}; limiting factor: {analysis.limiting_text()}\n")
+    for note in analysis.notes:
+        sys.stdout.write(f"loop note: {note}\n")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -255,7 +288,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--rho", default="0.1:100", metavar="MIN:MAX", help="range of ρ (default 0.1:100)"
     )
-    parser.add_argument("--points", type=int, default=50, metavar="N", help="points (default 50)")
+    parser.add_argument(
+        "--points",
+        type=count(MAX_SWEEP_POINTS, "points"),
+        default=50,
+        metavar="N",
+        help=f"points (default 50, at most {MAX_SWEEP_POINTS:,})",
+    )
     parser.add_argument(
         "--spacing", choices=("log", "linear"), default="log", help="ρ spacing (default log)"
     )
@@ -264,20 +303,37 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     output = parser.add_mutually_exclusive_group()
     output.add_argument("--json", action="store_true", help="print machine-readable JSON")
-    output.add_argument("--csv", metavar="FILE", help="write the sweep as CSV (atomically)")
+    output.add_argument(
+        "--csv", type=output_file, metavar="FILE", help="write the sweep as CSV (atomically)"
+    )
     parser.set_defaults(handler=sweep)
 
     parser = subparsers.add_parser(
         "design",
         help="design k1, k2 from two specifications",
         description="Design the observer gains from one pair: --wn/--zeta, --bandwidth/--zeta, "
-        "--bandwidth/--noise-ceiling, --ramp-ceiling/--zeta or --separation/--zeta. Prints the "
-        "[observer] block to paste into a design file.",
+        "--rejection-bandwidth/--zeta, --bandwidth/--noise-ceiling, --ramp-ceiling/--zeta or "
+        "--separation/--zeta. Prints the [observer] block to paste into a design file, what "
+        "the gains achieve (with the discrete check at --ts or DESIGN's sample rate) and the "
+        "loop checks of DESIGN with them (as `pidob loop`).",
     )
     add_design_argument(parser)
     parser.add_argument("--wn", type=float, metavar="W", help="natural frequency ωn, rad/s")
     parser.add_argument("--zeta", type=float, metavar="Z", help="damping ratio ζ")
     parser.add_argument("--bandwidth", type=float, metavar="W", help="d→d̂ bandwidth, rad/s")
+    parser.add_argument(
+        "--rejection-bandwidth",
+        type=float,
+        metavar="W",
+        help="disturbance-rejection bandwidth (|e/d| at −3 dB), rad/s",
+    )
+    parser.add_argument(
+        "--ts",
+        type=float,
+        metavar="SECONDS",
+        help="sample period of the discrete check and the loop checks, s (default: DESIGN's "
+        "simulation.sample_rate, if any)",
+    )
     parser.add_argument(
         "--noise-ceiling", type=float, metavar="G", help="largest noise peak gain k2/k1, 1/s"
     )
@@ -289,6 +345,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=float,
         metavar="R",
         help="observer bandwidth over the backstepping bandwidth of DESIGN's controller",
+    )
+    parser.add_argument(
+        "--noise-intensity",
+        type=float,
+        metavar="W",
+        help="white rate-noise intensity for the d̂ variance, (rad/s)²·s (default: from "
+        "DESIGN's gyro noise, as analyze)",
     )
     add_json_flag(parser)
     parser.set_defaults(handler=design)

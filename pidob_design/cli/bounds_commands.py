@@ -10,6 +10,8 @@ mismatch.
 from __future__ import annotations
 
 import argparse
+import dataclasses
+from collections import Counter
 from collections.abc import Callable, Sequence
 
 from pidob_design.cli.common import (
@@ -18,12 +20,17 @@ from pidob_design.cli.common import (
     load_design_from_args,
     print_json,
 )
+from pidob_design.design.requirements import Verdict
 from pidob_design.design.schema import AXES
 from pidob_design.lti.bounds import SUMMARY_ROWS, BoundsReport, compute_bounds
 from pidob_design.sim.bound_check import BoundValidation, validate_bounds
+from pidob_design.sim.bound_check_results import INFORMATIONAL_KINDS
 from pidob_design.sim.bound_check_results import SUMMARY_ROWS as CLOSED_LOOP_ROWS
 
 __all__ = ["format_bounds_table", "format_closed_loop_table", "register"]
+
+_VERDICT_WORDS = {verdict: verdict.value.upper() for verdict in Verdict}
+"""How the text output writes each verdict (the JSON carries the verdict's own word)."""
 
 
 def _aligned_table(
@@ -41,17 +48,35 @@ def _aligned_table(
     return [line(header), line(["-" * width for width in widths]), *(line(row) for row in cells)]
 
 
+def _assumption_lines(report: BoundsReport) -> list[str]:
+    """One line saying whether the figures are guarantees, and which assumptions fail."""
+    broken = report.broken_assumptions
+    if report.guaranteed:
+        return ["every figure below is guaranteed for the model of paper eqs. 1–4 with Ĵ = J"]
+    if not broken.cascade:
+        return ["estimates where marked: some bound has no a-priori basis on this design"]
+    lines = [f"ESTIMATES, not guarantees: the design breaks {', '.join(broken.cascade)}"]
+    if broken.observer != broken.cascade:
+        observer = ", ".join(broken.observer) or "none"
+        lines.append(f"  (broken for the |e| bounds: {observer})")
+    return lines
+
+
 def format_bounds_table(report: BoundsReport) -> str:
     """Return the human-readable form of ``report``: an aligned table, verdicts and notes."""
     output = [
         f"bounds for design {report.design_name!r} ({report.law} law; |ζ| ≤ bζ, Ĵ = J)",
+        *_assumption_lines(report),
         *_aligned_table(SUMMARY_ROWS, report.axes),
         "",
         "verdicts:",
     ]
-    for verdict in report.verdicts:
-        margin = "" if verdict.margin is None else f" (margin {verdict.margin:.4g} {verdict.unit})"
-        output.append(f"  {'PASS' if verdict.passed else 'FAIL'}  {verdict.name}{margin}")
+    width = max((len(_VERDICT_WORDS[item.verdict]) for item in report.verdicts), default=0)
+    for check in report.verdicts:
+        word = _VERDICT_WORDS[check.verdict].ljust(width)
+        reason = f": {check.reason}" if check.reason else ""
+        output.append(f"  {word}  {check.name}{reason}")
+    output.append(f"overall: {_VERDICT_WORDS[report.verdict]}")
     output.append("")
     output.append("notes:")
     output.extend(f"  - {note}" for note in report.notes)
@@ -59,24 +84,42 @@ def format_bounds_table(report: BoundsReport) -> str:
 
 
 def format_closed_loop_table(validation: BoundValidation) -> str:
-    """Return the human-readable closed-loop check: per scenario a table and failed items."""
+    """Return the human-readable closed-loop check: per scenario a table, the items that did
+    not pass and the informational ones whose figure the simulation exceeded."""
     output = ["closed loop: simulated peaks against the bounds (empirical figures: no guarantee)"]
     for scenario in validation.scenarios:
         epsilon = ", ".join(f"{value:.4g}" for value in scenario.epsilon)
         comparisons = scenario.comparisons
-        failed = [item for item in comparisons if not item.passed]
+        decisive = [item for item in comparisons if item.kind not in INFORMATIONAL_KINDS]
+        counts = Counter(item.verdict for item in decisive)
+        tally = ", ".join(
+            f"{counts[verdict]} {verdict.value}" for verdict in Verdict if counts[verdict]
+        )
+        informational = [item for item in comparisons if item.kind in INFORMATIONAL_KINDS]
+        if informational:
+            within = sum(item.within is True for item in informational)
+            exceeded = sum(item.within is False for item in informational)
+            tally += ("; " if tally else "") + (
+                f"{len(informational)} informational ({within} within the figure, "
+                f"{exceeded} exceeded)"
+            )
         output += [
             "",
             f"{scenario.scenario} (ε = [{epsilon}]; late window t ≥ {scenario.attitude_start:g} s)",
             f"  {scenario.a_priori_statement}",
             *_aligned_table(CLOSED_LOOP_ROWS, scenario.axes),
-            f"checks: {len(comparisons) - len(failed)} passed, {len(failed)} failed"
+            f"checks: {tally or 'none to compare'}; scenario {scenario.verdict.value}"
             + ("; the run diverged" if scenario.diverged else ""),
         ]
         output += [
-            f"  FAIL  {item.name} ({item.kind}): {item.simulated:.4g} > {item.bound:.4g} "
-            f"{item.unit}"
-            for item in failed
+            f"  {_VERDICT_WORDS[item.verdict]}  {item.name} ({item.kind}): {item.reason}"
+            for item in decisive
+            if item.verdict is not Verdict.PASS
+        ]
+        output += [
+            f"  EXCEEDED (informational)  {item.name} ({item.kind}): {item.reason}"
+            for item in informational
+            if item.within is False
         ]
     output.append("")
     output.append("notes:")
@@ -95,8 +138,18 @@ def bounds(arguments: argparse.Namespace) -> int:
             print(format_bounds_table(report))
         return 0
     validation = validate_bounds(design, epsilon="design")
-    # the a-priori part is the design's; the empirical set is the mismatch run's lumped rate
-    report = validation.scenario("mismatch").bounds
+    # the a-priori part is the design's (nominal run, Ĵ = J); the empirical set is the
+    # mismatch run's lumped rate
+    nominal, mismatch = (
+        validation.scenario("nominal").bounds,
+        validation.scenario("mismatch").bounds,
+    )
+    extra = tuple(
+        note
+        for note in mismatch.notes
+        if note not in nominal.notes and not note.startswith("estimates, not guarantees")
+    )
+    report = dataclasses.replace(nominal, empirical=mismatch.empirical, notes=nominal.notes + extra)
     if arguments.json:
         data = report.to_dict()
         data["closed_loop"] = validation.to_dict(include_bounds=False)

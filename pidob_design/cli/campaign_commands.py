@@ -17,8 +17,10 @@ from pidob_design.campaign import (
     run_campaign,
 )
 from pidob_design.campaign.aggregate import CampaignResult
+from pidob_design.campaign.executors import WORKER_TIMEOUT, check_scheduler_address
 from pidob_design.campaign.report import write_campaign_report
 from pidob_design.cli.common import add_json_flag, print_json
+from pidob_design.cli.outputs import check_output, output_folder
 from pidob_design.errors import UsageError
 
 __all__ = ["ChunkProgress", "register"]
@@ -85,15 +87,29 @@ class ChunkProgress:
         self.stream.flush()
 
 
+def _scheduler_address(text: str) -> str:
+    """argparse type of ``--scheduler``: ``[tcp://]HOST:PORT``."""
+    try:
+        return check_scheduler_address(text)
+    except UsageError as error:
+        raise argparse.ArgumentTypeError(str(error).removeprefix("--scheduler: ")) from None
+
+
 def campaign(arguments: argparse.Namespace) -> int:
     """Run the campaign, store every chunk, aggregate, and write the report."""
     if arguments.workers is not None and arguments.workers < 1:
         raise UsageError(f"--workers: must be at least 1, got {arguments.workers}")
     spec = load_campaign(arguments.campaign, tuple(arguments.overrides))
     out = Path(arguments.out) if arguments.out else Path("reports") / "campaigns" / spec.slug
+    check_output(out, "--out", folder=True)
     plan = plan_campaign(spec)
     name = arguments.executor or ("dask" if arguments.scheduler else "local")
-    executor = make_executor(name, workers=arguments.workers, scheduler=arguments.scheduler)
+    executor = make_executor(
+        name,
+        workers=arguments.workers,
+        scheduler=arguments.scheduler,
+        worker_timeout=arguments.worker_timeout,
+    )
     progress = ChunkProgress(sys.stderr)
     print(
         f"campaign {spec.name}: {spec.cell_count} cells × {spec.random.samples} samples in "
@@ -173,6 +189,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument(
         "--scheduler",
+        type=_scheduler_address,
         metavar="ADDR",
         help="address of an existing dask scheduler, e.g. tcp://10.0.0.5:8786 (dask only)",
     )
@@ -186,7 +203,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--resume", action="store_true", help="reuse the chunks already stored in --out"
     )
     parser.add_argument(
-        "--out", metavar="DIR", help="output folder (default: reports/campaigns/<name>)"
+        "--out",
+        type=output_folder,
+        metavar="DIR",
+        help="output folder (default: reports/campaigns/<name>)",
+    )
+    parser.add_argument(
+        "--worker-timeout",
+        type=float,
+        default=WORKER_TIMEOUT,
+        metavar="SECONDS",
+        help="stop when the dask cluster has had no workers this long "
+        f"(default {WORKER_TIMEOUT:g}; the stored chunks are kept for --resume)",
     )
     parser.add_argument(
         "--set",

@@ -4,16 +4,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from typing import Any
 
 from pidob_design.design import Design, load_design
+from pidob_design.serialisation import to_jsonable
 
 __all__ = [
     "add_design_argument",
     "add_json_flag",
-    "json_safe",
     "load_design_from_args",
     "print_json",
 ]
@@ -52,20 +51,7 @@ def load_design_from_args(arguments: argparse.Namespace) -> Design:
     return load_design(arguments.design, tuple(arguments.overrides))
 
 
-def json_safe(value: Any) -> Any:
-    """Recursively convert to JSON-ready values: tuples to lists, non-finite floats to None."""
-    if isinstance(value, dict):
-        return {str(key): json_safe(item) for key, item in value.items()}
-    if isinstance(value, list | tuple):
-        return [json_safe(item) for item in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if hasattr(value, "item") and callable(value.item):
-        return json_safe(value.item())
-    return value
-
-
 def print_json(value: Any) -> None:
     """Print ``value`` as indented JSON on stdout (NaN and infinity are refused)."""
-    json.dump(json_safe(value), sys.stdout, indent=2, allow_nan=False, ensure_ascii=False)
+    json.dump(to_jsonable(value), sys.stdout, indent=2, allow_nan=False, ensure_ascii=False)
     sys.stdout.write("\n")

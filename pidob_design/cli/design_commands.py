@@ -13,17 +13,35 @@ from pidob_design.cli.common import (
     load_design_from_args,
     print_json,
 )
+from pidob_design.lti.stability_checks import stability_warnings
 
 __all__ = ["register"]
 
 
 def validate(arguments: argparse.Namespace) -> int:
-    """Load and validate the design; print one line saying so."""
+    """Load and validate the design; print one line saying so, then any stability warning.
+
+    Gains that make the observer, the backstepping loop or the linearised closed loop
+    unstable are valid input: they are warned about (on stderr, exit status 0).
+    """
     design = load_design_from_args(arguments)
+    warnings = stability_warnings(design)
     if arguments.json:
-        print_json({"valid": True, "name": design.name, "source": design.source.origin})
+        print_json(
+            {
+                "valid": True,
+                "name": design.name,
+                "source": design.source.origin,
+                "warnings": list(warnings),
+            }
+        )
     else:
-        print(f"ok: {design.source.origin}: design {design.name!r} is valid")
+        count = f" ({len(warnings)} stability warning{'s' * (len(warnings) > 1)})"
+        print(
+            f"ok: {design.source.origin}: design {design.name!r} is valid{count * bool(warnings)}"
+        )
+        for warning in warnings:
+            print(f"warning: {warning}", file=sys.stderr)
     return 0
 
 

@@ -7,6 +7,7 @@ import webbrowser
 from pathlib import Path
 
 from pidob_design.cli.common import add_design_argument, load_design_from_args
+from pidob_design.cli.outputs import check_output, output_file
 from pidob_design.errors import UsageError
 from pidob_design.explorer import build_explorer_page
 
@@ -19,6 +20,7 @@ def explore(arguments: argparse.Namespace) -> int:
     target = Path(arguments.out) if arguments.out else Path(f"{design.slug}-explorer.html")
     if target.exists() and target.is_dir():
         raise UsageError(f"--out: {target} is a folder; give a file name such as explorer.html")
+    check_output(target, "--out", folder=False)
     page = build_explorer_page(design)
     path = page.write(target)
     print(f"wrote {path}")
@@ -40,6 +42,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_design_argument(parser, optional=True)
     parser.add_argument(
         "--out",
+        type=output_file,
         metavar="FILE.html",
         help="output file (default: <design>-explorer.html in the current folder)",
     )

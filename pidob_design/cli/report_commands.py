@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import argparse
 import signal
-from pathlib import Path
+import sys
 from types import FrameType
 
 from pidob_design.cli.common import print_json
+from pidob_design.cli.outputs import check_output, output_folder
 from pidob_design.design import Design, load_design
 from pidob_design.errors import UsageError
 from pidob_design.report import build_comparison, build_reports, stderr_progress
+from pidob_design.report.comparison import check_comparable, comparison_slug
 
 __all__ = ["register"]
 
@@ -49,6 +51,8 @@ def report(arguments: argparse.Namespace) -> int:
     signal.signal(signal.SIGTERM, _terminate)
     designs = _load_all(arguments.designs, arguments.overrides)
     _check_unique(designs)
+    for design in designs:
+        check_output(arguments.out / design.slug, "--out", folder=True)
     progress = None if arguments.quiet else stderr_progress
     outputs = build_reports(
         designs, arguments.out, progress=progress, pdf=not arguments.no_pdf, jobs=arguments.jobs
@@ -73,18 +77,24 @@ def report(arguments: argparse.Namespace) -> int:
 
 
 def compare(arguments: argparse.Namespace) -> int:
-    """Write one side-by-side report of two designs."""
+    """Write one side-by-side report of two or more designs; warnings come first."""
     signal.signal(signal.SIGTERM, _terminate)
-    designs = _load_all([arguments.first, arguments.second], arguments.overrides)
+    designs = _load_all(arguments.designs, arguments.overrides)
+    _check_unique(designs)
+    warnings = check_comparable(designs, force=arguments.force)
+    for line in warnings:
+        print(line, file=sys.stderr, flush=True)
+    check_output(arguments.out / comparison_slug(designs), "--out", folder=True)
     progress = None if arguments.quiet else stderr_progress
     output = build_comparison(
-        designs[0], designs[1], arguments.out, progress=progress, pdf=not arguments.no_pdf
+        designs, arguments.out, progress=progress, pdf=not arguments.no_pdf, force=arguments.force
     )
     if arguments.json:
         print_json(
             {
                 "folder": str(output.folder),
                 "files": list(output.files),
+                "warnings": warnings,
                 "timings": {item.stage: item.seconds for item in output.timings},
             }
         )
@@ -104,8 +114,8 @@ def _common(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--out",
-        type=Path,
-        default=Path("reports"),
+        type=output_folder,
+        default="reports",
         metavar="DIR",
         help="parent folder of the report folders (default: reports)",
     )
@@ -138,11 +148,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     parser = subparsers.add_parser(
         "compare",
-        help="compare two designs side by side (HTML and PDF)",
-        description="Write one report with designs A and B side by side: parameter "
-        "differences, verdicts, overlaid plots and the winner of each requirement.",
+        help="compare two or more designs side by side (HTML and PDF)",
+        description="Write one report with designs A, B, … side by side. It first states "
+        "where the designs differ beyond their gains (vehicle, scenario, sampling, noise, "
+        "Monte Carlo settings, limits) and refuses designs of different vehicles unless "
+        "--force. A design is called better only where a requirement or a loop margin "
+        "separates it from the others; elsewhere the signed difference to A is shown.",
     )
-    parser.add_argument("first", metavar="A", help="first design (file or preset)")
-    parser.add_argument("second", metavar="B", help="second design (file or preset)")
+    parser.add_argument(
+        "designs",
+        metavar="DESIGN",
+        nargs="+",
+        help="two to eight designs (files or presets); the first, A, is the reference",
+    )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="compare designs of different vehicles anyway (the warnings stay)",
+    )
     _common(parser)
     parser.set_defaults(handler=compare)

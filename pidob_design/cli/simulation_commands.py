@@ -13,16 +13,19 @@ from pidob_design.atomic import atomic_directory, atomic_write_text
 from pidob_design.cli.common import (
     add_design_argument,
     add_json_flag,
-    json_safe,
     load_design_from_args,
     print_json,
 )
+from pidob_design.cli.outputs import count, output_folder
+from pidob_design.design.limits import MAX_SAMPLES
 from pidob_design.design.schema import AXES
+from pidob_design.display import format_number
 from pidob_design.errors import UsageError
+from pidob_design.serialisation import to_jsonable
 from pidob_design.sim.controllers import COMPENSATIONS
 from pidob_design.sim.disturbances import DisturbanceParameters
 from pidob_design.sim.engine import simulate
-from pidob_design.sim.montecarlo import MonteCarloResult, run_montecarlo
+from pidob_design.sim.montecarlo import MonteCarloResult, divergence_summary, run_montecarlo
 
 __all__ = ["register"]
 
@@ -35,10 +38,6 @@ _ROWS = (
     ("improvement", "improvement over no compensation", "×"),
     ("chattering_rate", "z2 sign changes after transient", "1/s"),
 )
-
-
-def _format(value: float | None) -> str:
-    return "—" if value is None else f"{value:.4g}"
 
 
 def _epsilon(arguments: argparse.Namespace) -> object:
@@ -126,7 +125,9 @@ def simulate_command(arguments: argparse.Namespace) -> int:
         )
     print(f"{'':36s}" + "".join(f"{axis:>12s}" for axis in AXES))
     for key, label, unit in _ROWS:
-        cells = "".join(f"{_format(data[axis][key]):>12s}" for axis in AXES)
+        cells = "".join(
+            f"{format_number(data['axes'][axis][key], plain=True):>12s}" for axis in AXES
+        )
         print(f"{label + ' [' + unit + ']':36s}{cells}")
     rotors = data["rotors"]
     if rotors["available"]:
@@ -151,9 +152,9 @@ def _interval(values: list[float] | None, option: str) -> tuple[float, float] | 
 
 def _write_montecarlo(result: MonteCarloResult, folder: Path) -> None:
     with atomic_directory(folder) as staging:
-        text = json.dumps(json_safe(result.to_dict()), indent=2, allow_nan=False)
+        text = json.dumps(to_jsonable(result.to_dict()), indent=2, allow_nan=False)
         atomic_write_text(staging / "montecarlo.json", text + "\n")
-        header = ["sample", "noise_seed", "diverged", "diverged_at"]
+        header = ["sample", "noise_seed", "diverged", "diverged_at", "divergence_cause"]
         header += [f"epsilon_{axis}" for axis in AXES]
         header += [f"max_error_after_transient_{axis}" for axis in AXES]
         header += [f"settling_time_{axis}" for axis in AXES]
@@ -166,6 +167,7 @@ def _write_montecarlo(result: MonteCarloResult, folder: Path) -> None:
                 str(int(result.samples.noise_seeds[index])),
                 str(int(result.diverged[index])),
                 f"{result.diverged_at[index]:.6g}",
+                result.divergence_cause[index] or "",
             ]
             row += [f"{value:.12g}" for value in result.samples.epsilon[index]]
             row += [f"{value:.12g}" for value in late[index]]
@@ -185,6 +187,26 @@ def _write_montecarlo(result: MonteCarloResult, folder: Path) -> None:
             ]
             rows.append(",".join(values))
         atomic_write_text(staging / "envelope.csv", "\n".join(rows) + "\n")
+
+
+_LISTED_DIVERGENCES = 10
+"""Diverged samples listed one per line in the text output (all of them are in --json)."""
+
+
+def _print_divergence(data: dict) -> None:
+    """The divergence count, its causes and the first diverged samples, one line each."""
+    count = data["diverged_count"]
+    if count == 0:
+        print(divergence_summary(data))
+        return
+    print(
+        f"{divergence_summary(data)}; statistics below are over the "
+        f"{data['survivor_count']} survivors"
+    )
+    for entry in data["divergence"][:_LISTED_DIVERGENCES]:
+        print(f"  sample {entry['sample']} at t = {entry['at']:.4g} s: {entry['reason']}")
+    if count > _LISTED_DIVERGENCES:
+        print(f"  … and {count - _LISTED_DIVERGENCES} more (all are listed by --json)")
 
 
 def montecarlo_command(arguments: argparse.Namespace) -> int:
@@ -226,12 +248,18 @@ def montecarlo_command(arguments: argparse.Namespace) -> int:
         f"ε ~ U({low:g}, {high:g}), controller {result.controller}, "
         f"{result.elapsed:.2f} s"
     )
-    print(f"diverged: {data['diverged_count']}")
+    _print_divergence(data)
     labels = [f"p{value:g}" for value in result.percentiles]
-    print(f"{'max |error| after transient [rad]':36s}" + "".join(f"{lab:>11s}" for lab in labels))
+    title = (
+        f"max |error| after transient [rad], {data['survivor_count']} survivors "
+        f"({data['diverged_count']} diverged)"
+    )
+    print(title)
+    print(f"{'':36s}" + "".join(f"{lab:>11s}" for lab in labels))
     for axis in AXES:
         cells = "".join(
-            f"{_format(value):>11s}" for value in data[axis]["max_error_after_transient"].values()
+            f"{format_number(value, plain=True):>11s}"
+            for value in data["axes"][axis]["max_error_after_transient"].values()
         )
         print(f"  {axis:34s}{cells}")
     if result.worst is not None:
@@ -295,7 +323,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--no-baseline", action="store_true", help="skip the no-compensation comparison run"
     )
-    parser.add_argument("--out", metavar="DIR", help="write traces.csv and metrics.json here")
+    parser.add_argument(
+        "--out", type=output_folder, metavar="DIR", help="write traces.csv and metrics.json here"
+    )
     add_json_flag(parser)
     parser.set_defaults(handler=simulate_command)
 
@@ -305,7 +335,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Run N closed-loop samples in one batched integration and summarise them.",
     )
     add_design_argument(parser)
-    parser.add_argument("--samples", type=int, metavar="N", help="default montecarlo.samples")
+    parser.add_argument(
+        "--samples",
+        type=count(MAX_SAMPLES, "samples"),
+        metavar="N",
+        help=f"default montecarlo.samples (at most {MAX_SAMPLES:,})",
+    )
     parser.add_argument("--seed", type=int, metavar="S", help="default montecarlo.seed")
     parser.add_argument("--controller", choices=COMPENSATIONS, default="composite")
     parser.add_argument(
@@ -334,7 +369,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument(
-        "--out", metavar="DIR", help="write montecarlo.json, samples.csv, envelope.csv here"
+        "--out",
+        type=output_folder,
+        metavar="DIR",
+        help="write montecarlo.json, samples.csv, envelope.csv here",
     )
     add_json_flag(parser)
     parser.set_defaults(handler=montecarlo_command)

@@ -10,6 +10,7 @@ from pidob_design.cli.common import (
     load_design_from_args,
     print_json,
 )
+from pidob_design.lti.bounds import compute_bounds
 from pidob_design.symbolic.latex import derivation_latex
 from pidob_design.symbolic.summary import design_audit, design_derivation_summary
 
@@ -72,7 +73,12 @@ def derive(arguments: argparse.Namespace) -> int:
 def audit(arguments: argparse.Namespace) -> int:
     """Print the paper audit: each claim, what is derived, the verdict and the evidence."""
     design = load_design_from_args(arguments)
-    report = design_audit(design)
+    bounds = compute_bounds(design)
+    report = design_audit(
+        design,
+        error_bound=bounds.error_bounds,
+        settling_time=[item.observer.settling_time for item in bounds.axes],
+    )
     items = report.to_dict()["items"]
     if arguments.json:
         print_json(items)

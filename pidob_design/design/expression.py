@@ -17,6 +17,8 @@ from functools import reduce
 
 import numpy as np
 
+from pidob_design.design.limits import MAX_MAGNITUDE
+
 __all__ = ["EXPRESSION_VARIABLES", "ExpressionError", "SafeExpression", "parse_expression"]
 
 EXPRESSION_VARIABLES: tuple[str, ...] = ("t", "phi", "theta", "psi", "p", "q", "r")
@@ -84,7 +86,12 @@ def _compile(node: ast.AST, used: set[str], depth: int = 0) -> Evaluator:
     if isinstance(node, ast.Constant):
         if isinstance(node.value, bool) or not isinstance(node.value, int | float):
             raise ExpressionError(f"only numbers are allowed, got {node.value!r}")
-        constant = float(node.value)
+        try:
+            constant = float(node.value)
+        except OverflowError:
+            raise ExpressionError(f"the {len(str(node.value))}-digit number is too large") from None
+        if not np.isfinite(constant) or abs(constant) > MAX_MAGNITUDE:
+            raise ExpressionError(f"{constant:g} is beyond the limit of {MAX_MAGNITUDE:g}")
         return lambda values: np.float64(constant)
     if isinstance(node, ast.Name):
         if node.id in EXPRESSION_VARIABLES:

@@ -9,7 +9,33 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["scaled_gains"]
+from pidob_design.errors import UsageError
+
+__all__ = ["SCALING_LAWS", "check_scaling_law", "scaled_gains"]
+
+SCALING_LAWS: tuple[str, ...] = ("linear", "high-gain", "bandwidth")
+"""The ρ-scaling laws of the observer gains (``observer.scaling.law``)."""
+
+
+def check_scaling_law(law: str, key: str = "law") -> str:
+    """Return ``law`` if it is one of the scaling laws, else raise the one error for it.
+
+    Every layer that takes a law name (this module, the symbolic derivation, the numeric
+    bridge, the paper audit) checks it here, so a bad name fails the same way everywhere.
+
+    Raises
+    ------
+    UsageError
+        ``"<key>: unknown scaling law '…' (expected one of …)"``; also a ``ValueError``.
+
+    Examples
+    --------
+    >>> check_scaling_law("high-gain")
+    'high-gain'
+    """
+    if law not in SCALING_LAWS:
+        raise UsageError(f"{key}: unknown scaling law {law!r} (expected one of {SCALING_LAWS})")
+    return law
 
 
 def scaled_gains(
@@ -33,6 +59,7 @@ def scaled_gains(
     k1, k2 : ndarray
         Gains in 1/s and 1/s², broadcast over the inputs.
     """
+    check_scaling_law(law)
     rho = np.asarray(rho, dtype=float)
     k1_base = np.asarray(k1_base, dtype=float)
     k2_base = np.asarray(k2_base, dtype=float)
@@ -43,6 +70,6 @@ def scaled_gains(
     elif law == "bandwidth":
         omega = rho * np.sqrt(k2_base)
         k1, k2 = 2.0 * omega + 0.0 * k1_base, omega**2 + 0.0 * k1_base
-    else:
-        raise ValueError(f"unknown scaling law {law!r} (linear, high-gain, bandwidth)")
+    else:  # pragma: no cover - check_scaling_law admits only the three laws above
+        raise AssertionError(law)
     return np.asarray(k1, dtype=float), np.asarray(k2, dtype=float)

@@ -8,9 +8,8 @@ from __future__ import annotations
 
 import copy
 import hashlib
-import math
+import os
 import re
-import tomllib
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -19,35 +18,37 @@ from pidob_design.design.expression import ExpressionError, parse_expression
 from pidob_design.design.laws import scaled_gains
 from pidob_design.design.schema import (
     AXES,
-    CONFIGURATIONS,
-    CONTROL_LAWS,
-    DISTURBANCE_MODELS,
-    KINEMATICS,
-    SCALING_LAWS,
-    SWITCHING_VARIANTS,
-    TERM_KINDS,
+    REPORT_SECTIONS,
     Controller,
     Design,
     DesignSource,
     Disturbance,
     DisturbanceTerm,
+    Divergence,
     Mismatch,
     MonteCarlo,
     Noise,
     Observer,
     ObserverScaling,
+    ReportOptions,
     Requirements,
     RotorData,
     Simulation,
     Vehicle,
+    check_design_name,
+    gyro_density_conflict,
+    gyro_std_from_density,
+    noise_period,
 )
 from pidob_design.design.tables import (
     TableReader,
-    describe_value,
+    check_nesting,
+    did_you_mean,
     locate_error,
+    read_file,
     read_toml,
 )
-from pidob_design.errors import DesignError
+from pidob_design.errors import DesignError, MultipleDesignError
 
 __all__ = ["apply_override", "available_presets", "design_from_dict", "load_design"]
 
@@ -65,26 +66,22 @@ def _vehicle(table: TableReader) -> Vehicle:
     if table.has("rotor"):
         data = table.table("rotor")
         rotor = RotorData(
-            thrust_coefficient=data.number("thrust_coefficient", required=True, positive=True),
-            torque_coefficient=data.number("torque_coefficient", required=True, positive=True),
-            radius=data.number("radius", required=True, positive=True),
-            air_density=data.number("air_density", 1.225, positive=True),
-            speed_min=data.number("speed_min", 0.0, nonnegative=True),
-            speed_max=data.number("speed_max", None, positive=True),
-            motor_time_constant=data.number("motor_time_constant", 0.0, nonnegative=True),
+            thrust_coefficient=data.number("thrust_coefficient", required=True),
+            torque_coefficient=data.number("torque_coefficient", required=True),
+            radius=data.number("radius", required=True),
+            air_density=data.number("air_density", 1.225),
+            speed_min=data.number("speed_min", 0.0),
+            speed_max=data.number("speed_max", None),
+            motor_time_constant=data.number("motor_time_constant", 0.0),
         )
-        if rotor.speed_max is not None and rotor.speed_min > rotor.speed_max:
-            raise DesignError(
-                data.key("speed_min"),
-                f"speed_min {rotor.speed_min:g} exceeds speed_max {rotor.speed_max:g}",
-            )
         data.finish()
     vehicle = Vehicle(
-        inertia=table.vector("inertia", required=True, positive=True),
-        arm_length=table.number("arm_length", None, positive=True),
-        configuration=table.choice("configuration", "+", CONFIGURATIONS),
-        mass=table.number("mass", None, positive=True),
+        inertia=table.vector("inertia", required=True),
+        arm_length=table.number("arm_length", None),
+        configuration=table.raw("configuration", "+"),
+        mass=table.number("mass", None),
         rotor=rotor,
+        max_torque=table.vector("max_torque", None),
     )
     table.finish()
     return vehicle
@@ -95,29 +92,19 @@ def _observer(table: TableReader) -> Observer:
     if table.has("scaling"):
         data = table.table("scaling")
         scaling = ObserverScaling(
-            law=data.choice("law", "linear", SCALING_LAWS),
-            rho=data.number("rho", required=True, positive=True),
+            law=data.raw("law", "linear"),
+            rho=data.number("rho", required=True),
             k1_base=data.vector("k1_base", required=data.raw("law") != "bandwidth")
             or (0.0, 0.0, 0.0),
             k2_base=data.vector("k2_base", required=True),
         )
         data.finish()
-        k1_array, k2_array = scaled_gains(
-            scaling.law, scaling.rho, scaling.k1_base, scaling.k2_base
+        derived = scaled_gains(scaling.law, scaling.rho, scaling.k1_base, scaling.k2_base)
+        # gains given beside the law must agree with it: Observer checks that
+        k1, k2 = (
+            table.vector(name) or tuple(map(float, gains))
+            for name, gains in zip(("k1", "k2"), derived, strict=True)
         )
-        derived = (tuple(map(float, k1_array)), tuple(map(float, k2_array)))
-        for name, value in zip(("k1", "k2"), derived, strict=True):
-            given = table.vector(name)
-            if given is not None and not all(
-                math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
-                for a, b in zip(given, value, strict=True)
-            ):
-                raise DesignError(
-                    table.key(name),
-                    f"{describe_value(list(given))} disagrees with observer.scaling, which gives "
-                    f"{describe_value(list(value))}",
-                )
-        k1, k2 = derived
     else:
         k1 = table.vector("k1", required=True)
         k2 = table.vector("k2", required=True)
@@ -128,17 +115,11 @@ def _observer(table: TableReader) -> Observer:
 def _controller(table: TableReader) -> Controller:
     controller = Controller(
         alpha=table.vector("alpha", required=True, length=6),
-        law=table.choice("law", "constant", CONTROL_LAWS),
-        beta=table.vector("beta", (1.0, 1.0, 1.0), positive=True),
-        switching=table.choice("switching", "sign", SWITCHING_VARIANTS),
-        boundary_layer=table.number("boundary_layer", 0.0, nonnegative=True),
+        law=table.raw("law", "constant"),
+        beta=table.vector("beta", (1.0, 1.0, 1.0)),
+        switching=table.raw("switching", "sign"),
+        boundary_layer=table.number("boundary_layer", 0.0),
     )
-    if controller.switching != "sign" and controller.boundary_layer <= 0:
-        raise DesignError(
-            table.key("boundary_layer"),
-            f'must be positive for switching = "{controller.switching}", '
-            f"got {controller.boundary_layer:g}",
-        )
     table.finish()
     return controller
 
@@ -150,16 +131,18 @@ def _disturbance(table: TableReader) -> Disturbance:
         raise DesignError(table.key("terms"), f"expected an array of tables, got {raw_terms!r}")
     for index, item in enumerate(raw_terms):
         data = TableReader(item, f"{table.key('terms')}[{index}]")
-        kind = data.choice("kind", "constant", TERM_KINDS)
-        terms.append(
-            DisturbanceTerm(
-                kind=kind,
-                value=data.vector("value", required=True),
-                start=data.number("start", 0.0, nonnegative=True),
-                frequency=data.vector("frequency", (0.0, 0.0, 0.0), nonnegative=True),
-                phase=data.vector("phase", (0.0, 0.0, 0.0)),
-            )
-        )
+        kind = data.raw("kind", "constant")
+        fields = {
+            "value": data.vector("value", required=True),
+            "start": data.number("start", 0.0),
+            "frequency": data.vector("frequency", (0.0, 0.0, 0.0)),
+            "phase": data.vector("phase", (0.0, 0.0, 0.0)),
+        }
+        try:
+            terms.append(DisturbanceTerm(kind=kind, **fields))
+        except DesignError as error:  # named by the term's index in the file
+            key = data.path + error.key.removeprefix(DisturbanceTerm.PATH)
+            raise DesignError(key, error.message) from None
         data.finish()
     expression = None
     if table.has("expression"):
@@ -175,12 +158,12 @@ def _disturbance(table: TableReader) -> Disturbance:
         data.finish()
         expression = tuple(compiled)
     disturbance = Disturbance(
-        model=table.choice("model", "none", DISTURBANCE_MODELS),
+        model=table.raw("model", "none"),
         terms=tuple(terms),
         expression=expression,
-        rate_bound=table.vector("rate_bound", None, nonnegative=True),
-        envelope_attitude=table.number("envelope_attitude", 0.6, positive=True),
-        envelope_rate=table.number("envelope_rate", 1.0, positive=True),
+        rate_bound=table.vector("rate_bound", None),
+        envelope_attitude=table.number("envelope_attitude", 0.6),
+        envelope_rate=table.number("envelope_rate", 1.0),
     )
     table.finish()
     return disturbance
@@ -192,43 +175,50 @@ def _mismatch(table: TableReader) -> Mismatch:
         interval=table.interval("interval", (-0.2, 0.2)),
         envelope_interval=table.interval("envelope_interval", (-0.5, 0.5)),
     )
-    for name in ("interval", "envelope_interval"):
-        if getattr(mismatch, name)[0] <= -1.0:
-            raise DesignError(table.key(name), "ε ≤ −1 makes the observer inertia non-positive")
-    if mismatch.epsilon is not None and min(mismatch.epsilon) <= -1.0:
-        raise DesignError(table.key("epsilon"), "ε ≤ −1 makes the observer inertia non-positive")
     table.finish()
     return mismatch
 
 
 def _simulation(table: TableReader) -> Simulation:
     noise_table = table.table("noise")
+    gyro = noise_table.number("gyro", None)
+    density = noise_table.number("gyro_density", None)
+    period = noise_period(table.number("sample_rate", None), table.number("step", 1e-3))
+    if gyro is None:
+        # a negative density or period is refused below under its own key
+        derivable = density is not None and density >= 0.0 and period > 0.0
+        gyro = gyro_std_from_density(density, period) if derivable else 0.0
     noise = Noise(
-        gyro=noise_table.number("gyro", 0.0, nonnegative=True),
-        attitude=noise_table.number("attitude", 0.0, nonnegative=True),
+        gyro=gyro,
+        attitude=noise_table.number("attitude", 0.0),
+        gyro_density=density,
     )
+    conflict = gyro_density_conflict(noise, period) if period > 0.0 else None
+    if conflict is not None:
+        raise DesignError(noise_table.key("gyro"), conflict)
     noise_table.finish()
+    divergence_table = table.table("divergence")
+    divergence = Divergence(
+        attitude_limit=divergence_table.number("attitude_limit", Divergence.attitude_limit),
+        torque_limit=divergence_table.vector("torque_limit", None),
+    )
+    divergence_table.finish()
     zero = (0.0, 0.0, 0.0)
     simulation = Simulation(
-        duration=table.number("duration", 10.0, positive=True),
-        step=table.number("step", 1e-3, positive=True),
-        kinematics=table.choice("kinematics", "paper", KINEMATICS),
+        duration=table.number("duration", 10.0),
+        step=table.number("step", 1e-3),
+        kinematics=table.raw("kinematics", "paper"),
         initial_attitude=table.vector("initial_attitude", zero),
         initial_rates=table.vector("initial_rates", zero),
         initial_rate_estimate=table.vector("initial_rate_estimate", zero),
         initial_disturbance_estimate=table.vector("initial_disturbance_estimate", zero),
         target=table.vector("target", zero),
-        sample_rate=table.number("sample_rate", None, positive=True),
+        sample_rate=table.number("sample_rate", None),
         noise=noise,
-        transient=table.number("transient", 5.0, nonnegative=True),
-        seed=table.integer("seed", 0),
+        transient=table.number("transient", 5.0),
+        seed=table.raw("seed", 0),
+        divergence=divergence,
     )
-    if simulation.step > simulation.duration:
-        raise DesignError(table.key("step"), f"{simulation.step:g} s exceeds the duration")
-    if simulation.transient >= simulation.duration:
-        raise DesignError(
-            table.key("transient"), f"{simulation.transient:g} s is not before the end"
-        )
     table.finish()
     return simulation
 
@@ -238,40 +228,82 @@ def _requirements(table: TableReader) -> Requirements:
     values = {}
     for name in table.data:
         if name not in names:
-            raise DesignError(table.key(name), "unknown requirement")
-        values[name] = table.number(name, positive=True)
+            raise DesignError(table.key(name), "unknown requirement" + did_you_mean(name, names))
+        if name in Requirements.INTERVALS:
+            values[name] = table.interval(name, (0.0, 0.0))
+        else:
+            values[name] = table.number(name)
     table.finish()
     return Requirements(**values)
+
+
+def _report(table: TableReader) -> ReportOptions:
+    sections = table.raw("sections", [])
+    if not isinstance(sections, list) or not all(isinstance(item, str) for item in sections):
+        raise DesignError(
+            table.key("sections"), f"expected a list of section names, got {sections!r}"
+        )
+    for item in sections:
+        if item not in REPORT_SECTIONS:
+            raise DesignError(
+                table.key("sections"),
+                f"unknown section {item!r}"
+                + did_you_mean(item, REPORT_SECTIONS)
+                + f" (choose from {', '.join(REPORT_SECTIONS)})",
+            )
+    table.finish()
+    return ReportOptions(sections=tuple(dict.fromkeys(sections)))
 
 
 def design_from_dict(data: dict[str, Any], source: DesignSource | None = None) -> Design:
     """Validate plain data (a parsed TOML document) and build a :class:`Design`."""
     root = TableReader(data, "")
     root.raw("preset")
-    name = root.text("name")
-    if not name.strip():
-        raise DesignError("name", "required but missing or empty")
-    design = Design(
-        name=name,
-        description=root.text("description"),
-        vehicle=_vehicle(root.table("vehicle")),
-        observer=_observer(root.table("observer")),
-        controller=_controller(root.table("controller")),
-        disturbance=_disturbance(root.table("disturbance")),
-        mismatch=_mismatch(root.table("mismatch")),
-        simulation=_simulation(root.table("simulation")),
-        montecarlo=_montecarlo(root.table("montecarlo")),
-        requirements=_requirements(root.table("requirements")),
-        source=source,
-    )
-    root.finish()
-    return design
+    errors: list[DesignError] = []
+    name = description = ""
+    try:
+        name = root.text("name")
+        description = root.text("description")
+        check_design_name(name)
+    except DesignError as error:
+        errors.append(error)
+    builders = {
+        "vehicle": _vehicle,
+        "observer": _observer,
+        "controller": _controller,
+        "disturbance": _disturbance,
+        "mismatch": _mismatch,
+        "simulation": _simulation,
+        "montecarlo": _montecarlo,
+        "requirements": _requirements,
+        "report": _report,
+    }
+    # each table is checked on its own, so that every table's first problem is reported
+    parts: dict[str, Any] = {}
+    for table_name, build in builders.items():
+        try:
+            parts[table_name] = build(root.table(table_name))
+        except MultipleDesignError as error:
+            errors.extend(error.errors)
+        except DesignError as error:
+            errors.append(error)
+    try:
+        root.finish()
+    except MultipleDesignError as error:
+        errors.extend(error.errors)
+    except DesignError as error:
+        errors.append(error)
+    if len(errors) == 1:
+        raise errors[0]
+    if errors:
+        raise MultipleDesignError(errors)
+    return Design(name=name, description=description, source=source, **parts)
 
 
 def _montecarlo(table: TableReader) -> MonteCarlo:
     result = MonteCarlo(
-        samples=table.integer("samples", 200, minimum=1),
-        seed=table.integer("seed", 1),
+        samples=table.raw("samples", 200),
+        seed=table.raw("seed", 1),
         disturbance_scale=table.interval("disturbance_scale", (1.0, 1.0)),
         disturbance_bias=table.interval("disturbance_bias", (0.0, 0.0)),
     )
@@ -333,9 +365,16 @@ def apply_override(data: dict[str, Any], override: str) -> dict[str, Any]:
     if not text:
         raise DesignError(key, "missing value", source=origin)
     try:
-        value = tomllib.loads(f"value = {text}")["value"]
-    except tomllib.TOMLDecodeError:
-        value = text
+        value = read_toml(f"value = {text}", origin)["value"]
+    except DesignError as error:
+        if error.message.startswith("invalid TOML"):
+            value = text
+        else:
+            raise DesignError(key, error.message, source=origin) from None
+    try:
+        check_nesting(value, None, key)
+    except DesignError as error:
+        raise DesignError(error.key, error.message, source="--set") from None
     result = copy.deepcopy(data)
     cursor = result
     parts = key.split(".")
@@ -386,15 +425,10 @@ def load_design(reference: str | Path, overrides: tuple[str, ...] | list[str] = 
     (20.0, 20.0, 20.0)
     """
     path = Path(reference)
-    is_file = path.suffix == ".toml" or path.exists() or "/" in str(reference)
+    is_file = path.suffix == ".toml" or os.path.exists(path) or "/" in str(reference)
     if is_file:
         origin = str(reference)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise DesignError("", "no such design file", source=origin) from None
-        except (IsADirectoryError, PermissionError, UnicodeDecodeError) as error:
-            raise DesignError("", f"cannot read: {error.__class__.__name__}", origin) from None
+        text = read_file(reference, "design")
     else:
         origin = f"preset:{reference}"
         text = _preset_text(str(reference))
@@ -423,7 +457,18 @@ def load_design(reference: str | Path, overrides: tuple[str, ...] | list[str] = 
     )
     try:
         return design_from_dict(merged, source)
+    except MultipleDesignError as error:
+        raise MultipleDesignError(
+            [_attributed(item, overrides, text, origin) for item in error.errors]
+        ) from None
     except DesignError as error:
-        if any(item.split("=", 1)[0].strip() == error.key for item in overrides):
-            raise error.located(f"--set {error.key}", None) from None
-        raise locate_error(error, text, origin) from None
+        raise _attributed(error, overrides, text, origin) from None
+
+
+def _attributed(
+    error: DesignError, overrides: tuple[str, ...] | list[str], text: str, origin: str
+) -> DesignError:
+    """``error`` located at the ``--set`` that gave its key, else at its line of the file."""
+    if any(item.split("=", 1)[0].strip() == error.key for item in overrides):
+        return error.located(f"--set {error.key}", None)
+    return locate_error(error, text, origin)

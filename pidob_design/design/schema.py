@@ -7,14 +7,22 @@ rad/s³, observer gains k1 in 1/s and k2 in 1/s², controller gains α in 1/s.
 
 from __future__ import annotations
 
+import math
 import re
-from dataclasses import dataclass, field, fields
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields, replace
+from types import MappingProxyType
 from typing import Any, Literal
 
 from pidob_design.design.expression import SafeExpression
+from pidob_design.design.laws import SCALING_LAWS, scaled_gains
+from pidob_design.design.limits import MAX_SAMPLES, MAX_SEED, check_run_size
+from pidob_design.design.validation import EPSILON_FLOOR_MESSAGE, FieldChecker, describe_value
+from pidob_design.errors import DesignError
 
 __all__ = [
     "AXES",
+    "REPORT_SECTIONS",
     "Controller",
     "Design",
     "DesignSource",
@@ -25,11 +33,15 @@ __all__ = [
     "Noise",
     "Observer",
     "ObserverScaling",
+    "ReportOptions",
     "Requirements",
     "RotorData",
     "Simulation",
     "Vector3",
     "Vehicle",
+    "gyro_density_conflict",
+    "gyro_std_from_density",
+    "noise_period",
 ]
 
 Vector3 = tuple[float, float, float]
@@ -38,13 +50,19 @@ Vector3 = tuple[float, float, float]
 AXES: tuple[str, str, str] = ("roll", "pitch", "yaw")
 
 ScalingLaw = Literal["linear", "high-gain", "bandwidth"]
-SCALING_LAWS: tuple[str, ...] = ("linear", "high-gain", "bandwidth")
 CONTROL_LAWS: tuple[str, ...] = ("constant", "switching")
 SWITCHING_VARIANTS: tuple[str, ...] = ("sign", "boundary-layer", "saturation")
 DISTURBANCE_MODELS: tuple[str, ...] = ("none", "paper")
 TERM_KINDS: tuple[str, ...] = ("constant", "step", "ramp", "sinusoid")
 KINEMATICS: tuple[str, ...] = ("paper", "full")
 CONFIGURATIONS: tuple[str, ...] = ("+", "x")
+
+
+def check_design_name(name: Any) -> str:
+    """Return ``name`` if it is a non-empty string, else refuse it under ``name``."""
+    if not isinstance(name, str) or not name.strip():
+        raise DesignError("name", "required but missing or empty")
+    return name
 
 
 def _plain(value: Any) -> Any:
@@ -90,6 +108,18 @@ class RotorData:
     speed_max: float | None = None
     motor_time_constant: float = 0.0
 
+    def __post_init__(self) -> None:
+        check = FieldChecker(self, "vehicle.rotor")
+        for name in ("thrust_coefficient", "torque_coefficient", "radius", "air_density"):
+            check.number(name, positive=True)
+        check.number("speed_min", nonnegative=True)
+        check.number("speed_max", positive=True, optional=True)
+        check.number("motor_time_constant", nonnegative=True)
+        if self.speed_max is not None and self.speed_min > self.speed_max:
+            check.fail(
+                "speed_min", f"speed_min {self.speed_min:g} exceeds speed_max {self.speed_max:g}"
+            )
+
 
 @dataclass(frozen=True)
 class Vehicle:
@@ -108,6 +138,11 @@ class Vehicle:
         every rotor-speed check, is unavailable.
     rotor : RotorData or None
         Rotor data; ``None`` disables the actuator model.
+    max_torque : Vector3 or None
+        Largest |τ| per axis the actuators can apply, in N·m. The simulator clips the
+        commanded torque to ±max_torque per axis before it reaches the rotors (or the body,
+        without a rotor model) and the observer is told the clipped torque; with a rotor model
+        the rotor-speed limits clip it further. ``None``: no such limit.
     """
 
     inertia: Vector3
@@ -115,6 +150,16 @@ class Vehicle:
     configuration: str = "+"
     mass: float | None = None
     rotor: RotorData | None = None
+    max_torque: Vector3 | None = None
+
+    def __post_init__(self) -> None:
+        check = FieldChecker(self, "vehicle")
+        check.vector("inertia", positive=True)
+        check.number("arm_length", positive=True, optional=True)
+        check.choice("configuration", CONFIGURATIONS)
+        check.number("mass", positive=True, optional=True)
+        check.instance_of("rotor", RotorData, optional=True)
+        check.vector("max_torque", positive=True, optional=True)
 
 
 @dataclass(frozen=True)
@@ -137,6 +182,13 @@ class ObserverScaling:
     k1_base: Vector3
     k2_base: Vector3
 
+    def __post_init__(self) -> None:
+        check = FieldChecker(self, "observer.scaling")
+        check.choice("law", SCALING_LAWS)
+        check.number("rho", positive=True)
+        check.vector("k1_base")
+        check.vector("k2_base")
+
 
 @dataclass(frozen=True)
 class Observer:
@@ -155,6 +207,27 @@ class Observer:
     k1: Vector3
     k2: Vector3
     scaling: ObserverScaling | None = None
+
+    def __post_init__(self) -> None:
+        check = FieldChecker(self, "observer")
+        check.vector("k1")
+        check.vector("k2")
+        check.instance_of("scaling", ObserverScaling, optional=True)
+        if self.scaling is None:
+            return
+        law = self.scaling
+        derived = scaled_gains(law.law, law.rho, law.k1_base, law.k2_base)
+        for name, gains in zip(("k1", "k2"), derived, strict=True):
+            given, value = getattr(self, name), [float(item) for item in gains]
+            if not all(
+                math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
+                for a, b in zip(given, value, strict=True)
+            ):
+                check.fail(
+                    name,
+                    f"{describe_value(list(given))} disagrees with observer.scaling, which gives "
+                    f"{describe_value(value)}",
+                )
 
 
 @dataclass(frozen=True)
@@ -181,6 +254,19 @@ class Controller:
     beta: Vector3 = (1.0, 1.0, 1.0)
     switching: str = "sign"
     boundary_layer: float = 0.0
+
+    def __post_init__(self) -> None:
+        check = FieldChecker(self, "controller")
+        check.vector("alpha", length=6)
+        check.choice("law", CONTROL_LAWS)
+        check.vector("beta", positive=True)
+        check.choice("switching", SWITCHING_VARIANTS)
+        check.number("boundary_layer", nonnegative=True)
+        if self.switching != "sign" and self.boundary_layer <= 0:
+            check.fail(
+                "boundary_layer",
+                f'must be positive for switching = "{self.switching}", got {self.boundary_layer:g}',
+            )
 
     def axis_gains(self, axis: int) -> tuple[float, float]:
         """Return (α_odd, α_even) of ``axis`` (0 roll, 1 pitch, 2 yaw), in 1/s."""
@@ -212,6 +298,17 @@ class DisturbanceTerm:
     frequency: Vector3 = (0.0, 0.0, 0.0)
     phase: Vector3 = (0.0, 0.0, 0.0)
 
+    PATH = "disturbance.terms"
+    """Key prefix of a term's errors (the loader adds the term's index)."""
+
+    def __post_init__(self) -> None:
+        check = FieldChecker(self, self.PATH)
+        check.choice("kind", TERM_KINDS)
+        check.vector("value")
+        check.number("start", nonnegative=True)
+        check.vector("frequency", nonnegative=True)
+        check.vector("phase")
+
 
 @dataclass(frozen=True)
 class Disturbance:
@@ -241,6 +338,24 @@ class Disturbance:
     envelope_attitude: float = 0.6
     envelope_rate: float = 1.0
 
+    def __post_init__(self) -> None:
+        check = FieldChecker(self, "disturbance")
+        check.choice("model", DISTURBANCE_MODELS)
+        if not isinstance(self.terms, tuple) or not all(
+            isinstance(item, DisturbanceTerm) for item in self.terms
+        ):
+            check.fail("terms", f"expected a tuple of DisturbanceTerm, got {self.terms!r}")
+        expression = self.expression
+        if expression is not None and (
+            not isinstance(expression, tuple)
+            or len(expression) != 3
+            or not all(isinstance(item, SafeExpression) for item in expression)
+        ):
+            check.fail("expression", "expected three SafeExpression, one per axis")
+        check.vector("rate_bound", nonnegative=True, optional=True)
+        check.number("envelope_attitude", positive=True)
+        check.number("envelope_rate", positive=True)
+
 
 @dataclass(frozen=True)
 class Mismatch:
@@ -262,21 +377,110 @@ class Mismatch:
     interval: tuple[float, float] = (-0.2, 0.2)
     envelope_interval: tuple[float, float] = (-0.5, 0.5)
 
+    def __post_init__(self) -> None:
+        check = FieldChecker(self, "mismatch")
+        check.vector("epsilon", optional=True)
+        check.interval("interval")
+        check.interval("envelope_interval")
+        for name in ("epsilon", "interval", "envelope_interval"):
+            check.above(name, -1.0, EPSILON_FLOOR_MESSAGE)
+
 
 @dataclass(frozen=True)
 class Noise:
     """Seeded white sensor noise, standard deviation per sample.
 
+    The gyro noise may be given as a density D instead (``gyro_density``): the one-sided power
+    spectral density of a white sampled sequence of standard deviation σ drawn every h seconds
+    is S₁ = 2σ²h (rad/s)²/Hz, flat up to the Nyquist frequency 1/(2h), so D = √S₁ and
+    σ = D √(f_s/2) with f_s = 1/h (:func:`gyro_std_from_density`). h is the period at which the
+    simulator draws the noise: 1/``simulation.sample_rate``, else ``simulation.step``.
+
     Attributes
     ----------
     gyro : float
-        Rate-gyro noise in rad/s.
+        Rate-gyro noise per sample in rad/s (derived from ``gyro_density`` when only that is
+        given).
     attitude : float
         Attitude-measurement noise in rad.
+    gyro_density : float or None
+        Rate-gyro noise density D in rad/s/√Hz (one-sided), if given.
     """
 
     gyro: float = 0.0
     attitude: float = 0.0
+    gyro_density: float | None = None
+
+    def __post_init__(self) -> None:
+        check = FieldChecker(self, "simulation.noise")
+        check.number("gyro", nonnegative=True)
+        check.number("attitude", nonnegative=True)
+        check.number("gyro_density", nonnegative=True, optional=True)
+
+
+GYRO_DENSITY_TOLERANCE = 1e-3
+"""Relative disagreement allowed between ``simulation.noise.gyro`` and ``gyro_density``."""
+
+
+def noise_period(sample_rate: float | None, step: float) -> float:
+    """h in s: the period at which sensor noise is drawn (a tick, else an integration step)."""
+    return 1.0 / sample_rate if sample_rate else step
+
+
+def gyro_std_from_density(density: float, period: float) -> float:
+    """σ = D √(f_s/2) = D/√(2h), in rad/s, for a one-sided density D in rad/s/√Hz.
+
+    Parameters
+    ----------
+    density : float
+        D, rad/s/√Hz: the one-sided power spectral density is D² (rad/s)²/Hz.
+    period : float
+        h, the sample period of the noise in s (f_s = 1/h).
+
+    Examples
+    --------
+    >>> round(gyro_std_from_density(8.7e-5, 1 / 250.0), 8)
+    0.00097268
+    """
+    return float(density) / math.sqrt(2.0 * float(period))
+
+
+def gyro_density_conflict(noise: Noise, period: float) -> str | None:
+    """Why ``noise.gyro`` and ``noise.gyro_density`` disagree at noise period h, or None."""
+    if noise.gyro_density is None:
+        return None
+    expected = gyro_std_from_density(noise.gyro_density, period)
+    if math.isclose(noise.gyro, expected, rel_tol=GYRO_DENSITY_TOLERANCE, abs_tol=0.0):
+        return None
+    return (
+        f"{noise.gyro:g} rad/s disagrees with simulation.noise.gyro_density = "
+        f"{noise.gyro_density:g} rad/s/√Hz, which gives σ = D·√(f_s/2) = "
+        f"{expected:.6g} rad/s at f_s = {1.0 / period:g} Hz; give one of them"
+    )
+
+
+@dataclass(frozen=True)
+class Divergence:
+    """When a simulated run counts as diverged (``[simulation.divergence]``).
+
+    Attributes
+    ----------
+    attitude_limit : float
+        Largest |φ| and |θ| of the physical envelope in rad (default π/2, 90°); a run whose
+        roll or pitch leaves it has diverged.
+    torque_limit : Vector3 or None
+        Largest |τ| per axis the vehicle can deliver, in N·m; ``None`` takes it from the rotor
+        limits when ``vehicle.rotor.speed_max`` and ``vehicle.arm_length`` are given, and
+        otherwise leaves torque unchecked.
+    """
+
+    attitude_limit: float = math.pi / 2
+    torque_limit: Vector3 | None = None
+
+    def __post_init__(self) -> None:
+        check = FieldChecker(self, "simulation.divergence")
+        check.number("attitude_limit", positive=True)
+        check.vector("torque_limit", positive=True, optional=True)
 
 
 @dataclass(frozen=True)
@@ -308,6 +512,8 @@ class Simulation:
         Time in s after which "late" errors are measured.
     seed : int
         Seed of the noise and of a drawn ε.
+    divergence : Divergence
+        When a run counts as diverged.
     """
 
     duration: float = 10.0
@@ -322,6 +528,43 @@ class Simulation:
     noise: Noise = field(default_factory=Noise)
     transient: float = 5.0
     seed: int = 0
+    divergence: Divergence = field(default_factory=Divergence)
+
+    def __post_init__(self) -> None:
+        check = FieldChecker(self, "simulation")
+        check.number("duration", positive=True)
+        check.number("step", positive=True)
+        check.choice("kinematics", KINEMATICS)
+        for name in (
+            "initial_attitude",
+            "initial_rates",
+            "initial_rate_estimate",
+            "initial_disturbance_estimate",
+            "target",
+        ):
+            check.vector(name)
+        check.number("sample_rate", positive=True, optional=True)
+        check.instance_of("noise", Noise)
+        conflict = gyro_density_conflict(self.noise, noise_period(self.sample_rate, self.step))
+        if conflict is not None:
+            raise DesignError("simulation.noise.gyro", conflict)
+        check.number("transient", nonnegative=True)
+        check.integer("seed", maximum=MAX_SEED)
+        check.instance_of("divergence", Divergence)
+        if self.step > self.duration:
+            check.fail("step", f"{self.step:g} s exceeds the duration")
+        check_run_size(self.duration, self.step, self.sample_rate)
+        if self.transient >= self.duration:
+            check.fail("transient", f"{self.transient:g} s is not before the end")
+
+    def with_sample_rate(self, sample_rate: float | None) -> Simulation:
+        """A copy at ``sample_rate`` (Hz, None: continuous); a gyro noise given as a density
+        keeps its density, so its per-sample σ = D √(f_s/2) follows the new rate."""
+        noise = self.noise
+        if noise.gyro_density is not None:
+            period = noise_period(sample_rate, self.step)
+            noise = replace(noise, gyro=gyro_std_from_density(noise.gyro_density, period))
+        return replace(self, sample_rate=sample_rate, noise=noise)
 
 
 @dataclass(frozen=True)
@@ -346,6 +589,13 @@ class MonteCarlo:
     seed: int = 1
     disturbance_scale: tuple[float, float] = (1.0, 1.0)
     disturbance_bias: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        check = FieldChecker(self, "montecarlo")
+        check.integer("samples", minimum=1, maximum=MAX_SAMPLES)
+        check.integer("seed", maximum=MAX_SEED)
+        check.interval("disturbance_scale")
+        check.interval("disturbance_bias")
 
 
 @dataclass(frozen=True)
@@ -376,6 +626,19 @@ class Requirements:
         Upper limit on the simulated 2 % attitude settling time, s.
     max_peak_torque : float or None
         Upper limit on the simulated peak torque per axis, N·m.
+    min_phase_margin : float or None
+        Lower limit on the loop's phase margin per axis (broken at the torque input), deg.
+    min_gain_margin : float or None
+        Lower limit on the loop's gain margin per axis, as python-control's
+        ``stability_margins`` gives it (dimensionless; a value below 1 is a gain-reduction
+        margin, and the limit then applies to its inverse).
+    min_delay_margin : float or None
+        Lower limit on the loop's delay margin per axis, s.
+    max_sensitivity_peak : float or None
+        Upper limit on the sensitivity peak Ms = max |1/(1 + L)| per axis, dimensionless.
+    epsilon_interval_stable : tuple of two floats or None
+        (low, high) of inertia-model error ε (Ĵ = J(1 + ε), paper eq. 16) that the loop must
+        tolerate: the stable ε interval of every axis must cover it.
     """
 
     min_observer_bandwidth: float | None = None
@@ -389,14 +652,68 @@ class Requirements:
     max_attitude_error: float | None = None
     max_settling_time: float | None = None
     max_peak_torque: float | None = None
+    min_phase_margin: float | None = None
+    min_gain_margin: float | None = None
+    min_delay_margin: float | None = None
+    max_sensitivity_peak: float | None = None
+    epsilon_interval_stable: tuple[float, float] | None = None
 
-    def active(self) -> dict[str, float]:
+    INTERVALS = ("epsilon_interval_stable",)
+    """The requirements given as an ε interval (low, high); every other one is a positive
+    number."""
+
+    def __post_init__(self) -> None:
+        check = FieldChecker(self, "requirements")
+        for item in fields(self):
+            if item.name in self.INTERVALS:
+                check.interval(item.name, optional=True)
+                check.above(item.name, -1.0, EPSILON_FLOOR_MESSAGE)
+            else:
+                check.number(item.name, positive=True, optional=True)
+
+    def active(self) -> dict[str, float | tuple[float, float]]:
         """Return the requirements that are set, by name."""
         return {
             item.name: getattr(self, item.name)
             for item in fields(self)
             if getattr(self, item.name) is not None
         }
+
+
+REPORT_SECTIONS: Mapping[str, str] = MappingProxyType(
+    {
+        "audit": "the paper audit",
+        "typos": "the readings of the paper's typos",
+        "scaling": "the ρ-scaling study (paper eq. 5)",
+    }
+)
+"""The optional report sections that speak of the paper rather than of the design."""
+
+
+@dataclass(frozen=True)
+class ReportOptions:
+    """``[report]``: which optional, paper-specific sections the report includes.
+
+    Attributes
+    ----------
+    sections : tuple of str
+        Keys of :data:`REPORT_SECTIONS` to include. The ``paper`` preset lists all three;
+        a design of one's own includes none unless it asks (the report's summary names the
+        sections left out).
+    """
+
+    sections: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        check = FieldChecker(self, "report")
+        if not isinstance(self.sections, tuple) or not all(
+            isinstance(item, str) for item in self.sections
+        ):
+            check.fail("sections", f"expected a list of names, got {self.sections!r}")
+        for item in self.sections:
+            if item not in REPORT_SECTIONS:
+                known = ", ".join(REPORT_SECTIONS)
+                check.fail("sections", f"unknown section {item!r} (choose from {known})")
 
 
 @dataclass(frozen=True)
@@ -438,7 +755,30 @@ class Design:
     simulation: Simulation = field(default_factory=Simulation)
     montecarlo: MonteCarlo = field(default_factory=MonteCarlo)
     requirements: Requirements = field(default_factory=Requirements)
+    report: ReportOptions = field(default_factory=ReportOptions)
     source: DesignSource | None = field(default=None, compare=False, metadata={"export": False})
+
+    def __post_init__(self) -> None:
+        check_design_name(self.name)
+        check = FieldChecker(self, "")
+        for name, kind in (
+            ("vehicle", Vehicle),
+            ("observer", Observer),
+            ("controller", Controller),
+            ("disturbance", Disturbance),
+            ("mismatch", Mismatch),
+            ("simulation", Simulation),
+            ("montecarlo", MonteCarlo),
+            ("requirements", Requirements),
+            ("report", ReportOptions),
+        ):
+            check.instance_of(name, kind)
+        if not isinstance(self.description, str):
+            check.fail("description", f"expected a string, got {describe_value(self.description)}")
+        simulation = self.simulation
+        check_run_size(
+            simulation.duration, simulation.step, simulation.sample_rate, self.montecarlo.samples
+        )
 
     @property
     def slug(self) -> str:

@@ -5,34 +5,36 @@ Shared by the design loader and the campaign loader.
 
 from __future__ import annotations
 
-import math
+import difflib
+import os
 import re
 import tomllib
+from collections.abc import Iterable
 from typing import Any
 
+from pidob_design.design.limits import MAX_FILE_BYTES, MAX_NESTING
 from pidob_design.design.schema import Vector3
-from pidob_design.errors import DesignError
+from pidob_design.design.validation import (
+    check_choice,
+    check_integer,
+    check_interval,
+    check_number,
+    describe_value,
+)
+from pidob_design.errors import DesignError, MultipleDesignError
 
 __all__ = [
     "TableReader",
+    "check_nesting",
     "check_number",
     "describe_value",
+    "did_you_mean",
     "key_lines",
     "locate_error",
+    "read_file",
+    "read_limited",
     "read_toml",
 ]
-
-
-def describe_value(value: Any) -> str:
-    if isinstance(value, str):
-        return f'"{value}"'
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, dict):
-        return "a table"
-    if isinstance(value, list):
-        return "[" + ", ".join(describe_value(item) for item in value) + "]"
-    return repr(value)
 
 
 class TableReader:
@@ -49,6 +51,7 @@ class TableReader:
         return f"{self.path}.{name}" if self.path else name
 
     def has(self, name: str) -> bool:
+        self.read.add(name)  # known to this table, for did-you-mean
         return name in self.data
 
     def raw(self, name: str, default: Any = None) -> Any:
@@ -67,19 +70,17 @@ class TableReader:
         nonnegative: bool = False,
         required: bool = False,
     ) -> float | None:
+        self.read.add(name)  # known to this table, for did-you-mean
         if name not in self.data:
             if required:
                 raise DesignError(self.key(name), "required but missing")
             return default
         return check_number(self.raw(name), self.key(name), positive, nonnegative)
 
-    def integer(self, name: str, default: int, *, minimum: int = 0) -> int:
-        value = self.raw(name, default)
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise DesignError(self.key(name), f"expected an integer, got {describe_value(value)}")
-        if value < minimum:
-            raise DesignError(self.key(name), f"must be at least {minimum}, got {value}")
-        return value
+    def integer(
+        self, name: str, default: int, *, minimum: int = 0, maximum: int | None = None
+    ) -> int:
+        return check_integer(self.raw(name, default), self.key(name), minimum, maximum)
 
     def vector(
         self,
@@ -91,6 +92,7 @@ class TableReader:
         length: int = 3,
         required: bool = False,
     ) -> Any:
+        self.read.add(name)  # known to this table, for did-you-mean
         if name not in self.data:
             if required:
                 raise DesignError(self.key(name), "required but missing")
@@ -113,13 +115,7 @@ class TableReader:
         return (number, number, number)
 
     def choice(self, name: str, default: str, choices: tuple[str, ...]) -> str:
-        value = self.raw(name, default)
-        if not isinstance(value, str) or value not in choices:
-            allowed = ", ".join(f'"{item}"' for item in choices)
-            raise DesignError(
-                self.key(name), f"expected one of {allowed}, got {describe_value(value)}"
-            )
-        return value
+        return check_choice(self.raw(name, default), self.key(name), choices)
 
     def text(self, name: str, default: str = "") -> str:
         value = self.raw(name, default)
@@ -128,30 +124,28 @@ class TableReader:
         return value
 
     def interval(self, name: str, default: tuple[float, float]) -> tuple[float, float]:
+        self.read.add(name)  # known to this table, for did-you-mean
         if name not in self.data:
             return default
         low, high = self.vector(name, length=2)
-        if low > high:
-            raise DesignError(self.key(name), f"interval has min {low:g} > max {high:g}")
-        return (low, high)
+        return check_interval(low, high, self.key(name))
 
     def finish(self) -> None:
         unknown = [name for name in self.data if name not in self.read]
-        if unknown:
-            raise DesignError(self.key(unknown[0]), "unknown key")
+        errors = [
+            DesignError(self.key(name), "unknown key" + did_you_mean(name, self.read))
+            for name in unknown
+        ]
+        if len(errors) == 1:
+            raise errors[0]
+        if errors:
+            raise MultipleDesignError(errors)
 
 
-def check_number(value: Any, key: str, positive: bool, nonnegative: bool) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise DesignError(key, f"expected a number, got {describe_value(value)}")
-    number = float(value)
-    if not math.isfinite(number):
-        raise DesignError(key, f"expected a finite number, got {value}")
-    if positive and number <= 0:
-        raise DesignError(key, f"must be positive, got {value:g}")
-    if nonnegative and number < 0:
-        raise DesignError(key, f"must be non-negative, got {value:g}")
-    return number
+def did_you_mean(name: object, known: Iterable[str]) -> str:
+    """``"; did you mean 'k1'?"`` for the closest of ``known`` to a misspelt ``name``, or ""."""
+    close = difflib.get_close_matches(str(name), sorted(known), n=1, cutoff=0.6)
+    return f"; did you mean {close[0]!r}?" if close else ""
 
 
 def key_lines(text: str) -> dict[str, int]:
@@ -189,12 +183,166 @@ def locate_error(error: DesignError, text: str, origin: str) -> DesignError:
     return error.located(origin, line)
 
 
-def read_toml(text: str, origin: str) -> dict[str, Any]:
+_NESTING_ERROR = f"nested deeper than the limit of {MAX_NESTING} levels"
+
+
+_KEY_PART_PATTERN = r"""(?:[A-Za-z0-9_-]+|"(?:[^"\\\n]|\\.)*"|'[^'\n]*')"""
+_KEY_PART = re.compile(_KEY_PART_PATTERN)
+_DOTTED_KEY = re.compile(rf"[ \t]*{_KEY_PART_PATTERN}(?:[ \t]*\.[ \t]*{_KEY_PART_PATTERN})*")
+
+
+def _escaped(text: str, index: int) -> bool:
+    """True when the character at ``index`` follows an odd run of backslashes."""
+    start = index
+    while start > 0 and text[start - 1] == "\\":
+        start -= 1
+    return (index - start) % 2 == 1
+
+
+def _nesting_line(text: str) -> int | None:
+    """The first line where arrays and inline tables nest deeper than :data:`MAX_NESTING`.
+
+    A scan of brackets outside strings and comments, made before TOML parsing (which
+    recurses once per level); table headers are skipped (their depth is judged after
+    parsing, by :func:`check_nesting`).
+    """
+    depth, line, index, length = 0, 1, 0, len(text)
+    at_line_start = True
+    while index < length:
+        character = text[index]
+        if character == "\n":
+            line, at_line_start = line + 1, True
+            index += 1
+            continue
+        if character in " \t\r":
+            index += 1
+            continue
+        if at_line_start and depth == 0 and character != "#":
+            start = index + (2 if text.startswith("[[", index) else 1 if character == "[" else 0)
+            key = _DOTTED_KEY.match(text, start)
+            if key is not None and len(_KEY_PART.findall(key.group())) > MAX_NESTING:
+                return line
+            if character != "[":
+                index = max(key.end() if key is not None else index, index + 1)
+                at_line_start = False
+                continue
+        if character == "#" or (at_line_start and depth == 0 and character == "["):
+            stop = text.find("\n", index)
+            index = length if stop < 0 else stop
+            continue
+        at_line_start = False
+        if character in "\"'":
+            quote = (
+                text[index : index + 3] if text[index : index + 3] in ('"""', "'''") else character
+            )
+            stop = index + len(quote)
+            while True:
+                stop = text.find(quote, stop)
+                if stop < 0 or quote.startswith("'") or not _escaped(text, stop):
+                    break
+                stop += 1
+            end = length if stop < 0 else stop + len(quote)
+            line += text.count("\n", index, end)
+            index = end
+            continue
+        if character in "[{":
+            depth += 1
+            if depth > MAX_NESTING:
+                return line
+        elif character in "]}":
+            depth = max(0, depth - 1)
+        index += 1
+    return None
+
+
+def check_nesting(data: Any, origin: str | None, key: str = "") -> None:
+    """Refuse ``data`` (parsed TOML) nested deeper than :data:`MAX_NESTING` levels.
+
+    Iterative, so that any depth is judged without recursion. ``key`` is the dotted path of
+    ``data`` itself (its parts count as levels). The error names the first three levels of
+    the offending key path.
+    """
+    pending: list[tuple[Any, tuple[str, ...]]] = [(data, tuple(key.split(".")) if key else ())]
+    while pending:
+        value, path = pending.pop()
+        if len(path) > MAX_NESTING:
+            shown = ".".join(path[:3]) + ("…" if len(path) > 3 else "")
+            raise DesignError(shown, _NESTING_ERROR, source=origin)
+        if isinstance(value, dict):
+            pending.extend((item, (*path, str(name))) for name, item in value.items())
+        elif isinstance(value, list):
+            pending.extend((item, (*path, f"[{i}]")) for i, item in enumerate(value))
+
+
+def read_limited(path: str | os.PathLike[str]) -> str:
+    """The UTF-8 text of ``path``, refused before reading when over :data:`MAX_FILE_BYTES`.
+
+    Raises
+    ------
+    OSError, UnicodeDecodeError
+        When the file cannot be read (the caller names it).
+    DesignError
+        When it is larger than the limit.
+    """
+    with open(path, "rb") as stream:
+        size = os.fstat(stream.fileno()).st_size
+        if size > MAX_FILE_BYTES:
+            raise DesignError(
+                "", f"{size:,} bytes, larger than the limit of {MAX_FILE_BYTES:,}", str(path)
+            )
+        data = stream.read(MAX_FILE_BYTES + 1)
+    if len(data) > MAX_FILE_BYTES:
+        raise DesignError("", f"larger than the limit of {MAX_FILE_BYTES:,} bytes", str(path))
+    return data.decode("utf-8")
+
+
+def read_file(path: str | os.PathLike[str], kind: str) -> str:
+    """The text of a ``kind`` file (``"design"``, ``"campaign"``) within the size limit.
+
+    Raises
+    ------
+    DesignError
+        Naming ``path``: missing (``"no such design file"``), unreadable, not UTF-8, or
+        larger than :data:`MAX_FILE_BYTES`.
+    """
     try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
-        message = str(error)
-        match = re.search(r"\(at line (\d+), column \d+\)", message)
-        line = int(match.group(1)) if match else None
-        detail = re.sub(r"\s*\(at line.*\)", "", message)
-        raise DesignError("", f"invalid TOML: {detail}", source=origin, line=line) from None
+        return read_limited(path)
+    except FileNotFoundError:
+        raise DesignError("", f"no such {kind} file", source=str(path)) from None
+    except (OSError, UnicodeDecodeError) as error:
+        reason = getattr(error, "strerror", None) or error.__class__.__name__
+        raise DesignError("", f"cannot read: {reason}", str(path)) from None
+
+
+def read_toml(text: str, origin: str) -> dict[str, Any]:
+    """Parse TOML ``text`` from ``origin`` within the size and nesting limits.
+
+    Raises
+    ------
+    DesignError
+        For malformed TOML, text over :data:`MAX_FILE_BYTES`, or nesting deeper than
+        :data:`MAX_NESTING`; it names ``origin`` and, where known, the line.
+    """
+    if len(text) > MAX_FILE_BYTES:
+        raise DesignError("", f"larger than the limit of {MAX_FILE_BYTES:,} bytes", origin)
+    line = _nesting_line(text)
+    if line is not None:
+        raise DesignError("", _NESTING_ERROR, source=origin, line=line)
+    try:
+        data = tomllib.loads(text)
+    except RecursionError:
+        raise DesignError("", _NESTING_ERROR, source=origin) from None
+    except ValueError as error:
+        if isinstance(error, tomllib.TOMLDecodeError):
+            raise _decode_error(error, origin) from None
+        raise DesignError("", f"invalid TOML: {error}", source=origin) from None
+    check_nesting(data, origin)
+    return data
+
+
+def _decode_error(error: tomllib.TOMLDecodeError, origin: str) -> DesignError:
+    message = str(error)
+    match = re.search(r"\(at line (\d+), column \d+\)", message)
+    line = int(match.group(1)) if match else None
+    detail = re.sub(r"\s*\(at line.*\)", "", message)
+    return DesignError("", f"invalid TOML: {detail}", source=origin, line=line)

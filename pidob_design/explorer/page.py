@@ -22,7 +22,13 @@ from markupsafe import Markup
 from pidob_design import __version__
 from pidob_design.atomic import atomic_write_text
 from pidob_design.design import Design, load_design
+from pidob_design.design.requirements import METRIC_UNITS
 from pidob_design.design.schema import AXES
+from pidob_design.explorer.cockpit_payload import (
+    COCKPIT_SCRIPTS,
+    cockpit_context,
+    cockpit_payload,
+)
 from pidob_design.explorer.payload import ENGINE_NAME, explorer_payload, map_ranges
 
 __all__ = ["UPLOT_VERSION", "ExplorerPage", "build_explorer_page", "explore"]
@@ -38,43 +44,80 @@ _LAWS: tuple[tuple[str, str], ...] = (
     ("bandwidth", "bandwidth  (ζ = 1)"),
 )
 
-# Readout rows: (data-quantity, label, unit, help, starts a group).
+# Readout rows: (data-quantity, metric, label, help, starts a group); the unit is the metric's
+# in the one table of units, pidob_design.design.requirements.METRIC_UNITS.
 _READOUTS: tuple[tuple[str, str, str, str, bool], ...] = (
-    ("gain_k1", "k1 used", "1/s", "gain after the scaling law", False),
-    ("gain_k2", "k2 used", "1/s²", "gain after the scaling law", False),
-    ("poles", "poles", "rad/s", "roots of s² + k1 s + k2", True),
-    ("wn", "ωn", "rad/s", "natural frequency √k2", False),
-    ("zeta", "ζ", "", "damping ratio k1/(2√k2)", False),
+    ("gain_k1", "k1", "k1 used", "gain after the scaling law", False),
+    ("gain_k2", "k2", "k2 used", "gain after the scaling law", False),
+    ("poles", "poles", "poles", "roots of s² + k1 s + k2", True),
+    ("wn", "natural_frequency", "ωn", "natural frequency √k2", False),
+    ("zeta", "damping_ratio", "ζ", "damping ratio k1/(2√k2)", False),
     (
         "settling_time",
+        "settling_time",
         "2 % settling time of e",
-        "s",
         "last time |e| = 2 % after a step in d",
         False,
     ),
-    ("bandwidth", "d → d̂ bandwidth (−3 dB)", "rad/s", "python-control's definition", True),
-    ("rejection_bandwidth", "rejection bandwidth |e/d|", "rad/s", "|e/d| reaches −3 dB", False),
-    ("ramp_error", "ramp error per unit slope", "s", "k1/k2", False),
-    ("noise_peak_gain", "noise peak gain n → d̂", "1/s", "k2/k1", False),
-    ("noise_peak_frequency", "noise peak frequency", "rad/s", "√k2", False),
-    ("peak_gain_zeta_to_e", "‖h‖₁ of ζ → e", "s", "exact peak-to-peak gain", True),
-    ("error_bound", "error bound bζ‖h‖₁", "rad/s²", "exact worst case of |e|", False),
+    (
+        "bandwidth",
+        "bandwidth",
+        "d → d̂ bandwidth (−3 dB)",
+        "python-control's definition",
+        True,
+    ),
+    (
+        "rejection_bandwidth",
+        "rejection_bandwidth",
+        "rejection bandwidth |e/d|",
+        "|e/d| reaches −3 dB",
+        False,
+    ),
+    ("ramp_error", "ramp_error", "ramp error per unit slope", "k1/k2", False),
+    ("noise_peak_gain", "noise_peak_gain", "noise peak gain n → d̂", "k2/k1", False),
+    ("noise_peak_frequency", "noise_peak_frequency", "noise peak frequency", "√k2", False),
+    (
+        "peak_gain_zeta_to_e",
+        "peak_gain_zeta_to_e",
+        "‖h‖₁ of ζ → e",
+        "exact peak-to-peak gain",
+        True,
+    ),
+    (
+        "error_bound",
+        "estimation_error_bound",
+        "error bound bζ‖h‖₁",
+        "exact worst case of |e|",
+        False,
+    ),
     (
         "attitude_bound",
+        "attitude_error_bound",
         "attitude bound (cascade)",
-        "rad",
         "bζ‖h‖₁ · ‖e → z1‖₁, constant law",
         False,
     ),
-    ("separation_ratio", "separation ratio", "", "observer over backstepping bandwidth", True),
+    (
+        "separation_ratio",
+        "separation_ratio",
+        "separation ratio",
+        "observer over backstepping bandwidth",
+        True,
+    ),
     (
         "discrete_stable",
+        "euler_spectral_radius",
         "Euler |z|max at Tₛ",
-        "",
         "stable when |1 + Tₛλ| < 1 for both poles",
         False,
     ),
-    ("euler_max_period", "largest stable Tₛ (Euler)", "s", "min of −2 Re λ/|λ|²", False),
+    (
+        "euler_max_period",
+        "euler_stability_limit",
+        "largest stable Tₛ (Euler)",
+        "min of −2 Re λ/|λ|²",
+        False,
+    ),
 )
 
 
@@ -152,8 +195,8 @@ class ExplorerPage:
     html: str
 
     def write(self, path: str | os.PathLike[str]) -> Path:
-        """Write the page atomically to ``path`` and return the path."""
-        return atomic_write_text(path, self.html)
+        """Write the page atomically to ``path`` (mode 0644: a page to share) and return it."""
+        return atomic_write_text(path, self.html, mode=0o644)
 
     def _repr_html_(self) -> str:
         """The page inline in a notebook: an iframe whose ``srcdoc`` is the escaped document."""
@@ -187,6 +230,7 @@ def build_explorer_page(design: Design) -> ExplorerPage:
     True
     """
     payload = explorer_payload(design)
+    payload["cockpit"] = cockpit_payload(design)
     (k1_low, k1_high), (k2_low, k2_high) = map_ranges(design)
     gains = [
         {
@@ -216,8 +260,14 @@ def build_explorer_page(design: Design) -> ExplorerPage:
         laws=[{"key": key, "label": label} for key, label in _LAWS],
         linked=payload["linked"],
         readouts=[
-            {"key": key, "label": label, "unit": unit, "help": help_text, "group": group}
-            for key, label, unit, help_text, group in _READOUTS
+            {
+                "key": key,
+                "label": label,
+                "unit": METRIC_UNITS[metric],
+                "help": help_text,
+                "group": group,
+            }
+            for key, metric, label, help_text, group in _READOUTS
         ],
         requirements=[
             {
@@ -241,6 +291,9 @@ def build_explorer_page(design: Design) -> ExplorerPage:
         map_js=_inline_script(_read("static/explorer_map.js"), "explorer_map.js"),
         charts_js=_inline_script(_read("static/explorer_charts.js"), "explorer_charts.js"),
         app_js=_inline_script(_read("static/explorer_app.js"), "explorer_app.js"),
+        cockpit_css=Markup(_read("static/explorer_cockpit.css")),
+        cockpit_scripts=[_inline_script(_read(f"static/{name}"), name) for name in COCKPIT_SCRIPTS],
+        **cockpit_context(design, payload["cockpit"]),
     )
     return ExplorerPage(design_name=design.name, html=document)
 

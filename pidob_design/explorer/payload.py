@@ -1,6 +1,6 @@
 """The data a design's explorer page embeds: gains, limits and the engine's precomputed grids.
 
-The page recomputes every readout live in JavaScript from the closed forms of BRIEF §3
+The page recomputes every readout live in JavaScript from the closed forms of docs/theory.md §3–8
 (``static/explorer_math.js``, tested against ``pidob analyze --json``). What it cannot
 recompute per click comes from the vectorised engine of :mod:`pidob_design.lti.sweep` and is
 embedded here: the k1–k2 design-space map (the metrics behind each requirement, on a grid) and
@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from pidob_design.design.requirements import REQUIREMENTS
 from pidob_design.design.schema import AXES, SCALING_LAWS, Design
 from pidob_design.lti.design_map import gain_grid
 from pidob_design.lti.observer_analysis import controller_bandwidth
@@ -26,9 +27,9 @@ from pidob_design.lti.sweep import design_base_gains, rho_sweep
 from pidob_design.serialisation import finite_or_none
 
 __all__ = [
+    "LIVE_METRICS",
     "MAP_POINTS",
-    "REQUIREMENTS",
-    "RequirementView",
+    "LiveMetric",
     "explorer_payload",
     "map_ranges",
 ]
@@ -54,87 +55,44 @@ _PALETTE: tuple[str, ...] = (
 
 
 @dataclass(frozen=True)
-class RequirementView:
-    """How the page shows and checks one requirement (a field of ``design.requirements``).
+class LiveMetric:
+    """How the page computes one metric of the requirements catalogue from the gains.
 
     Attributes
     ----------
-    label, short_label : str
-        Row text and legend text.
-    quantity : str or None
-        Key of the live readout compared with the limit (``None``: simulation only).
-    sense : {"min", "max"}
-        Whether the limit is a lower or an upper bound.
-    unit : str
-        Unit of the limit.
-    metric : str or None
+    quantity : str
+        Key of the page's live readout (``explorer_math.js``) that equals the metric.
+    grid_metric : str
         :class:`~pidob_design.lti.observer_metrics.GainMetrics` field the map thresholds.
     scaling : str
-        How the page turns the metric into the quantity on an axis: ``none``,
+        How the page turns ``grid_metric`` into the metric on an axis: ``none``,
         ``per_controller_bandwidth`` (divide by the loop bandwidth), ``times_b_zeta``
         or ``times_b_zeta_attitude`` (multiply by bζ, and by ‖e → z1‖₁).
     """
 
-    label: str
-    short_label: str
-    quantity: str | None
-    sense: str
-    unit: str
-    metric: str | None = None
+    quantity: str
+    grid_metric: str
     scaling: str = "none"
 
 
-REQUIREMENTS: dict[str, RequirementView] = {
-    "min_observer_bandwidth": RequirementView(
-        "d → d̂ bandwidth", "bandwidth", "bandwidth", "min", "rad/s", "bandwidth"
+LIVE_METRICS: dict[str, LiveMetric] = {
+    "bandwidth": LiveMetric("bandwidth", "bandwidth"),
+    "ramp_error": LiveMetric("ramp_error", "ramp_error"),
+    "noise_peak_gain": LiveMetric("noise_peak_gain", "noise_peak_gain"),
+    "damping_ratio": LiveMetric("zeta", "damping_ratio"),
+    "settling_time": LiveMetric("settling_time", "settling_time"),
+    "separation_ratio": LiveMetric("separation_ratio", "bandwidth", "per_controller_bandwidth"),
+    "estimation_error_bound": LiveMetric("error_bound", "peak_gain_zeta_to_e", "times_b_zeta"),
+    "attitude_error_bound": LiveMetric(
+        "attitude_bound", "peak_gain_zeta_to_e", "times_b_zeta_attitude"
     ),
-    "max_ramp_error": RequirementView(
-        "ramp error per unit slope", "ramp error", "ramp_error", "max", "s", "ramp_error"
-    ),
-    "max_noise_peak_gain": RequirementView(
-        "noise peak gain n → d̂", "noise gain", "noise_peak_gain", "max", "1/s", "noise_peak_gain"
-    ),
-    "min_damping_ratio": RequirementView(
-        "damping ratio ζ", "damping", "zeta", "min", "", "damping_ratio"
-    ),
-    "max_observer_settling_time": RequirementView(
-        "2 % settling time of e", "settling", "settling_time", "max", "s", "settling_time"
-    ),
-    "min_separation_ratio": RequirementView(
-        "separation ratio",
-        "separation",
-        "separation_ratio",
-        "min",
-        "",
-        "bandwidth",
-        "per_controller_bandwidth",
-    ),
-    "max_estimation_error_bound": RequirementView(
-        "error bound bζ‖h‖₁",
-        "error bound",
-        "error_bound",
-        "max",
-        "rad/s²",
-        "peak_gain_zeta_to_e",
-        "times_b_zeta",
-    ),
-    "max_attitude_error_bound": RequirementView(
-        "attitude bound bζ‖h‖₁‖e→z1‖₁",
-        "attitude bound",
-        "attitude_bound",
-        "max",
-        "rad",
-        "peak_gain_zeta_to_e",
-        "times_b_zeta_attitude",
-    ),
-    "max_attitude_error": RequirementView(
-        "simulated attitude error", "attitude error", None, "max", "rad"
-    ),
-    "max_settling_time": RequirementView(
-        "simulated attitude settling time", "settling", None, "max", "s"
-    ),
-    "max_peak_torque": RequirementView("simulated peak torque", "torque", None, "max", "N·m"),
 }
+"""Metrics of the requirements catalogue (:data:`~pidob_design.design.requirements.
+REQUIREMENTS`) the page recomputes per click, by metric name; a requirement on any other
+metric (simulation, loop, Monte Carlo) is shown as checked elsewhere."""
+
+_LIVE_BASES: tuple[str, ...] = ("analysis", "bound")
+"""Bases whose metrics depend on the gains alone (and on bζ and the loop gains)."""
 
 
 def _decade_range(values: tuple[float, ...], below: float, above: float) -> tuple[float, float]:
@@ -165,28 +123,26 @@ def _encode_float32(values: np.ndarray) -> str:
 def _requirement_views(
     design: Design, loop_bandwidths: list[float | None], attitude_gains: list[float | None] | None
 ) -> list[dict[str, Any]]:
+    """The design's active requirements as the page reads them: the catalogue entry (label,
+    unit, direction, basis), the limit, and how the page computes the metric live."""
     views = []
     for index, (key, limit) in enumerate(design.requirements.active().items()):
-        view = REQUIREMENTS[key]
-        evaluable = view.quantity is not None
-        if view.scaling == "per_controller_bandwidth" and any(b is None for b in loop_bandwidths):
-            evaluable = False
-        if view.scaling == "times_b_zeta_attitude" and attitude_gains is None:
-            evaluable = False
-        symbol = "≥" if view.sense == "min" else "≤"
+        requirement = REQUIREMENTS[key]
+        live = LIVE_METRICS.get(requirement.metric) if requirement.basis in _LIVE_BASES else None
+        evaluable = live is not None
+        if evaluable and live.scaling == "per_controller_bandwidth":
+            evaluable = all(b is not None for b in loop_bandwidths)
+        if evaluable and live.scaling == "times_b_zeta_attitude":
+            evaluable = attitude_gains is not None
         views.append(
             {
-                "key": key,
-                "label": view.label,
-                "short_label": view.short_label,
-                "quantity": view.quantity if evaluable else None,
-                "sense": view.sense,
-                "limit": float(limit),
-                "limit_text": f"{symbol} {limit:g} {view.unit}".rstrip(),
-                "unit": view.unit,
+                **requirement.to_dict(),
+                "limit": [float(v) for v in limit] if isinstance(limit, tuple) else float(limit),
+                "limit_text": requirement.limit_text(limit),
                 "evaluable": evaluable,
-                "metric": view.metric if evaluable else None,
-                "scaling": view.scaling,
+                "quantity": live.quantity if evaluable and live else None,
+                "grid_metric": live.grid_metric if evaluable and live else None,
+                "scaling": live.scaling if live else "none",
                 "color": _PALETTE[index % len(_PALETTE)],
             }
         )
@@ -199,7 +155,7 @@ def _map_grid(design: Design, requirements: list[dict[str, Any]]) -> dict[str, A
     k1_values = np.logspace(k1_low, k1_high, MAP_POINTS)
     k2_values = np.logspace(k2_low, k2_high, MAP_POINTS)
     grid = gain_grid(k1_values, k2_values, design.requirements)
-    names = sorted({item["metric"] for item in requirements if item["metric"]})
+    names = sorted({item["grid_metric"] for item in requirements if item["grid_metric"]})
     # GainGrid entry [i, j] is (k1_i, k2_j); the page indexes j * n1 + i.
     metrics = {name: _encode_float32(getattr(grid.metrics, name).T.reshape(-1)) for name in names}
     return {

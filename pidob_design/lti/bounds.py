@@ -1,10 +1,12 @@
 """The bounds chain of a design: bζ → b_e → attitude error bound, with pass/fail verdicts.
 
-:func:`compute_bounds` answers the design review's questions (BRIEF §3.5–3.7, issue 5):
+:func:`compute_bounds` answers the design review's questions (docs/theory.md §7–9):
 how large can the estimation error become (three guaranteed bounds and the exact worst
 case), how large then the attitude error (constant law, paper eqs. 11–13), and is the
 switching gain large enough (region of attraction of α2 = β/|z2|). Each check becomes a
-:class:`Verdict` for the report's summary.
+:class:`BoundCheck` with one of the four verdicts of
+:class:`pidob_design.design.requirements.Verdict`: checks of the switching law the design does
+not use are *not applicable*, and checks with no bound to compare are *not evaluated*.
 
 The bounds assume Ĵ = J. With observer model mismatch the lumped disturbance has no a-priori
 rate bound; a rate measured in simulation can be passed as ``empirical_rate`` and yields a
@@ -14,14 +16,24 @@ bound against the nonlinear simulation belongs to the simulation layer.
 
 from __future__ import annotations
 
-import html
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from pidob_design.design.requirements import (
+    REQUIREMENTS,
+    Judgement,
+    Verdict,
+    combine_verdicts,
+    judge,
+    not_evaluated,
+)
 from pidob_design.design.schema import AXES, Design
+from pidob_design.display import format_plain, html_block, html_list, html_table
+from pidob_design.lti.assumptions import BrokenAssumptions, design_broken_assumptions
 from pidob_design.lti.controller_bounds import ControllerBounds, controller_error_bounds
 from pidob_design.lti.observer_bounds import ObserverBounds, observer_error_bounds
 from pidob_design.lti.rate_bound import (
@@ -32,14 +44,14 @@ from pidob_design.lti.rate_bound import (
     initial_disturbance,
 )
 from pidob_design.lti.switching import SwitchingAnalysis, switching_analysis
-from pidob_design.serialisation import finite_or_none
+from pidob_design.serialisation import Serialisable, finite_or_none
 
-__all__ = ["SUMMARY_ROWS", "AxisBounds", "BoundsReport", "Verdict", "compute_bounds"]
+__all__ = ["SUMMARY_ROWS", "AxisBounds", "BoundCheck", "BoundsReport", "compute_bounds"]
 
 
 @dataclass(frozen=True)
-class Verdict:
-    """One pass/fail check for the report's summary.
+class BoundCheck(Serialisable):
+    """One check of the bounds chain for the report's summary, with its verdict.
 
     Attributes
     ----------
@@ -49,35 +61,48 @@ class Verdict:
         The computed quantity.
     limit : float or None
         The limit it is compared with.
-    passed : bool
-        Whether the check passes.
+    verdict : Verdict
+        Pass, fail, not evaluated (nothing to compare) or not applicable (a law not in use).
     margin : float or None
         Signed distance to the limit in the passing direction (positive passes).
     unit : str
         Unit of value, limit and margin.
     detail : str
         How the numbers were obtained.
+    reason : str
+        Why this verdict, in words (the comparison, or why none was made).
     """
 
     name: str
     value: float | None
     limit: float | None
-    passed: bool
+    verdict: Verdict
     margin: float | None
     unit: str
     detail: str
+    reason: str = ""
 
-    def to_dict(self) -> dict[str, Any]:
-        """Return plain JSON-ready data (non-finite values become None)."""
-        return {
-            "name": self.name,
-            "value": finite_or_none(self.value),
-            "limit": finite_or_none(self.limit),
-            "passed": self.passed,
-            "margin": finite_or_none(self.margin),
-            "unit": self.unit,
-            "detail": self.detail,
-        }
+    json_properties = ("passed",)
+
+    @property
+    def passed(self) -> bool | None:
+        """True for a pass, False for a failure, None when not evaluated or not applicable."""
+        return self.verdict.passed
+
+    @classmethod
+    def from_judgement(cls, name: str, judgement: Judgement, unit: str, detail: str) -> BoundCheck:
+        """The check ``name`` as ``judgement`` decided it."""
+        value, limit = judgement.value, judgement.limit
+        return cls(
+            name,
+            finite_or_none(value) if not isinstance(value, tuple) else None,
+            finite_or_none(limit) if not isinstance(limit, tuple) else None,
+            judgement.verdict,
+            judgement.slack,
+            unit,
+            detail,
+            judgement.reason,
+        )
 
 
 @dataclass(frozen=True)
@@ -95,9 +120,13 @@ class AxisBounds:
     switching : SwitchingAnalysis
         The switching law α2 = β/|z2| with the design's β and variant.
     attitude_bound : float
-        Guaranteed ultimate attitude error bound of the design's law, rad (NaN if none).
+        Ultimate attitude error bound of the design's law, rad (NaN if none); a guarantee
+        only when ``guaranteed``.
     attitude_bound_method : str
         How it was obtained.
+    broken_assumptions : tuple of str
+        Assumptions of the attitude bound that the design or run breaks
+        (:mod:`.assumptions`); the figure is then an estimate.
     """
 
     axis: str
@@ -106,11 +135,39 @@ class AxisBounds:
     switching: SwitchingAnalysis
     attitude_bound: float
     attitude_bound_method: str
+    broken_assumptions: tuple[str, ...] = ()
+
+    @property
+    def guaranteed(self) -> bool:
+        """Whether the attitude bound is a guarantee: finite, a-priori b_e, nothing broken."""
+        return bool(
+            self.observer.guaranteed
+            and not self.broken_assumptions
+            and np.isfinite(self.attitude_bound)
+        )
+
+    @property
+    def error_bound(self) -> float:
+        """b_e in rad/s²: the exact ultimate bound on |e| (NaN when none exists).
+
+        The one source of b_e for the cascade, the switching-law region and the audit.
+        """
+        value = finite_or_none(self.observer.exact.error)
+        return float("nan") if value is None else value
 
     def to_dict(self) -> dict[str, Any]:
         """Return the per-axis JSON block of ``pidob bounds --json``."""
         observer = self.observer
         return {
+            "guaranteed": {
+                "estimation": observer.guaranteed,
+                "attitude": self.guaranteed,
+                "switching": self.switching.guaranteed,
+            },
+            "broken_assumptions": {
+                "estimation": list(observer.broken_assumptions),
+                "attitude": list(self.broken_assumptions),
+            },
             "rate_bound": finite_or_none(observer.rate.value),
             "rate_bound_source": observer.rate.source,
             "exact": finite_or_none(observer.exact.error),
@@ -142,30 +199,53 @@ class BoundsReport:
         bζ per axis with provenance.
     axes : tuple of three AxisBounds
         Roll, pitch, yaw.
-    verdicts : tuple of Verdict
-        The pass/fail checks.
+    verdicts : tuple of BoundCheck
+        The checks, each with its verdict.
     notes : tuple of str
         Assumptions and caveats.
     empirical : tuple of three AxisBounds or None
         Bounds from an empirical (simulated) rate, if one was supplied; labelled empirical.
+    broken_assumptions : BrokenAssumptions
+        The assumptions broken, for the observer bounds and for the cascade.
     """
 
     design_name: str
     law: str
     rate: DisturbanceRateBound
     axes: tuple[AxisBounds, AxisBounds, AxisBounds]
-    verdicts: tuple[Verdict, ...]
+    verdicts: tuple[BoundCheck, ...]
     notes: tuple[str, ...]
     empirical: tuple[AxisBounds, AxisBounds, AxisBounds] | None = None
+    broken_assumptions: BrokenAssumptions = field(default_factory=BrokenAssumptions)
 
     def axis(self, name: str) -> AxisBounds:
         """Return the bounds of axis ``name`` ("roll", "pitch" or "yaw")."""
         return self.axes[AXES.index(name)]
 
     @property
+    def error_bounds(self) -> tuple[float, float, float]:
+        """b_e per axis in rad/s² (NaN where none exists): see :attr:`AxisBounds.error_bound`."""
+        roll, pitch, yaw = (item.error_bound for item in self.axes)
+        return roll, pitch, yaw
+
+    @property
+    def guaranteed(self) -> bool:
+        """True when every bound of every axis is a guarantee."""
+        return all(
+            item.guaranteed and item.observer.guaranteed and item.switching.guaranteed
+            for item in self.axes
+        )
+
+    @property
+    def verdict(self) -> Verdict:
+        """The verdict of all checks together (:func:`~pidob_design.design.requirements.
+        combine_verdicts`): a failure fails, a check not evaluated leaves it not evaluated."""
+        return combine_verdicts(item.verdict for item in self.verdicts)
+
+    @property
     def passed(self) -> bool:
-        """True when every verdict passes."""
-        return all(item.passed for item in self.verdicts)
+        """True when the checks together pass: none fails and none is left unevaluated."""
+        return self.verdict is Verdict.PASS
 
     def to_dict(self) -> dict[str, Any]:
         """Return the JSON document of ``pidob bounds --json`` (no NaN or infinity)."""
@@ -175,7 +255,10 @@ class BoundsReport:
             "rate_bound": self.rate.to_dict(),
             "axes": {item.axis: item.to_dict() for item in self.axes},
             "verdicts": [item.to_dict() for item in self.verdicts],
+            "verdict": self.verdict.value,
             "passed": self.passed,
+            "guaranteed": self.guaranteed,
+            "broken_assumptions": self.broken_assumptions.to_dict(),
             "notes": list(self.notes),
         }
         data["empirical"] = (
@@ -189,48 +272,47 @@ class BoundsReport:
         return data
 
     def _repr_html_(self) -> str:
-        header = "".join(f"<th>{name}</th>" for name in AXES)
-        rows = []
-        for label, unit, getter in SUMMARY_ROWS:
-            cells = "".join(f"<td>{html.escape(getter(item))}</td>" for item in self.axes)
-            rows.append(f"<tr><td>{html.escape(label)}</td><td>{unit}</td>{cells}</tr>")
-        verdicts = "".join(
-            f"<li>{'PASS' if item.passed else 'FAIL'}: {html.escape(item.name)}</li>"
+        rows = [
+            [label, unit, *(getter(item) for item in self.axes)]
+            for label, unit, getter in SUMMARY_ROWS
+        ]
+        checks = [
+            f"{item.verdict.value}: {item.name}" + (f" — {item.reason}" if item.reason else "")
             for item in self.verdicts
-        )
-        notes = "".join(f"<li>{html.escape(item)}</li>" for item in self.notes)
-        return (
-            f"<table><caption>Bounds, design {html.escape(self.design_name)} "
-            f"({html.escape(self.law)} law)</caption><tr><th>quantity</th><th>unit</th>"
-            f"{header}</tr>{''.join(rows)}</table><ul>{verdicts}</ul><ul>{notes}</ul>"
-        )
+        ]
+        caption = f"Bounds, design {self.design_name} ({self.law} law)"
+        table = html_table(("quantity", "unit", *AXES), rows, caption=caption)
+        return html_block("", table, html_list(checks), notes=self.notes)
 
 
-def _format(value: float | None, digits: int = 4) -> str:
-    value = finite_or_none(value)
-    return "–" if value is None else f"{value:.{digits}g}"
+def _status(guaranteed: bool, source: str) -> str:
+    if guaranteed:
+        return "guaranteed"
+    return "empirical" if source == "empirical" else "estimate"
 
 
 SUMMARY_ROWS = (
-    ("bζ", "rad/s³", lambda a: f"{_format(a.observer.rate.value)} ({a.observer.rate.source})"),
-    ("|e| exact bζ‖h‖₁", "rad/s²", lambda a: _format(a.observer.exact.error)),
-    ("|e| invariant ellipsoid", "rad/s²", lambda a: _format(a.observer.ellipsoid.error)),
-    ("|e| Lyapunov (Q = I)", "rad/s²", lambda a: _format(a.observer.lyapunov.error)),
+    ("bζ", "rad/s³", lambda a: f"{format_plain(a.observer.rate.value)} ({a.observer.rate.source})"),
+    ("|e| exact bζ‖h‖₁", "rad/s²", lambda a: format_plain(a.observer.exact.error)),
+    ("|e| invariant ellipsoid", "rad/s²", lambda a: format_plain(a.observer.ellipsoid.error)),
+    ("|e| Lyapunov (Q = I)", "rad/s²", lambda a: format_plain(a.observer.lyapunov.error)),
     (
         "ellipsoid / exact",
         "–",
-        lambda a: _format(a.observer.conservativeness["ellipsoid"]),
+        lambda a: format_plain(a.observer.conservativeness["ellipsoid"]),
     ),
     (
         "Lyapunov / exact",
         "–",
-        lambda a: _format(a.observer.conservativeness["lyapunov"]),
+        lambda a: format_plain(a.observer.conservativeness["lyapunov"]),
     ),
-    ("t_e", "s", lambda a: _format(a.observer.settling_time)),
-    ("attitude bound", "rad", lambda a: _format(a.attitude_bound)),
-    ("switching β − b_e", "rad/s²", lambda a: _format(a.switching.beta_margin)),
-    ("switching ROA |z2| <", "rad/s", lambda a: _format(a.switching.roa_z2)),
-    ("z2(0)", "rad/s", lambda a: _format(a.switching.z2_initial)),
+    ("t_e", "s", lambda a: format_plain(a.observer.settling_time)),
+    ("|e| bounds are", "", lambda a: _status(a.observer.guaranteed, a.observer.rate.source)),
+    ("attitude bound", "rad", lambda a: format_plain(a.attitude_bound)),
+    ("attitude bound is", "", lambda a: _status(a.guaranteed, a.observer.rate.source)),
+    ("switching β − b_e", "rad/s²", lambda a: format_plain(a.switching.beta_margin)),
+    ("switching ROA |z2| <", "rad/s", lambda a: format_plain(a.switching.roa_z2)),
+    ("z2(0)", "rad/s", lambda a: format_plain(a.switching.z2_initial)),
     ("z2(0) inside ROA", "", lambda a: "yes" if a.switching.initial_state_inside else "no"),
 )
 """Rows of the human-readable table: label, unit, formatter of an AxisBounds."""
@@ -251,6 +333,7 @@ def _axis_bounds(
     design: Design,
     axis: int,
     observer: ObserverBounds,
+    broken: BrokenAssumptions,
 ) -> AxisBounds:
     name = AXES[axis]
     controller = design.controller
@@ -262,6 +345,7 @@ def _axis_bounds(
         error_bound,
         axis=name,
         error_bound_source="exact observer bound bζ‖h‖₁",
+        broken_assumptions=broken.cascade,
     )
     simulation = design.simulation
     z1_initial = simulation.target[axis] - simulation.initial_attitude[axis]
@@ -278,6 +362,7 @@ def _axis_bounds(
         width=controller.boundary_layer,
         axis=name,
         active=active,
+        broken_assumptions=broken.cascade,
     )
     if not active:
         attitude = controller_bounds.attitude_bound
@@ -291,54 +376,85 @@ def _axis_bounds(
     else:
         attitude = float("nan")
         method = "switching law: initial state not guaranteed inside the region of attraction"
-    return AxisBounds(name, observer, controller_bounds, switching, float(attitude), method)
-
-
-def _limit_verdict(
-    name: str, value: float, limit: float, unit: str, detail: str, upper: bool = True
-) -> Verdict:
-    finite = bool(np.isfinite(value) and np.isfinite(limit))
-    margin = (limit - value) if upper else (value - limit)
-    # an upper limit may be met with equality; a lower limit (a strict inequality) may not
-    passed = finite and (margin >= 0.0 if upper else margin > 0.0)
-    return Verdict(
-        name,
-        finite_or_none(value),
-        finite_or_none(limit),
-        bool(passed),
-        float(margin) if finite else None,
-        unit,
-        detail,
+    return AxisBounds(
+        name, observer, controller_bounds, switching, float(attitude), method, broken.cascade
     )
 
 
-def _verdicts(design: Design, axes: tuple[AxisBounds, ...]) -> list[Verdict]:
+def _limit_check(
+    name: str,
+    value: float,
+    limit: float,
+    unit: str,
+    detail: str,
+    *,
+    direction: str = "max",
+    strict: bool = False,
+    missing: str = "",
+) -> BoundCheck:
+    """``name`` judged by the one rule of :func:`pidob_design.design.requirements.judge`."""
+    judgement = judge(
+        value, limit, direction, unit=unit, strict=strict, reason=missing or "no finite value"
+    )
+    return BoundCheck.from_judgement(name, judgement, unit, detail)
+
+
+def _guarantee_check(check: BoundCheck, broken: tuple[str, ...]) -> BoundCheck:
+    """A requirement on a guaranteed bound: with broken assumptions the figure is an estimate,
+    so the requirement is not evaluated; what the estimate would give stays in the reason."""
+    if not broken or check.verdict is Verdict.NOT_EVALUATED:
+        return check
+    reason = (
+        f"no guarantee (broken assumptions: {', '.join(broken)}); "
+        f"the estimate would {check.verdict.value}: {check.reason}"
+    )
+    return replace(check, verdict=Verdict.NOT_EVALUATED, reason=reason)
+
+
+def _not_in_use(check: BoundCheck, context: str) -> BoundCheck:
+    """``check`` of a law the design does not use: informational, its outcome kept as text."""
+    outcome = f"would {check.verdict.value}: {check.reason}" if check.reason else ""
+    reason = context + (f"; for reference it {outcome}" if outcome else "")
+    return BoundCheck(
+        check.name,
+        check.value,
+        check.limit,
+        Verdict.NOT_APPLICABLE,
+        check.margin,
+        check.unit,
+        check.detail,
+        reason,
+    )
+
+
+def _verdicts(design: Design, axes: tuple[AxisBounds, ...]) -> list[BoundCheck]:
     requirements = design.requirements
-    verdicts: list[Verdict] = []
+    verdicts: list[BoundCheck] = []
     for item in axes:
         observer, name = item.observer, item.axis
+        no_rate = ""
         if observer.rate.value is None:
+            methods = "; ".join(c.method for c in observer.rate.components)
+            no_rate = f"no a-priori bound on ζ = ḋ ({methods})"
             verdicts.append(
-                Verdict(
+                BoundCheck.from_judgement(
                     f"{name}: a-priori bound on ζ = ḋ",
-                    None,
-                    None,
-                    False,
-                    None,
+                    not_evaluated(f"{no_rate}: the guaranteed bounds cannot be formed"),
                     "rad/s³",
-                    "; ".join(c.method for c in observer.rate.components),
+                    methods,
                 )
             )
         if not observer.stable:
             verdicts.append(
-                Verdict(
+                BoundCheck(
                     f"{name}: guaranteed |e| bound exists (observer error dynamics stable)",
                     None,
                     None,
-                    False,
+                    Verdict.FAIL,
                     None,
                     "",
                     f"k1 = {observer.k1:g}, k2 = {observer.k2:g}: need k1 > 0 and k2 > 0",
+                    "the observer error dynamics are unstable: no bound exists",
                 )
             )
         exact, ellipsoid, textbook = (
@@ -348,90 +464,121 @@ def _verdicts(design: Design, axes: tuple[AxisBounds, ...]) -> list[Verdict]:
         )
         ordered = bool(textbook >= ellipsoid >= exact * (1 - 1e-9) and np.isfinite(textbook))
         verdicts.append(
-            Verdict(
+            BoundCheck(
                 f"{name}: bounds ordered Lyapunov ≥ ellipsoid ≥ exact",
                 finite_or_none(ellipsoid / exact) if exact > 0 else None,
                 1.0,
-                ordered,
+                Verdict.PASS if ordered else Verdict.FAIL,
                 finite_or_none(ellipsoid / exact - 1.0) if exact > 0 else None,
                 "ratio",
                 f"per unit bζ: exact {exact:.6g} s, ellipsoid {ellipsoid:.6g} s, "
                 f"Lyapunov {textbook:.6g} s",
+                "ordered" if ordered else "not ordered",
             )
         )
         if requirements.max_estimation_error_bound is not None:
             verdicts.append(
-                _limit_verdict(
-                    f"{name}: |e| bound ≤ max_estimation_error_bound",
-                    observer.exact.error,
-                    requirements.max_estimation_error_bound,
-                    "rad/s²",
-                    f"exact worst case bζ‖h‖₁, bζ {observer.rate.source}",
+                _guarantee_check(
+                    _limit_check(
+                        f"{name}: |e| bound ≤ max_estimation_error_bound",
+                        observer.exact.error,
+                        requirements.max_estimation_error_bound,
+                        REQUIREMENTS["max_estimation_error_bound"].unit,
+                        f"exact worst case bζ‖h‖₁, bζ {observer.rate.source}",
+                        missing=no_rate or "no finite bound on |e|",
+                    ),
+                    observer.broken_assumptions,
                 )
             )
         alpha_odd, alpha_even = item.controller.alpha_odd, item.controller.alpha_even
         verdicts.append(
-            _limit_verdict(
+            _limit_check(
                 f"{name}: backstepping error dynamics stable (α1 > 0, α2 > α1)",
                 min(alpha_odd, alpha_even - alpha_odd),
                 0.0,
                 "1/s",
                 f"slowest pole rate min(α1, α2 − α1); poles −α1 = {-alpha_odd:g}, "
                 f"−(α2 − α1) = {alpha_odd - alpha_even:g}",
-                upper=False,
+                direction="min",
+                strict=True,
             )
         )
         if requirements.max_attitude_error_bound is not None:
             verdicts.append(
-                _limit_verdict(
-                    f"{name}: attitude bound ≤ max_attitude_error_bound",
-                    item.attitude_bound,
-                    requirements.max_attitude_error_bound,
-                    "rad",
-                    item.attitude_bound_method,
+                _guarantee_check(
+                    _limit_check(
+                        f"{name}: attitude bound ≤ max_attitude_error_bound",
+                        item.attitude_bound,
+                        requirements.max_attitude_error_bound,
+                        REQUIREMENTS["max_attitude_error_bound"].unit,
+                        item.attitude_bound_method,
+                        missing=no_rate
+                        or f"no guaranteed attitude bound ({item.attitude_bound_method})",
+                    ),
+                    tuple(dict.fromkeys((*observer.broken_assumptions, *item.broken_assumptions))),
                 )
             )
-        switching = item.switching
-        if switching.active:
-            context, prefix = "the design's law", f"{name}: switching law"
-        else:
-            context = "the paper's proof law α2 = β/|z2|; the design uses the constant law"
-            prefix = f"{name}: proof's switching law (not in use)"
-        verdicts.append(
-            _limit_verdict(
-                f"{prefix}: gain β > b_e",
-                switching.beta,
-                switching.error_bound,
-                "rad/s²",
-                f"{context}; margin β − b_e",
-                upper=False,
-            )
-        )
-        verdicts.append(
-            _limit_verdict(
-                f"{prefix}: z2(0) inside region of attraction",
-                abs(switching.z2_initial),
-                switching.roa_z2,
-                "rad/s",
-                f"{context}; |z2(0)| < (β − b_e)/α1"
-                + ("; diverges for every admissible e" if switching.diverges else ""),
-            )
-            if np.isfinite(switching.roa_z2)
-            else Verdict(
-                f"{prefix}: z2(0) inside region of attraction",
-                abs(switching.z2_initial),
-                None,
-                False,
-                None,
-                "rad/s",
-                f"{context}; no region of attraction (β ≤ b_e)",
-            )
-        )
+        verdicts.extend(_switching_checks(item, no_rate))
     return verdicts
 
 
+def _switching_checks(item: AxisBounds, no_rate: str) -> list[BoundCheck]:
+    """The switching law's gain and region-of-attraction checks; not applicable when the
+    design uses the constant law."""
+    switching, name = item.switching, item.axis
+    if switching.active:
+        context, prefix = "the design's law", f"{name}: switching law"
+    else:
+        context = "the paper's proof law α2 = β/|z2|; the design uses the constant law"
+        prefix = f"{name}: proof's switching law (not in use)"
+    missing = no_rate or "no finite bound b_e"
+    gain = _limit_check(
+        f"{prefix}: gain β > b_e",
+        switching.beta,
+        switching.error_bound,
+        "rad/s²",
+        f"{context}; margin β − b_e",
+        direction="min",
+        strict=True,
+        missing=missing,
+    )
+    region_name = f"{prefix}: z2(0) inside region of attraction"
+    if np.isfinite(switching.roa_z2):
+        region = _limit_check(
+            region_name,
+            abs(switching.z2_initial),
+            switching.roa_z2,
+            "rad/s",
+            f"{context}; |z2(0)| < (β − b_e)/α1"
+            + ("; diverges for every admissible e" if switching.diverges else ""),
+            missing=missing,
+        )
+    elif gain.verdict is Verdict.NOT_EVALUATED:
+        region = BoundCheck.from_judgement(region_name, not_evaluated(missing), "rad/s", context)
+    else:
+        region = BoundCheck(
+            region_name,
+            abs(switching.z2_initial),
+            None,
+            Verdict.FAIL,
+            None,
+            "rad/s",
+            f"{context}; no region of attraction (β ≤ b_e)",
+            "no region of attraction: β ≤ b_e",
+        )
+    checks = [gain, region]
+    if not switching.active:
+        reason = "not in use: the design uses the constant law"
+        checks = [_not_in_use(check, reason) for check in checks]
+    return checks
+
+
 def _observer_axes(
-    design: Design, rate: DisturbanceRateBound, tolerance: float, weight: ArrayLike | None
+    design: Design,
+    rate: DisturbanceRateBound,
+    tolerance: float,
+    weight: ArrayLike | None,
+    broken: BrokenAssumptions,
 ) -> tuple[AxisBounds, AxisBounds, AxisBounds]:
     initial = _initial_errors(design)
     result = []
@@ -444,8 +591,9 @@ def _observer_axes(
             initial_error=initial[axis],
             lyapunov_weight=weight,
             settling_tolerance=tolerance,
+            broken_assumptions=broken.observer,
         )
-        result.append(_axis_bounds(design, axis, observer))
+        result.append(_axis_bounds(design, axis, observer, broken))
     return tuple(result)  # type: ignore[return-value]
 
 
@@ -456,6 +604,8 @@ def compute_bounds(
     empirical_method: str = "",
     settling_tolerance: float = 0.05,
     lyapunov_weight: ArrayLike | None = None,
+    epsilon: ArrayLike | None = None,
+    observed: Sequence[str] = (),
 ) -> BoundsReport:
     """Compute the bounds chain bζ → b_e → attitude error of ``design``, with verdicts.
 
@@ -475,10 +625,19 @@ def compute_bounds(
         Relative tolerance of t_e.
     lyapunov_weight : array_like, shape (2, 2), optional
         Q of the textbook bounds (identity by default).
+    epsilon : array_like, shape (3,), optional
+        Relative inertia errors ε of the observer of the run these bounds are for (paper
+        eq. 16); None is the nominal run, Ĵ = J. A nonzero ε breaks ``inertia mismatch``.
+    observed : sequence of str
+        Assumptions a simulated run was seen to break (from
+        :func:`~pidob_design.lti.assumptions.run_broken_assumptions`).
 
     Returns
     -------
     BoundsReport
+        Every bound carries ``guaranteed`` and ``broken_assumptions``: a design that breaks an
+        assumption of the bounds (unmodelled actuator lag, sampling, inertia mismatch, sensor
+        noise, saturation, state leaving the envelope …) gets the same numbers as estimates.
 
     Examples
     --------
@@ -488,7 +647,12 @@ def compute_bounds(
     0.1713
     """
     rate = disturbance_rate_bound(design)
-    axes = _observer_axes(design, rate, settling_tolerance, lyapunov_weight)
+    broken = design_broken_assumptions(
+        design,
+        rate_sources=[item.source for item in rate.axes],
+        epsilon=None if epsilon is None else np.asarray(epsilon, dtype=float).reshape(3),
+    ).merged(observed)
+    axes = _observer_axes(design, rate, settling_tolerance, lyapunov_weight, broken)
     notes = [
         *rate.assumptions,
         "all bounds are ultimate bounds (t → ∞) for every |ζ| ≤ bζ; the exact bound is "
@@ -499,6 +663,12 @@ def compute_bounds(
     ]
     for item in rate.axes:
         notes.extend(f"{item.axis}: {note}" for note in item.notes)
+    if broken.cascade:
+        notes.append(
+            "estimates, not guarantees: the design breaks assumptions of the bounds ("
+            + ", ".join(broken.cascade)
+            + "); the figures are those of the continuous-time loop with Ĵ = J"
+        )
     epsilon = design.mismatch.epsilon
     if epsilon is not None and any(value != 0.0 for value in epsilon):
         notes.append(
@@ -508,7 +678,7 @@ def compute_bounds(
     empirical = None
     if empirical_rate is not None:
         measured = empirical_rate_bound(empirical_rate, empirical_method or "simulation")
-        empirical = _observer_axes(design, measured, settling_tolerance, lyapunov_weight)
+        empirical = _observer_axes(design, measured, settling_tolerance, lyapunov_weight, broken)
         notes.append("empirical bounds use a rate measured in simulation: not a guarantee")
         notes.append(
             "under mismatch the empirical attitude figure covers the observer's lumped-error "
@@ -523,4 +693,5 @@ def compute_bounds(
         verdicts=tuple(_verdicts(design, axes)),
         notes=tuple(notes),
         empirical=empirical,
+        broken_assumptions=broken,
     )

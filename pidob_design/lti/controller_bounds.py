@@ -1,7 +1,7 @@
 """Ultimate bounds on the backstepping errors for |e| ≤ b_e (constant law, paper eqs. 11–13).
 
 With z1 = x1ᵈ − x1 (the attitude error), x2ᵈ = α1 z1 + ẋ1ᵈ and z2 = x2ᵈ − x2, the law (8)
-gives ż1 = −α1 z1 + z2 and ż2 = −(α2 − α1) z2 − e (BRIEF §3.6; matrices from the symbolic
+gives ż1 = −α1 z1 + z2 and ż2 = −(α2 − α1) z2 − e (docs/theory.md §8; matrices from the symbolic
 bridge). It is stable only if α1 > 0 and α2 > α1. For an estimation error |e| ≤ b_e:
 
 - ``exact``: |z1| ≤ b_e/(α1(α2 − α1)) and |z2| ≤ b_e/(α2 − α1), the ‖·‖₁ norms of
@@ -14,20 +14,21 @@ Chained with the observer, b_e = bζ‖h‖₁ gives the attitude error bound pe
 
 from __future__ import annotations
 
-import html
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from pidob_design.display import format_number, html_table
 from pidob_design.lti.lyapunov_bounds import invariant_ellipsoid, quadratic_lyapunov_bound
 from pidob_design.lti.peak_gain import (
     backstepping_l1_norm,
     backstepping_z2_l1_norm,
     euclidean_peak_gain_2d,
 )
-from pidob_design.serialisation import finite_or_none
+from pidob_design.serialisation import Serialisable
 from pidob_design.symbolic.bridge import backstepping_error_matrices
 
 __all__ = ["CascadeBound", "ControllerBounds", "controller_error_bounds"]
@@ -37,7 +38,7 @@ Z2_ROW = np.array([0.0, 1.0])
 
 
 @dataclass(frozen=True)
-class CascadeBound:
+class CascadeBound(Serialisable):
     """One method's ultimate bounds on z1, z2 and ‖z‖₂ per unit b_e, and scaled.
 
     Attributes
@@ -63,6 +64,15 @@ class CascadeBound:
     error_bound: float
     description: str
 
+    json_keys: ClassVar[dict[str, str]] = {
+        "attitude": "z1",
+        "attitude_gain": "z1_per_unit_error",
+        "z2_gain": "z2_per_unit_error",
+        "state_gain": "state_norm_per_unit_error",
+    }
+    json_omitted = frozenset({"error_bound"})
+    json_properties = ("attitude", "z2", "state_norm")
+
     @property
     def attitude(self) -> float:
         """Bound on |z1| (attitude error) in rad."""
@@ -78,19 +88,6 @@ class CascadeBound:
         """Bound on ‖(z1, z2)‖₂."""
         return _scaled(self.state_gain, self.error_bound)
 
-    def to_dict(self) -> dict[str, Any]:
-        """Return plain JSON-ready data (non-finite values become None)."""
-        return {
-            "method": self.method,
-            "z1": finite_or_none(self.attitude),
-            "z2": finite_or_none(self.z2),
-            "state_norm": finite_or_none(self.state_norm),
-            "z1_per_unit_error": finite_or_none(self.attitude_gain),
-            "z2_per_unit_error": finite_or_none(self.z2_gain),
-            "state_norm_per_unit_error": finite_or_none(self.state_gain),
-            "description": self.description,
-        }
-
 
 def _scaled(gain: float, bound: float) -> float:
     if not np.isfinite(bound):
@@ -101,7 +98,7 @@ def _scaled(gain: float, bound: float) -> float:
 
 
 @dataclass(frozen=True)
-class ControllerBounds:
+class ControllerBounds(Serialisable):
     """Ultimate bounds on the backstepping errors of one axis (constant law).
 
     Attributes
@@ -120,6 +117,9 @@ class ControllerBounds:
         α1 > 0 and α2 > α1.
     notes : tuple of str
         Caveats.
+    broken_assumptions : tuple of str
+        Assumptions of the cascade (and of the b_e driving it) that the design or run breaks
+        (names from :mod:`.assumptions`); the figures are then estimates.
     """
 
     axis: str
@@ -132,45 +132,32 @@ class ControllerBounds:
     lyapunov: CascadeBound
     stable: bool
     notes: tuple[str, ...] = ()
+    broken_assumptions: tuple[str, ...] = ()
+
+    json_properties = ("guaranteed", "attitude_bound")
 
     @property
     def attitude_bound(self) -> float:
-        """The tightest guaranteed ultimate attitude error bound, rad (the exact one)."""
+        """The tightest ultimate attitude error bound, rad (the exact one)."""
         return self.exact.attitude
 
-    def to_dict(self) -> dict[str, Any]:
-        """Return plain JSON-ready data (non-finite values become None)."""
-        return {
-            "axis": self.axis,
-            "alpha_odd": self.alpha_odd,
-            "alpha_even": self.alpha_even,
-            "stable": self.stable,
-            "error_bound": finite_or_none(self.error_bound),
-            "error_bound_source": self.error_bound_source,
-            "exact": self.exact.to_dict(),
-            "ellipsoid": self.ellipsoid.to_dict(),
-            "lyapunov": self.lyapunov.to_dict(),
-            "attitude_bound": finite_or_none(self.attitude_bound),
-            "notes": list(self.notes),
-        }
+    @property
+    def guaranteed(self) -> bool:
+        """Whether the bounds are guarantees: stable, finite b_e, no assumption broken."""
+        return bool(
+            self.stable and not self.broken_assumptions and np.isfinite(self.attitude_bound)
+        )
 
     def _repr_html_(self) -> str:
-        rows = "".join(
-            f"<tr><td>{html.escape(item.method)}</td><td>{_cell(item.attitude)}</td>"
-            f"<td>{_cell(item.z2)}</td><td>{_cell(item.state_norm)}</td></tr>"
+        rows = [
+            [item.method, item.attitude, item.z2, item.state_norm]
             for item in (self.exact, self.ellipsoid, self.lyapunov)
+        ]
+        caption = (
+            f"Backstepping error bounds, {self.axis} (α = {format_number(self.alpha_odd)}, "
+            f"{format_number(self.alpha_even)}; b_e = {format_number(self.error_bound)} rad/s²)"
         )
-        return (
-            f"<table><caption>Backstepping error bounds, {html.escape(self.axis)} "
-            f"(α = {self.alpha_odd:g}, {self.alpha_even:g}; b_e = {_cell(self.error_bound)} "
-            "rad/s²)</caption><tr><th>method</th><th>|z1| rad</th><th>|z2| rad/s</th>"
-            f"<th>‖z‖</th></tr>{rows}</table>"
-        )
-
-
-def _cell(value: float | None) -> str:
-    value = finite_or_none(value)
-    return "–" if value is None else f"{value:.4g}"
+        return html_table(("method", "|z1| rad", "|z2| rad/s", "‖z‖"), rows, caption=caption)
 
 
 def controller_error_bounds(
@@ -181,6 +168,7 @@ def controller_error_bounds(
     axis: str = "roll",
     error_bound_source: str = "given",
     lyapunov_weight: ArrayLike | None = None,
+    broken_assumptions: Sequence[str] = (),
 ) -> ControllerBounds:
     """Return the exact, ellipsoid and textbook ultimate bounds on (z1, z2) for |e| ≤ b_e.
 
@@ -196,6 +184,8 @@ def controller_error_bounds(
         Provenance of b_e, reported verbatim.
     lyapunov_weight : array_like, shape (2, 2), optional
         Q of the textbook bound (identity by default).
+    broken_assumptions : sequence of str
+        Assumptions of the cascade that the system bounded breaks (:mod:`.assumptions`).
 
     Returns
     -------
@@ -205,7 +195,7 @@ def controller_error_bounds(
     Examples
     --------
     >>> bounds = controller_error_bounds(5.0, 8.0, 1.0)
-    >>> round(bounds.exact.attitude, 6)  # 1/15, BRIEF §3.6
+    >>> round(bounds.exact.attitude, 6)  # 1/15, docs/theory.md §8
     0.066667
     """
     scale = float("nan") if error_bound is None else float(error_bound)
@@ -256,4 +246,5 @@ def controller_error_bounds(
         lyapunov=lyapunov,
         stable=stable,
         notes=tuple(notes),
+        broken_assumptions=tuple(broken_assumptions),
     )

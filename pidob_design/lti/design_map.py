@@ -8,7 +8,6 @@ separation ratio) are mapped; the others are listed as unevaluated.
 
 from __future__ import annotations
 
-import html
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -17,10 +16,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from pidob_design.design.requirements import REQUIREMENTS, Requirement, passes
 from pidob_design.design.schema import AXES, Design, Requirements
+from pidob_design.display import format_number, html_block, html_table
 from pidob_design.errors import UsageError
 from pidob_design.lti.observer_analysis import controller_bandwidth
 from pidob_design.lti.observer_metrics import GainMetrics, evaluate_gains
+from pidob_design.serialisation import Serialisable, data_frame
 
 __all__ = ["GainGrid", "design_space_map", "gain_grid"]
 
@@ -31,19 +33,8 @@ def _readonly(array: ArrayLike) -> NDArray:
     return result
 
 
-# Observer-gain requirements a k1–k2 map can decide, with the metric and the comparison.
-_GRID_REQUIREMENTS: dict[str, tuple[str, str]] = {
-    "min_observer_bandwidth": ("bandwidth", "min"),
-    "max_ramp_error": ("ramp_error", "max"),
-    "max_noise_peak_gain": ("noise_peak_gain", "max"),
-    "min_damping_ratio": ("damping_ratio", "min"),
-    "max_observer_settling_time": ("settling_time", "max"),
-    "min_separation_ratio": ("separation_ratio", "min"),
-}
-
-
 @dataclass(frozen=True)
-class GainGrid:
+class GainGrid(Serialisable):
     """A k1–k2 design-space map: metrics on a grid and the regions meeting each requirement.
 
     Attributes
@@ -72,36 +63,50 @@ class GainGrid:
     meets_all: NDArray[np.bool_]
     unevaluated: tuple[str, ...]
 
-    def to_dict(self) -> dict[str, Any]:
-        """Plain nested lists (NaN as ``None``)."""
-        data: dict[str, Any] = {
-            "k1_values": self.k1_values.tolist(),
-            "k2_values": self.k2_values.tolist(),
-            "metrics": self.metrics.to_dict(),
-            "regions": {name: mask.tolist() for name, mask in self.regions.items()},
-            "meets_all": self.meets_all.tolist(),
-            "unevaluated": list(self.unevaluated),
-        }
-        if self.separation_ratio is not None:
-            ratio = self.separation_ratio
-            data["separation_ratio"] = np.where(np.isfinite(ratio), ratio, None).tolist()
-        return data
+    json_optional = frozenset({"separation_ratio"})
 
     def _repr_html_(self) -> str:
-        rows = [(name, mask) for name, mask in self.regions.items()]
-        rows.append(("all evaluated requirements", self.meets_all))
-        body = "".join(
-            f"<tr><td>{html.escape(name)}</td><td>{100.0 * float(np.mean(mask)):.1f} %</td></tr>"
-            for name, mask in rows
+        rows = [
+            (name, f"{format_number(100.0 * float(np.mean(mask)), 3)} %")
+            for name, mask in (
+                *self.regions.items(),
+                ("all evaluated requirements", self.meets_all),
+            )
+        ]
+        k1, k2 = self.k1_values, self.k2_values
+        caption = (
+            f"k1–k2 map, {k1.size} × {k2.size} gains (k1 {format_number(k1.min())}–"
+            f"{format_number(k1.max())} 1/s, k2 {format_number(k2.min())}–"
+            f"{format_number(k2.max())} 1/s²)"
         )
+        table = html_table(("requirement", "share of the grid met"), rows, caption=caption)
         skipped = ", ".join(self.unevaluated) or "none"
-        return (
-            f"<table><caption>k1–k2 map, {self.k1_values.size} × {self.k2_values.size} gains "
-            f"(k1 {self.k1_values.min():.4g}–{self.k1_values.max():.4g} 1/s, "
-            f"k2 {self.k2_values.min():.4g}–{self.k2_values.max():.4g} 1/s²)</caption>"
-            f"<tr><th>requirement</th><th>share of the grid met</th></tr>{body}</table>"
-            f"<p>Not evaluated here: {html.escape(skipped)}</p>"
-        )
+        return html_block("", table, notes=[f"Not evaluated here: {skipped}"])
+
+    def to_pandas(self) -> Any:
+        """The map as a ``pandas.DataFrame``, one row per (k1, k2) point.
+
+        Columns: those of :meth:`GainMetrics.columns`, ``separation_ratio`` when computed, one
+        boolean column per mapped requirement and ``meets_all``.
+        """
+        columns = self.metrics.columns()
+        if self.separation_ratio is not None:
+            columns.append(("separation_ratio", self.separation_ratio.reshape(-1)))
+        columns += [(name, mask.reshape(-1)) for name, mask in self.regions.items()]
+        columns.append(("meets_all", self.meets_all.reshape(-1)))
+        return data_frame(columns)
+
+
+def _grid_values(
+    requirement: Requirement, metrics: GainMetrics, separation: NDArray | None
+) -> NDArray | None:
+    """The grid of ``requirement``'s metric, or None when a k1–k2 map cannot decide it (it
+    depends on more than the gains, or needs a controller bandwidth that was not given)."""
+    if requirement.basis != "analysis":
+        return None
+    if requirement.metric == "separation_ratio":
+        return separation
+    return getattr(metrics, requirement.metric, None)
 
 
 def gain_grid(
@@ -141,15 +146,12 @@ def gain_grid(
     unevaluated = []
     active = requirements.active() if requirements is not None else {}
     for name, limit in active.items():
-        if name not in _GRID_REQUIREMENTS or (
-            name == "min_separation_ratio" and separation is None
-        ):
+        values = _grid_values(REQUIREMENTS[name], metrics, separation)
+        if values is None:
             unevaluated.append(name)
             continue
-        metric, kind = _GRID_REQUIREMENTS[name]
-        values = separation if metric == "separation_ratio" else getattr(metrics, metric)
         with np.errstate(invalid="ignore"):
-            met = values >= limit if kind == "min" else values <= limit
+            met = passes(values, limit, REQUIREMENTS[name].direction)
         regions[name] = _readonly(met & metrics.stable)
     meets_all = metrics.stable.copy()
     for mask in regions.values():

@@ -16,7 +16,6 @@ The stability margin is 1 − ρ(Φ), with ρ the spectral radius: positive when
 
 from __future__ import annotations
 
-import html
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -24,7 +23,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from pidob_design.display import format_number, html_table
 from pidob_design.errors import UsageError
+from pidob_design.serialisation import to_jsonable
 
 __all__ = [
     "DiscreteCheck",
@@ -99,10 +100,6 @@ def _spectral_radius(eigenvalues: NDArray[np.complex128]) -> float:
     return float(np.max(np.abs(eigenvalues)))
 
 
-def _pairs(values: tuple[complex, ...]) -> list[list[float]]:
-    return [[float(value.real), float(value.imag)] for value in values]
-
-
 @dataclass(frozen=True)
 class DiscreteCheck:
     """Stability of one axis's observer error dynamics sampled at period Ts.
@@ -144,43 +141,30 @@ class DiscreteCheck:
         return self.zoh_spectral_radius < 1.0
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form; ``zoh.largest_stable_ts`` is null when unbounded."""
-        return {
-            "ts": self.sample_period,
-            "euler": {
-                "eigenvalues": _pairs(self.euler_eigenvalues),
-                "spectral_radius": self.euler_spectral_radius,
-                "stability_margin": self.euler_stability_margin,
-                "stable": self.euler_stable,
-                "largest_stable_ts": self.euler_largest_stable_period,
-            },
-            "zoh": {
-                "eigenvalues": _pairs(self.zoh_eigenvalues),
-                "spectral_radius": self.zoh_spectral_radius,
-                "stability_margin": self.zoh_stability_margin,
-                "stable": self.zoh_stable,
-                "largest_stable_ts": self.zoh_largest_stable_period,
-            },
+        """JSON-ready, one block per method; ``zoh.largest_stable_ts`` is null when unbounded."""
+        blocks = {
+            method: {
+                "eigenvalues": getattr(self, f"{method}_eigenvalues"),
+                "spectral_radius": getattr(self, f"{method}_spectral_radius"),
+                "stability_margin": getattr(self, f"{method}_stability_margin"),
+                "stable": getattr(self, f"{method}_stable"),
+                "largest_stable_ts": getattr(self, f"{method}_largest_stable_period"),
+            }
+            for method in ("euler", "zoh")
         }
+        return to_jsonable({"ts": self.sample_period, **blocks})
 
     def _repr_html_(self) -> str:
         limit = self.zoh_largest_stable_period
         rows = [
             ("forward Euler", self.euler_spectral_radius, self.euler_stable,
-             f"{self.euler_largest_stable_period:.6g} s"),
+             f"{format_number(self.euler_largest_stable_period, 6)} s"),
             ("ZOH", self.zoh_spectral_radius, self.zoh_stable,
-             "unbounded" if limit is None else f"{limit:.6g} s"),
+             "unbounded" if limit is None else f"{format_number(limit, 6)} s"),
         ]  # fmt: skip
-        body = "".join(
-            f"<tr><td>{html.escape(name)}</td><td>{radius:.6g}</td>"
-            f"<td>{'yes' if stable else 'no'}</td><td>{html.escape(largest)}</td></tr>"
-            for name, radius, stable, largest in rows
-        )
-        return (
-            f"<table><caption>Discrete check at Ts = {self.sample_period:.6g} s</caption>"
-            "<tr><th>method</th><th>spectral radius</th><th>stable</th>"
-            f"<th>largest stable Ts</th></tr>{body}</table>"
-        )
+        caption = f"Discrete check at Ts = {format_number(self.sample_period, 6)} s"
+        columns = ("method", "spectral radius", "stable", "largest stable Ts")
+        return html_table(columns, rows, caption=caption, digits=6)
 
 
 def check_discretisation(poles: ArrayLike, sample_period: float) -> DiscreteCheck:

@@ -9,30 +9,44 @@ specification pair                       gains
 ======================================  ======================================================
 natural_frequency ωn, damping_ratio ζ    k1 = 2ζωn, k2 = ωn²
 bandwidth ω_b, damping_ratio ζ           ωn = ω_b/√y(ζ)
+rejection_bandwidth ω_r, damping_ratio ζ ωn = ω_r/√y_r(ζ), y_r(ζ) the positive root of
+                                         (1 − c)y² + (4ζ²(1 − c) + 2c)y − c = 0, c = 10^(−0.3)
+                                         (|e/d| = |s(s + k1)/(s² + k1 s + k2)| at −3 dB)
 bandwidth ω_b, noise_ceiling N           least-noise design ζ* = 10^(3/20)/2, ωn = ω_b, if
                                          N ≥ 10^(−3/20) ω_b (the bandwidth–noise frontier)
 ramp_error_ceiling R, damping_ratio ζ    ωn = 2ζ/R (k1/k2 = R, the least gains that meet it)
 separation_ratio r, damping_ratio ζ      ω_b = r × backstepping bandwidth, per axis
 ======================================  ======================================================
+
+With a design given, the gains also come out with the discrete check of their observer poles
+(:func:`~pidob_design.lti.discrete.check_discretisation`, at ``sample_period`` or the design's
+own) and the loop analysis of the design with them
+(:func:`~pidob_design.lti.loop.analyze_loop`; sampled at ``sample_period`` when given).
 """
 
 from __future__ import annotations
 
-import html
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from pidob_design.design.schema import AXES, Controller, Design
+from pidob_design.display import html_block
 from pidob_design.errors import UsageError
+from pidob_design.lti.loop import LoopAnalysis, analyze_loop
 from pidob_design.lti.observer_analysis import (
     ObserverAnalysis,
     analyze_observer,
     controller_bandwidth,
+    design_noise_intensity,
 )
-from pidob_design.lti.observer_metrics import BANDWIDTH_LEVEL, lowpass_bandwidth
+from pidob_design.lti.observer_metrics import (
+    BANDWIDTH_LEVEL,
+    lowpass_bandwidth,
+    rejection_bandwidth,
+)
 from pidob_design.lti.sweep import FRONTIER_DAMPING_RATIO, FRONTIER_NOISE_RATIO
 
 __all__ = ["SPECIFICATION_PAIRS", "GainDesign", "SpecificationError", "design_gains"]
@@ -40,6 +54,7 @@ __all__ = ["SPECIFICATION_PAIRS", "GainDesign", "SpecificationError", "design_ga
 SPECIFICATION_PAIRS: tuple[frozenset[str], ...] = (
     frozenset({"natural_frequency", "damping_ratio"}),
     frozenset({"bandwidth", "damping_ratio"}),
+    frozenset({"rejection_bandwidth", "damping_ratio"}),
     frozenset({"bandwidth", "noise_ceiling"}),
     frozenset({"ramp_error_ceiling", "damping_ratio"}),
     frozenset({"separation_ratio", "damping_ratio"}),
@@ -50,6 +65,7 @@ _UNITS = {
     "natural_frequency": "rad/s",
     "damping_ratio": "",
     "bandwidth": "rad/s",
+    "rejection_bandwidth": "rad/s",
     "noise_ceiling": "1/s",
     "ramp_error_ceiling": "s",
     "separation_ratio": "",
@@ -70,6 +86,11 @@ def _bandwidth_per_natural_frequency(damping_ratio: float) -> float:
     return float(lowpass_bandwidth(2.0 * damping_ratio, 1.0))
 
 
+def _rejection_per_natural_frequency(damping_ratio: float) -> float:
+    """√y_r(ζ) = ω_r/ωn, the −3 dB crossing of |e/d| for k1 = 2ζ, k2 = 1."""
+    return float(rejection_bandwidth(2.0 * damping_ratio, 1.0))
+
+
 def _pair_text(pair: frozenset[str]) -> str:
     return " + ".join(sorted(pair))
 
@@ -85,9 +106,12 @@ class GainDesign:
     k1, k2 : tuple of three floats
         Gains per axis (roll, pitch, yaw) in 1/s and 1/s².
     achieved : ObserverAnalysis
-        Full analysis of the designed gains (with the controller, when one was used).
+        Full analysis of the designed gains (with the controller, when one was used), with
+        the discrete check of their poles when a sample period applies.
     notes : tuple of str
         How the pair was resolved (which of several solutions, what else would also do).
+    loop : LoopAnalysis or None
+        The loop analysis of the design given with these gains (None without a design).
     """
 
     specification: tuple[tuple[str, float], ...]
@@ -95,6 +119,7 @@ class GainDesign:
     k2: tuple[float, float, float]
     achieved: ObserverAnalysis
     notes: tuple[str, ...] = ()
+    loop: LoopAnalysis | None = None
 
     def to_toml(self) -> str:
         """The ``[observer]`` block to paste into a design file (exact, round-trip floats)."""
@@ -113,23 +138,24 @@ class GainDesign:
         )
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain data: specification, observer (k1, k2), achieved (per axis), notes, toml."""
+        """Plain data: specification, observer (k1, k2), achieved (per axis), sample period,
+        loop (``pidob loop --json`` of the design with these gains, or None), notes, toml."""
         achieved = self.achieved.to_dict()["axes"]
         return {
             "specification": dict(self.specification),
             "observer": {"k1": list(self.k1), "k2": list(self.k2)},
             "achieved": achieved,
+            "sample_period": self.achieved.sample_period,
+            "loop": None if self.loop is None else self.loop.to_dict(),
             "notes": list(self.notes),
             "toml": self.to_toml(),
         }
 
     def _repr_html_(self) -> str:
-        notes = "".join(f"<li>{html.escape(note)}</li>" for note in self.notes)
-        return (
-            f"<pre>{html.escape(self.to_toml())}</pre>"
-            + (f"<ul>{notes}</ul>" if notes else "")
-            + self.achieved._repr_html_()
-        )
+        body = self.achieved._repr_html_()
+        if self.loop is not None:
+            body += self.loop._repr_html_()
+        return html_block("", body, notes=self.notes, preformatted=self.to_toml())
 
 
 def _check_positive(name: str, value: float) -> float:
@@ -150,7 +176,10 @@ def design_gains(
     noise_ceiling: float | None = None,
     ramp_error_ceiling: float | None = None,
     separation_ratio: float | None = None,
+    rejection_bandwidth: float | None = None,
     controller: Controller | Design | None = None,
+    noise_intensity: float | None = None,
+    sample_period: float | None = None,
 ) -> GainDesign:
     """Design k1, k2 from exactly one of the pairs in :data:`SPECIFICATION_PAIRS`.
 
@@ -168,9 +197,21 @@ def design_gains(
         Upper limit on the steady error per unit ramp slope, k1/k2, in s.
     separation_ratio : float, optional
         Observer bandwidth over the backstepping loop's bandwidth, per axis.
+    rejection_bandwidth : float, optional
+        Frequency in rad/s where the estimation error e/d = s(s + k1)/(s² + k1 s + k2)
+        rises through −3 dB (:func:`~pidob_design.lti.observer_metrics.rejection_bandwidth`):
+        disturbances below it are rejected.
     controller : Controller or Design, optional
         Backstepping gains; required with ``separation_ratio``, and used for the achieved
-        separation ratio otherwise.
+        separation ratio otherwise. A Design also gets the loop analysis with the gains.
+    noise_intensity : float, optional
+        White rate-noise intensity W in (rad/s)²·s for the achieved d̂ noise variance. By
+        default that of the design given as ``controller`` (its gyro noise σ²·h, as
+        :func:`~pidob_design.lti.observer_analysis.analyze_observer` uses), else 1.
+    sample_period : float, optional
+        Ts in s of the discrete check of the designed observer poles, and of the loop analysis
+        (the design's ``simulation.sample_rate`` replaced by 1/Ts). By default the design's
+        own period, if it has one; without a design and without Ts, no discrete check.
 
     Returns
     -------
@@ -197,6 +238,7 @@ def design_gains(
             ("noise_ceiling", noise_ceiling),
             ("ramp_error_ceiling", ramp_error_ceiling),
             ("separation_ratio", separation_ratio),
+            ("rejection_bandwidth", rejection_bandwidth),
         )
         if value is not None
     }
@@ -209,8 +251,17 @@ def design_gains(
             argument, f"got {named}; give exactly one of these pairs: {choices}"
         )
     values = {name: _check_positive(name, value) for name, value in given.items()}
-    if isinstance(controller, Design):
-        controller = controller.controller
+    if noise_intensity is not None:
+        noise_intensity = _check_positive("noise_intensity", noise_intensity)
+    if sample_period is not None:
+        sample_period = _check_positive("sample_period", sample_period)
+    design = controller if isinstance(controller, Design) else None
+    if design is not None:
+        if noise_intensity is None:
+            noise_intensity = design_noise_intensity(design)
+        if sample_period is None and design.simulation.sample_rate:
+            sample_period = 1.0 / design.simulation.sample_rate
+        controller = design.controller
 
     notes: list[str] = []
     if pair == {"natural_frequency", "damping_ratio"}:
@@ -219,6 +270,9 @@ def design_gains(
     elif pair == {"bandwidth", "damping_ratio"}:
         zeta = values["damping_ratio"]
         omega = [values["bandwidth"] / _bandwidth_per_natural_frequency(zeta)] * 3
+    elif pair == {"rejection_bandwidth", "damping_ratio"}:
+        zeta = values["damping_ratio"]
+        omega = [values["rejection_bandwidth"] / _rejection_per_natural_frequency(zeta)] * 3
     elif pair == {"bandwidth", "noise_ceiling"}:
         omega, zeta = _bandwidth_with_noise(values["bandwidth"], values["noise_ceiling"], notes)
     elif pair == {"ramp_error_ceiling", "damping_ratio"}:
@@ -234,13 +288,26 @@ def design_gains(
 
     k1 = tuple(2.0 * zeta * w for w in omega)
     k2 = tuple(w * w for w in omega)
-    achieved = analyze_observer(np.asarray(k1), np.asarray(k2), controller=controller)
+    achieved = analyze_observer(
+        np.asarray(k1),
+        np.asarray(k2),
+        controller=controller,
+        noise_intensity=noise_intensity,
+        sample_period=sample_period,
+    )
+    loop = None
+    if design is not None:
+        if sample_period is not None:
+            simulation = design.simulation.with_sample_rate(1.0 / sample_period)
+            design = replace(design, simulation=simulation)
+        loop = analyze_loop(design, k1=np.asarray(k1), k2=np.asarray(k2))
     return GainDesign(
         specification=tuple((name, float(value)) for name, value in given.items()),
         k1=k1,  # type: ignore[arg-type]
         k2=k2,  # type: ignore[arg-type]
         achieved=achieved,
         notes=tuple(notes),
+        loop=loop,
     )
 
 

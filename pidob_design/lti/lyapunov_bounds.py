@@ -1,7 +1,7 @@
 """Quadratic Lyapunov and invariant-ellipsoid bounds for ẋ = A x + B u with |u| ≤ b.
 
 Two guaranteed ultimate bounds of a stable single-input system, used for the observer error
-dynamics (paper eq. 4, BRIEF §3.5) and for the backstepping error dynamics (BRIEF §3.6):
+dynamics (paper eq. 4, docs/theory.md §7) and for the backstepping error dynamics (§8):
 
 - the textbook quadratic Lyapunov bound: with AᵀP + PA = −Q, V = xᵀPx decreases whenever
   ‖x‖ > r = 2‖PB‖b/λmin(Q), so x ends up in the smallest level set containing that ball,
@@ -18,8 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
-import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
+
+from pidob_design.lazy import lazy_import
+
+scipy_optimize = lazy_import("scipy.optimize")
 
 __all__ = [
     "InvariantEllipsoid",
@@ -108,7 +111,7 @@ def quadratic_lyapunov_bound(
     ‖x‖ > r = 2‖PB‖/λmin(Q); the trajectory ends in the level set of V through that ball,
     where ‖x‖ ≤ r √(λmax(P)/λmin(P)). This is the argument in the style of the paper's
     proof; it is conservative (for the observer with k1 = 10, k2 = 100 and Q = I it gives
-    10.25 per unit bζ against the exact 0.1713, BRIEF §3.5).
+    10.25 per unit bζ against the exact 0.1713, docs/theory.md §7).
 
     Parameters
     ----------
@@ -219,7 +222,7 @@ def invariant_ellipsoid(
     best = int(np.argmin(values))
     low = candidates[best - 1] if best > 0 else upper * 1e-9
     high = candidates[best + 1] if best + 1 < candidates.size else upper * (1.0 - 1e-9)
-    refined = scipy.optimize.minimize_scalar(
+    refined = scipy_optimize.minimize_scalar(
         objective, bounds=(low, high), method="bounded", options={"xatol": 1e-10 * upper}
     )
     decay = float(refined.x) if refined.fun <= values[best] else float(candidates[best])

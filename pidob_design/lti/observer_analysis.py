@@ -1,4 +1,4 @@
-"""Analysis of one design's PI disturbance observer, axis by axis (BRIEF §3.1–3.3, §3.6).
+"""Analysis of one design's PI disturbance observer, axis by axis (docs/theory.md §3–5, §8).
 
 :func:`analyze_observer` evaluates the closed forms of :mod:`pidob_design.lti.observer_metrics`
 for each axis's (k1, k2), solves the Lyapunov equation for the d̂ noise variance, relates the
@@ -12,29 +12,31 @@ stable) are ``None`` here and ``null`` in JSON, never NaN.
 
 from __future__ import annotations
 
-import html
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import ClassVar
 
-import control
 import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
-from pidob_design.design.schema import AXES, Controller, Design
+from pidob_design.design.schema import AXES, Controller, Design, noise_period
+from pidob_design.display import format_cell, format_number, html_table
 from pidob_design.errors import UsageError
+from pidob_design.lazy import lazy_import
 from pidob_design.lti.discrete import DiscreteCheck, check_discretisation
 from pidob_design.lti.observer_metrics import evaluate_gains, lowpass_bandwidth, stability_class
-from pidob_design.serialisation import finite_or_none
+from pidob_design.serialisation import Serialisable, finite_or_none
 from pidob_design.symbolic import bridge
+
+control = lazy_import("control")
 
 __all__ = [
     "AxisAnalysis",
     "ObserverAnalysis",
     "analyze_observer",
     "controller_bandwidth",
-    "format_value",
+    "design_noise_intensity",
 ]
 
 TRANSFER_FUNCTIONS: tuple[str, ...] = ("d_to_dhat", "d_to_e", "zeta_to_e", "noise_to_dhat")
@@ -50,7 +52,7 @@ def controller_bandwidth(alpha_odd: float, alpha_even: float) -> float | None:
     """−3 dB bandwidth of the backstepping loop e → z1 = −1/((s + α1)(s + α2 − α1)), rad/s.
 
     The loop is normalised by its DC gain, so it is c0/(s² + c1 s + c0) with the bridge's
-    coefficients c1 = α2, c0 = α1(α2 − α1) (BRIEF §3.6). This is the constant-gain law of the
+    coefficients c1 = α2, c0 = α1(α2 − α1) (docs/theory.md §8). This is the constant-gain law of the
     paper's simulation; under the switching law α2 = β/|z2| the loop is not linear and this
     figure describes the α2 given in the design only.
 
@@ -67,19 +69,31 @@ def controller_bandwidth(alpha_odd: float, alpha_even: float) -> float | None:
     return finite_or_none(lowpass_bandwidth(denominator[1], denominator[2]))
 
 
+def _controllable_realisation(
+    numerator: np.ndarray, denominator: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Controllable canonical (A, B, C) of a strictly proper b(s)/a(s) with monic a(s)."""
+    order = denominator.size - 1
+    A = np.eye(order, k=1)
+    A[-1, :] = -denominator[:0:-1]
+    B = np.zeros((order, 1))
+    B[-1, 0] = 1.0
+    padded = np.concatenate([np.zeros(order - numerator.size), numerator])
+    return A, B, padded[::-1].reshape(1, order)
+
+
 def _noise_variance(k1: float, k2: float, intensity: float) -> float | None:
     """Var d̂ for white rate noise of intensity W, from A X + X Aᵀ + W B Bᵀ = 0 on n → d̂."""
     if not (k1 > 0.0 and k2 > 0.0):
         return None
     numerator, denominator = bridge.transfer_function_coefficients("noise_to_dhat", k1, k2)
-    realisation = control.tf2ss(numerator, denominator)
-    A, B, C = realisation.A, realisation.B, realisation.C
+    A, B, C = _controllable_realisation(numerator, denominator)
     covariance = scipy.linalg.solve_continuous_lyapunov(A, -intensity * (B @ B.T))
     return float((C @ covariance @ C.T)[0, 0])
 
 
 @dataclass(frozen=True)
-class AxisAnalysis:
+class AxisAnalysis(Serialisable):
     """The observer of one axis: poles, frequency and time-domain figures of merit.
 
     Attributes
@@ -109,7 +123,7 @@ class AxisAnalysis:
     noise_variance : float or None
         Variance of d̂ for that noise, (rad/s²)², from a Lyapunov solve.
     peak_gain_zeta_to_e : float or None
-        ‖h‖₁ of ζ → e in s: exact worst case |e| per unit bound on |ḋ| (BRIEF §3.5).
+        ‖h‖₁ of ζ → e in s: exact worst case |e| per unit bound on |ḋ| (docs/theory.md §7).
     settling_time : float or None
         2 % settling time of e after a step in d, s.
     dhat_peaking, dhat_peaking_time : float or None
@@ -144,6 +158,11 @@ class AxisAnalysis:
     separation_ratio: float | None
     discrete: DiscreteCheck | None = None
 
+    json_keys: ClassVar[dict[str, str]] = {"natural_frequency": "wn", "damping_ratio": "zeta"}
+    json_omitted = frozenset({"axis", "noise_intensity"})
+    json_optional = frozenset({"discrete"})
+    json_properties = ("stable",)
+
     @property
     def stable(self) -> bool:
         """Whether the error dynamics are asymptotically stable (k1 > 0 and k2 > 0)."""
@@ -164,7 +183,7 @@ class AxisAnalysis:
         )
 
     def transfer_functions(self) -> dict[str, control.TransferFunction]:
-        """The four per-axis transfer functions of BRIEF §3.2, from the bridge's coefficients.
+        """The four per-axis transfer functions (docs/theory.md §4) from the bridge's coefficients.
 
         Keys: ``d_to_dhat``, ``d_to_e``, ``zeta_to_e``, ``noise_to_dhat``.
         """
@@ -180,33 +199,6 @@ class AxisAnalysis:
                 name=f"{name}_{self.axis}",
             )
         return result
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready data with the keys documented for ``pidob analyze --json``."""
-        data: dict[str, Any] = {
-            "k1": self.k1,
-            "k2": self.k2,
-            "poles": [[pole.real, pole.imag] for pole in self.poles],
-            "wn": self.natural_frequency,
-            "zeta": self.damping_ratio,
-            "stable": self.stable,
-            "stability": self.stability,
-            "bandwidth": self.bandwidth,
-            "rejection_bandwidth": self.rejection_bandwidth,
-            "ramp_error": self.ramp_error,
-            "noise_peak_gain": self.noise_peak_gain,
-            "noise_peak_frequency": self.noise_peak_frequency,
-            "noise_variance": self.noise_variance,
-            "peak_gain_zeta_to_e": self.peak_gain_zeta_to_e,
-            "settling_time": self.settling_time,
-            "dhat_peaking": self.dhat_peaking,
-            "dhat_peaking_time": self.dhat_peaking_time,
-            "controller_bandwidth": self.controller_bandwidth,
-            "separation_ratio": self.separation_ratio,
-        }
-        if self.discrete is not None:
-            data["discrete"] = self.discrete.to_dict()
-        return data
 
 
 # Rows of the human-readable table: (attribute, label, unit).
@@ -232,22 +224,8 @@ ANALYSIS_ROWS: tuple[tuple[str, str, str], ...] = (
 )
 
 
-def format_value(value: Any) -> str:
-    """Short text for a table cell: poles as ``a ± bj``, ``—`` for undefined values."""
-    if value is None:
-        return "—"
-    if isinstance(value, tuple):
-        first, second = value
-        if first.imag != 0.0 and math.isclose(first.real, second.real, rel_tol=1e-12):
-            return f"{first.real:.6g} ± {abs(first.imag):.6g}j"
-        return f"{first.real:.6g}, {second.real:.6g}"
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    return str(value)
-
-
 @dataclass(frozen=True)
-class ObserverAnalysis:
+class ObserverAnalysis(Serialisable):
     """Observer analysis of a design, one :class:`AxisAnalysis` per axis (roll, pitch, yaw).
 
     Attributes
@@ -266,6 +244,10 @@ class ObserverAnalysis:
     axes: tuple[AxisAnalysis, AxisAnalysis, AxisAnalysis]
     sample_period: float | None
     noise_intensity: float
+
+    json_keys: ClassVar[dict[str, str]] = {"design_name": "design", "sample_period": "ts"}
+    json_keyed: ClassVar[dict[str, str]] = {"axes": "axis"}
+    json_properties = ("stable",)
 
     @property
     def stable(self) -> bool:
@@ -307,52 +289,30 @@ class ObserverAnalysis:
         """The four transfer functions of one axis; see :meth:`AxisAnalysis.transfer_functions`."""
         return self.axis(axis).transfer_functions()
 
-    def to_dict(self) -> dict[str, Any]:
-        """``{"design", "ts", "noise_intensity", "axes": {"roll": {...}, ...}}``, JSON-ready."""
-        return {
-            "design": self.design_name,
-            "ts": self.sample_period,
-            "noise_intensity": self.noise_intensity,
-            "stable": self.stable,
-            "axes": {axis.axis: axis.to_dict() for axis in self.axes},
-        }
-
     def table_rows(self) -> list[tuple[str, str, list[str]]]:
         """(label, unit, one cell per axis) for each row of the human-readable table."""
-        rows = [
-            (label, unit, [format_value(getattr(axis, attribute)) for axis in self.axes])
+        values = [
+            (label, unit, [getattr(axis, attribute) for axis in self.axes])
             for attribute, label, unit in ANALYSIS_ROWS
         ]
         if self.sample_period is not None:
             checks = [axis.discrete for axis in self.axes]
-            rows.append(
-                ("Euler spectral radius", "", [f"{c.euler_spectral_radius:.6g}" for c in checks])
-            )
-            rows.append(
-                ("Euler largest stable Ts", "s",
-                 [f"{c.euler_largest_stable_period:.6g}" for c in checks])
-            )  # fmt: skip
-            rows.append(
-                ("ZOH spectral radius", "", [f"{c.zoh_spectral_radius:.6g}" for c in checks])
-            )
-        return rows
+            values += [
+                ("Euler spectral radius", "", [c.euler_spectral_radius for c in checks]),
+                ("Euler largest stable Ts", "s", [c.euler_largest_stable_period for c in checks]),
+                ("ZOH spectral radius", "", [c.zoh_spectral_radius for c in checks]),
+            ]
+        return [
+            (label, unit, [format_cell(cell, 6, plain=True) for cell in cells])
+            for label, unit, cells in values
+        ]
 
     def _repr_html_(self) -> str:
-        title = html.escape(self.design_name or "observer gains")
-        header = "".join(f"<th>{axis}</th>" for axis in AXES)
-        body = "".join(
-            f"<tr><td>{html.escape(label)}</td><td>{html.escape(unit)}</td>"
-            + "".join(f"<td>{html.escape(cell)}</td>" for cell in cells)
-            + "</tr>"
-            for label, unit, cells in self.table_rows()
-        )
-        caption = f"Observer analysis: {title}"
+        caption = f"Observer analysis: {self.design_name or 'observer gains'}"
         if self.sample_period is not None:
-            caption += f", Ts = {self.sample_period:.6g} s"
-        return (
-            f"<table><caption>{caption}</caption><tr><th>quantity</th><th>unit</th>{header}</tr>"
-            f"{body}</table>"
-        )
+            caption += f", Ts = {format_number(self.sample_period, 6)} s"
+        rows = [(label, unit, *cells) for label, unit, cells in self.table_rows()]
+        return html_table(("quantity", "unit", *AXES), rows, caption=caption)
 
 
 def _gain_vector(value: ArrayLike, name: str) -> tuple[float, float, float]:
@@ -364,14 +324,18 @@ def _gain_vector(value: ArrayLike, name: str) -> tuple[float, float, float]:
     return (float(array[0]), float(array[1]), float(array[2]))
 
 
-def _design_noise_intensity(design: Design) -> float:
-    """W = σ² h of the design's gyro noise (σ per sample, update period h), or 1 if none."""
+def design_noise_intensity(design: Design) -> float:
+    """W = σ² h of the design's gyro noise (σ per sample, update period h), or 1 if none.
+
+    A white sequence of std σ every h s has the two-sided intensity W = σ²h (rad/s)²·s; with
+    the gyro given as a one-sided density D (``simulation.noise.gyro_density``,
+    σ = D/√(2h)) this is W = D²/2 whatever h.
+    """
     sigma = design.simulation.noise.gyro
     if sigma <= 0.0:
         return 1.0
-    sample_rate = design.simulation.sample_rate
-    period = 1.0 / sample_rate if sample_rate else design.simulation.step
-    return sigma * sigma * period
+    simulation = design.simulation
+    return sigma * sigma * noise_period(simulation.sample_rate, simulation.step)
 
 
 def analyze_observer(
@@ -427,7 +391,7 @@ def analyze_observer(
         if sample_period is None and source.simulation.sample_rate:
             sample_period = 1.0 / source.simulation.sample_rate
         if noise_intensity is None:
-            noise_intensity = _design_noise_intensity(source)
+            noise_intensity = design_noise_intensity(source)
     else:
         if k2 is None:
             raise UsageError("k2: required when k1 is given as a number")

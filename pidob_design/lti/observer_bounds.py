@@ -1,4 +1,4 @@
-"""Guaranteed bounds on the observer estimation error for |ζ| ≤ bζ (BRIEF §3.5, paper eq. 4).
+"""Guaranteed bounds on the observer estimation error for |ζ| ≤ bζ (docs/theory.md §7, paper eq. 4).
 
 Per axis the error x = (η, e), η = ω − ω̂ and e = d − d̂, obeys ẋ = A x + B ζ with
 A = [[−k1, 1], [−k2, 0]] and B = [0; 1] (derived symbolically; taken from the bridge). Three
@@ -16,13 +16,14 @@ V(t) ≤ bζ² + (V(0) − bζ²) e^{−a t}.
 
 from __future__ import annotations
 
-import html
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from pidob_design.display import format_number, html_block, html_table
 from pidob_design.lti.lyapunov_bounds import (
     InvariantEllipsoid,
     QuadraticLyapunovBound,
@@ -36,7 +37,7 @@ from pidob_design.lti.peak_gain import (
     zeta_to_rate_error_l1_norm,
 )
 from pidob_design.lti.rate_bound import AxisRateBound, RateComponent
-from pidob_design.serialisation import finite_or_none
+from pidob_design.serialisation import Serialisable, finite_or_none
 from pidob_design.symbolic.bridge import observer_error_matrices
 
 __all__ = ["MethodBound", "ObserverBounds", "observer_error_bounds"]
@@ -47,7 +48,7 @@ RATE_ROW = np.array([1.0, 0.0])
 
 
 @dataclass(frozen=True)
-class MethodBound:
+class MethodBound(Serialisable):
     """One method's guaranteed ultimate bounds per unit input bound, and scaled.
 
     Attributes
@@ -73,6 +74,14 @@ class MethodBound:
     rate_bound: float
     description: str
 
+    json_keys: ClassVar[dict[str, str]] = {
+        "error_gain": "error_per_unit_rate",
+        "rate_error_gain": "rate_error_per_unit_rate",
+        "state_gain": "state_norm_per_unit_rate",
+    }
+    json_omitted = frozenset({"rate_bound"})
+    json_properties = ("error", "rate_error", "state_norm")
+
     @property
     def error(self) -> float:
         """Bound on |e| in rad/s² (NaN without bζ, ∞ if unstable)."""
@@ -87,19 +96,6 @@ class MethodBound:
     def state_norm(self) -> float:
         """Bound on ‖(η, e)‖₂."""
         return _scaled(self.state_gain, self.rate_bound)
-
-    def to_dict(self) -> dict[str, Any]:
-        """Return plain JSON-ready data (non-finite values become None)."""
-        return {
-            "method": self.method,
-            "error": finite_or_none(self.error),
-            "rate_error": finite_or_none(self.rate_error),
-            "state_norm": finite_or_none(self.state_norm),
-            "error_per_unit_rate": finite_or_none(self.error_gain),
-            "rate_error_per_unit_rate": finite_or_none(self.rate_error_gain),
-            "state_norm_per_unit_rate": finite_or_none(self.state_gain),
-            "description": self.description,
-        }
 
 
 def _scaled(gain: float, rate_bound: float) -> float:
@@ -145,6 +141,9 @@ class ObserverBounds:
         k1 > 0 and k2 > 0 (observer error dynamics Hurwitz).
     notes : tuple of str
         Caveats.
+    broken_assumptions : tuple of str
+        Assumptions of the bounds that the design or run breaks (names from
+        :mod:`.assumptions`); the figures are then estimates, not guarantees.
     """
 
     axis: str
@@ -164,6 +163,17 @@ class ObserverBounds:
     peak_error: float
     stable: bool
     notes: tuple[str, ...] = ()
+    broken_assumptions: tuple[str, ...] = ()
+
+    @property
+    def guaranteed(self) -> bool:
+        """Whether the |e| bounds are guarantees: finite, from an a-priori bζ, nothing broken."""
+        return bool(
+            self.stable
+            and not self.broken_assumptions
+            and self.rate.source in ("given", "model")
+            and np.isfinite(self.exact.error)
+        )
 
     @property
     def conservativeness(self) -> dict[str, float]:
@@ -180,7 +190,7 @@ class ObserverBounds:
         return (
             "invariant-ellipsoid decay: V(t) ≤ bζ² + (V(0) − bζ²)e^{−a t} with "
             f"a = {self.ellipsoid_decay:.6g} 1/s, V = xᵀX⁻¹x; t_e is when "
-            f"|e| ≤ (1 + {self.settling_tolerance:g})·ellipsoid bound is guaranteed"
+            f"|e| ≤ (1 + {self.settling_tolerance:g})·ellipsoid bound from then on"
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -190,6 +200,8 @@ class ObserverBounds:
             "k1": self.k1,
             "k2": self.k2,
             "stable": self.stable,
+            "guaranteed": self.guaranteed,
+            "broken_assumptions": list(self.broken_assumptions),
             "rate_bound": self.rate.to_dict(),
             "exact": self.exact.to_dict(),
             "ellipsoid": {
@@ -214,29 +226,29 @@ class ObserverBounds:
         }
 
     def _repr_html_(self) -> str:
-        rows = "".join(
-            f"<tr><td>{html.escape(item.method)}</td><td>{_cell(item.error)}</td>"
-            f"<td>{_cell(item.rate_error)}</td><td>{_cell(item.state_norm)}</td>"
-            f"<td>{_cell(_ratio(item.error_gain, self.exact.error_gain))}</td></tr>"
+        rows = [
+            [
+                item.method,
+                item.error,
+                item.rate_error,
+                item.state_norm,
+                _ratio(item.error_gain, self.exact.error_gain),
+            ]
             for item in (self.exact, self.ellipsoid, self.lyapunov)
+        ]
+        caption = (
+            f"Observer error bounds, {self.axis} (k1 = {format_number(self.k1)}, "
+            f"k2 = {format_number(self.k2)}, bζ = {format_number(self.rate.value)} rad/s³, "
+            f"{self.rate.source})"
         )
-        return (
-            f"<table><caption>Observer error bounds, {html.escape(self.axis)} "
-            f"(k1 = {self.k1:g}, k2 = {self.k2:g}, bζ = {_cell(self.rate.value)} rad/s³, "
-            f"{html.escape(self.rate.source)})</caption>"
-            "<tr><th>method</th><th>|e| rad/s²</th><th>|η| rad/s</th><th>‖(η, e)‖</th>"
-            f"<th>ratio to exact</th></tr>{rows}</table>"
-            f"<p>t_e = {_cell(self.settling_time)} s; {html.escape(self.settling_method)}</p>"
-        )
+        columns = ("method", "|e| rad/s²", "|η| rad/s", "‖(η, e)‖", "ratio to exact")
+        table = html_table(columns, rows, caption=caption)
+        settling = f"t_e = {format_number(self.settling_time)} s; {self.settling_method}"
+        return html_block("", table, notes=[settling])
 
 
 def _ratio(value: float, reference: float) -> float | None:
     return value / reference if reference else None
-
-
-def _cell(value: float | None) -> str:
-    value = finite_or_none(value)
-    return "–" if value is None else f"{value:.4g}"
 
 
 def _as_rate(rate: AxisRateBound | float | None, axis: str) -> AxisRateBound:
@@ -272,6 +284,7 @@ def observer_error_bounds(
     initial_error: ArrayLike = (0.0, 0.0),
     lyapunov_weight: ArrayLike | None = None,
     settling_tolerance: float = 0.05,
+    broken_assumptions: Sequence[str] = (),
 ) -> ObserverBounds:
     """Return the exact, ellipsoid and textbook bounds on (η, e) for one axis.
 
@@ -290,6 +303,9 @@ def observer_error_bounds(
         Q of the textbook bound (identity by default).
     settling_tolerance : float
         Relative tolerance defining t_e.
+    broken_assumptions : sequence of str
+        Assumptions of eq. 4 that the system bounded breaks (:mod:`.assumptions`); the result
+        is then not ``guaranteed``.
 
     Returns
     -------
@@ -371,4 +387,5 @@ def observer_error_bounds(
         peak_error=peak,
         stable=stable,
         notes=tuple(notes),
+        broken_assumptions=tuple(broken_assumptions),
     )

@@ -1,4 +1,4 @@
-"""Vectorised closed-form metrics of the per-axis observer error dynamics (BRIEF §3.1–3.3).
+"""Vectorised closed-form metrics of the per-axis observer error dynamics (docs/theory.md §3–5).
 
 Per axis the error x = (η, e) obeys ẋ = A x + B ζ with characteristic polynomial
 s² + k1 s + k2 (paper eq. 4), so ωn = √k2 and ζ_d = k1/(2√k2). Every metric here is a
@@ -19,14 +19,15 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, fields
-from typing import Any
 
 import numpy as np
 import scipy.special
 from numpy.typing import ArrayLike, NDArray
 
+from pidob_design.design.requirements import METRIC_UNITS
 from pidob_design.lti.discrete import euler_stability_limit
 from pidob_design.lti.peak_gain import zeta_to_error_l1_norm
+from pidob_design.serialisation import Serialisable
 from pidob_design.symbolic import bridge
 
 __all__ = [
@@ -320,25 +321,8 @@ def settling_time(k1: ArrayLike, k2: ArrayLike) -> FloatArray:
     return result
 
 
-_METRIC_UNITS: dict[str, str] = {
-    "natural_frequency": "rad/s",
-    "damping_ratio": "",
-    "bandwidth": "rad/s",
-    "rejection_bandwidth": "rad/s",
-    "ramp_error": "s",
-    "noise_peak_gain": "1/s",
-    "noise_peak_frequency": "rad/s",
-    "noise_variance": "1/s³",
-    "peak_gain_zeta_to_e": "s",
-    "settling_time": "s",
-    "dhat_peaking": "1/s",
-    "dhat_peaking_time": "s",
-    "euler_stability_limit": "s",
-}
-
-
 @dataclass(frozen=True)
-class GainMetrics:
+class GainMetrics(Serialisable):
     """Every closed-form observer metric over an array of gains (read-only arrays, one shape).
 
     Attributes
@@ -401,24 +385,35 @@ class GainMetrics:
 
     @staticmethod
     def units() -> dict[str, str]:
-        """Unit of each real-valued metric, by attribute name."""
-        return dict(_METRIC_UNITS)
+        """Unit of each real-valued metric, by attribute name (from the one table of units,
+        :data:`pidob_design.design.requirements.METRIC_UNITS`)."""
+        return {
+            item.name: METRIC_UNITS[item.name]
+            for item in fields(GainMetrics)
+            if item.name in METRIC_UNITS and item.name != "poles"
+        }
 
     def scalar_names(self) -> tuple[str, ...]:
         """Names of the real-valued per-point arrays (everything but ``poles``)."""
         return tuple(item.name for item in fields(self) if item.name != "poles")
 
-    def to_dict(self) -> dict[str, Any]:
-        """Nested lists, poles as [re, im] pairs, NaN as ``None``."""
-        data: dict[str, Any] = {}
-        for name in self.scalar_names():
-            array = getattr(self, name)
-            if array.dtype == bool:
-                data[name] = array.tolist()
-            else:
-                data[name] = np.where(np.isfinite(array), array, None).tolist()
-        data["poles"] = np.stack([self.poles.real, self.poles.imag], axis=-1).tolist()
-        return data
+    def columns(self) -> list[tuple[str, NDArray]]:
+        """Flat (name, values) columns, one entry per point: gains, pole parts, every metric."""
+        poles = self.poles.reshape(-1, 2)
+        columns: list[tuple[str, NDArray]] = [
+            ("k1", self.k1.reshape(-1)),
+            ("k2", self.k2.reshape(-1)),
+            ("pole0_re", poles[:, 0].real),
+            ("pole0_im", poles[:, 0].imag),
+            ("pole1_re", poles[:, 1].real),
+            ("pole1_im", poles[:, 1].imag),
+        ]
+        columns += [
+            (name, getattr(self, name).reshape(-1))
+            for name in self.scalar_names()
+            if name not in ("k1", "k2")
+        ]
+        return columns
 
 
 def evaluate_gains(k1: ArrayLike, k2: ArrayLike) -> GainMetrics:

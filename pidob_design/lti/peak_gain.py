@@ -5,12 +5,11 @@ with |u(t)| ≤ b is b·‖h‖₁ (the induced L∞ gain), attained by u(t) = b
 T → ∞. This module gives ‖h‖₁ for the maps the bounds need:
 
 - ζ → e = (s + k1)/(s² + k1 s + k2), the observer estimation error per unit disturbance
-  rate (BRIEF §3.2, §3.5), vectorised over gain arrays;
+  rate (docs/theory.md §4, §7), vectorised over gain arrays;
 - ζ → η = 1/(s² + k1 s + k2), the rate-estimation error;
 - e → z1 = −1/((s + α1)(s + α2 − α1)) and e → z2 = −1/(s + α2 − α1), the backstepping
-  error dynamics (paper eqs. 11–13, BRIEF §3.6);
-- any stable state-space or transfer-function map, numerically (a reference), and the
-  Euclidean worst case of a two-state system.
+  error dynamics (paper eqs. 11–13, docs/theory.md §8);
+- the Euclidean worst case of a two-state system, and the peak of a free response.
 
 Unstable or marginally stable systems have ‖h‖₁ = ∞; callers flag them.
 """
@@ -21,9 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
-import scipy.optimize
-import scipy.signal
 from numpy.typing import ArrayLike, NDArray
+
+from pidob_design.lazy import lazy_import
+
+scipy_optimize = lazy_import("scipy.optimize")
 
 __all__ = [
     "backstepping_l1_norm",
@@ -31,8 +32,6 @@ __all__ = [
     "damped_sinusoid_l1_norm",
     "euclidean_peak_gain_2d",
     "free_response_peak",
-    "impulse_response_l1_norm",
-    "l1_norm_of_transfer",
     "zeta_to_error_l1_norm",
     "zeta_to_rate_error_l1_norm",
 ]
@@ -120,7 +119,7 @@ def _observer_modes(k1: ArrayLike, k2: ArrayLike) -> _ObserverModes:
 def zeta_to_error_l1_norm(k1: ArrayLike, k2: ArrayLike) -> FloatArray:
     """Return the exact ‖h‖₁ of ζ → e = (s + k1)/(s² + k1 s + k2), vectorised.
 
-    ‖h‖₁ is the exact worst-case |e| = |d − d̂| per unit bound on |ζ| = |ḋ| (BRIEF §3.5).
+    ‖h‖₁ is the exact worst-case |e| = |d − d̂| per unit bound on |ζ| = |ḋ| (docs/theory.md §7).
 
     - Underdamped (ζ_d = k1/(2√k2) < 1): h(t) = e^{−σt}(cos ω_d t + (σ/ω_d) sin ω_d t),
       σ = k1/2, ω_d = √(k2 − σ²), first zero at t₀ = (π/2 + asin ζ_d)/ω_d, and
@@ -132,7 +131,7 @@ def zeta_to_error_l1_norm(k1: ArrayLike, k2: ArrayLike) -> FloatArray:
       ζ_d = 1, h = (1 + ω_n t) e^{−ω_n t}), so ‖h‖₁ = H(0) = k1/k2 exactly. The
       underdamped correction tends to 0 as ζ_d → 1⁻, so the formula is continuous there.
 
-    For k1 = 10, k2 = 100 the value is 0.17130 s (BRIEF §3.5: ≈ 0.1713).
+    For k1 = 10, k2 = 100 the value is 0.17130 s (docs/theory.md §7: ≈ 0.1713).
 
     Parameters
     ----------
@@ -170,7 +169,7 @@ def zeta_to_error_l1_norm(k1: ArrayLike, k2: ArrayLike) -> FloatArray:
 def zeta_to_rate_error_l1_norm(k1: ArrayLike, k2: ArrayLike) -> FloatArray:
     """Return the exact ‖h‖₁ of ζ → η = 1/(s² + k1 s + k2), vectorised.
 
-    η = ω − ω̂ is the rate-estimation error (BRIEF §2). Underdamped:
+    η = ω − ω̂ is the rate-estimation error (docs/theory.md §2). Underdamped:
     h(t) = e^{−σt} sin(ω_d t)/ω_d, whose lobes between the zeros nπ/ω_d form a geometric
     series, ‖h‖₁ = coth(σπ/(2ω_d))/k2. Critically or overdamped: h ≥ 0 and ‖h‖₁ = 1/k2.
 
@@ -200,7 +199,7 @@ def zeta_to_rate_error_l1_norm(k1: ArrayLike, k2: ArrayLike) -> FloatArray:
 
 
 def backstepping_l1_norm(alpha_odd: ArrayLike, alpha_even: ArrayLike) -> FloatArray:
-    """Return ‖h‖₁ of e → z1 = −1/((s + α1)(s + α2 − α1)) (paper eqs. 11–13, BRIEF §3.6).
+    """Return ‖h‖₁ of e → z1 = −1/((s + α1)(s + α2 − α1)) (paper eqs. 11–13, docs/theory.md §8).
 
     With a = α1 and b = α2 − α1 both positive, h(t) = −(e^{−at} − e^{−bt})/(b − a)
     (−t e^{−at} when a = b) never changes sign, so ‖h‖₁ = |H(0)| = 1/(α1 (α2 − α1));
@@ -230,7 +229,7 @@ def backstepping_l1_norm(alpha_odd: ArrayLike, alpha_even: ArrayLike) -> FloatAr
 
 
 def backstepping_z2_l1_norm(alpha_odd: ArrayLike, alpha_even: ArrayLike) -> FloatArray:
-    """Return ‖h‖₁ of e → z2 = −1/(s + α2 − α1) (paper eq. 12, BRIEF §3.6).
+    """Return ‖h‖₁ of e → z2 = −1/(s + α2 − α1) (paper eq. 12, docs/theory.md §8).
 
     h(t) = −e^{−(α2 − α1)t} has one sign, so ‖h‖₁ = 1/(α2 − α1). z2 does not depend on α1
     alone, but the z1 dynamics ż1 = −α1 z1 + z2 must be stable too: the result is ∞ unless
@@ -273,138 +272,6 @@ def _propagate_impulse_response(
         starts[index] = block_transition @ starts[index - 1]
     states = np.einsum("jab,kb->kja", powers, starts).reshape(-1, A.shape[0])
     return states[:count]
-
-
-def _refine_zero(
-    A: FloatArray, base: FloatArray, row: FloatArray, span: float, norm_A: float
-) -> FloatArray:
-    """Return x(t*) = e^{A δ*} base where row·x changes sign for δ* in (0, span).
-
-    For ‖A‖·span ≤ 4 the exponential is a Taylor polynomial in δ (truncated below 1e-18
-    relative), so the root of the scalar polynomial row·x(δ) is found by Brent's method
-    cheaply; otherwise each evaluation is a matrix exponential.
-    """
-    scale = norm_A * span
-    if scale <= 4.0:
-        terms = [base]
-        order, remainder = 0, 1.0
-        while remainder > 1e-18 or order < 4:
-            order += 1
-            terms.append(A @ terms[-1] / order)
-            remainder = remainder * scale / order
-        vectors = np.asarray(terms)  # vectors[j] = A^j base / j!
-        coefficients = (vectors @ row)[::-1]
-        zero = scipy.optimize.brentq(
-            lambda delta: float(np.polyval(coefficients, delta)),
-            0.0,
-            span,
-            xtol=1e-16 * max(span, 1e-300),
-            rtol=4 * np.finfo(float).eps,
-        )
-        return np.asarray(np.polyval(vectors[::-1], zero), dtype=float)
-
-    def value(delta: float) -> float:
-        return float(row @ (scipy.linalg.expm(A * delta) @ base))
-
-    zero = scipy.optimize.brentq(value, 0.0, span, xtol=1e-15, rtol=4 * np.finfo(float).eps)
-    return scipy.linalg.expm(A * zero) @ base
-
-
-def impulse_response_l1_norm(
-    A: ArrayLike,
-    B: ArrayLike,
-    C: ArrayLike,
-    *,
-    decay_exponent: float = 45.0,
-    samples_per_time_constant: int = 24,
-    max_samples: int = 400_000,
-) -> FloatArray:
-    """Return ‖C e^{At} B‖₁ numerically, for every row of C (a reference implementation).
-
-    The impulse response is sampled up to the horizon T = decay_exponent/min|Re λ|, where
-    the envelope has decayed by about e^{−45}; sign changes found on the grid are refined
-    with Brent's method, and the integral between consecutive zeros is evaluated exactly,
-    ∫ₐᵇ C e^{At}B dt = C A⁻¹ (e^{Ab} − e^{Aa}) B. Zeros closer than the grid spacing can be
-    missed; the spacing is 1/(samples_per_time_constant·max|λ|).
-
-    Parameters
-    ----------
-    A : array_like, shape (n, n)
-        State matrix.
-    B : array_like, shape (n,) or (n, 1)
-        Input vector (single input).
-    C : array_like, shape (n,) or (m, n)
-        Output row(s).
-    decay_exponent : float
-        Horizon in units of the slowest time constant.
-    samples_per_time_constant : int
-        Grid density relative to the fastest mode.
-    max_samples : int
-        Upper limit on the grid size; the spacing grows beyond it.
-
-    Returns
-    -------
-    ndarray
-        Shape (m,) (or scalar for a 1-D C); ∞ if A has an eigenvalue with Re λ ≥ 0.
-    """
-    A = np.atleast_2d(np.asarray(A, dtype=float))
-    B = np.asarray(B, dtype=float).reshape(-1)
-    C_rows = np.atleast_2d(np.asarray(C, dtype=float))
-    eigenvalues = np.linalg.eigvals(A)
-    if np.max(eigenvalues.real) >= 0.0:
-        result = np.full(C_rows.shape[0], np.inf)
-        return result[0] if np.ndim(C) == 1 else result
-    slowest = -np.max(eigenvalues.real)
-    fastest = np.max(np.abs(eigenvalues))
-    horizon = decay_exponent / slowest
-    count = min(max_samples, int(np.ceil(horizon * fastest * samples_per_time_constant)) + 1)
-    times = np.linspace(0.0, horizon, count)
-    states = _propagate_impulse_response(A, B, times[1] - times[0], count)
-    integral_map = np.linalg.solve(A.T, C_rows.T).T  # C A⁻¹
-    norm_A = float(np.linalg.norm(A, 2))
-    norms = np.empty(C_rows.shape[0])
-    for row, (output_row, integral_row) in enumerate(zip(C_rows, integral_map, strict=True)):
-        response = states @ output_row
-        nonzero = np.flatnonzero(response != 0.0)
-        changes = nonzero[:-1][response[nonzero[:-1]] * response[nonzero[1:]] < 0.0]
-        following = nonzero[1:][response[nonzero[:-1]] * response[nonzero[1:]] < 0.0]
-        points = [B]
-        for left, right in zip(changes, following, strict=True):
-            points.append(
-                _refine_zero(A, states[left], output_row, times[right] - times[left], norm_A)
-            )
-        points.append(np.zeros_like(B))
-        primitive = np.asarray(points) @ integral_row
-        norms[row] = float(np.sum(np.abs(np.diff(primitive))))
-    return norms[0] if np.ndim(C) == 1 else norms
-
-
-def l1_norm_of_transfer(numerator: ArrayLike, denominator: ArrayLike) -> float:
-    """Return ‖h‖₁ of a strictly proper SISO transfer function, numerically.
-
-    Parameters
-    ----------
-    numerator, denominator : array_like
-        Polynomial coefficients in descending powers of s (as returned by
-        ``pidob_design.symbolic.bridge.transfer_function_coefficients``).
-
-    Returns
-    -------
-    float
-        ‖h‖₁ (∞ for an unstable denominator).
-
-    Raises
-    ------
-    ValueError
-        If the transfer function is not strictly proper (its impulse response would contain
-        a Dirac and the L1 norm of h alone would not be the peak gain).
-    """
-    numerator = np.trim_zeros(np.atleast_1d(np.asarray(numerator, dtype=float)), "f")
-    denominator = np.trim_zeros(np.atleast_1d(np.asarray(denominator, dtype=float)), "f")
-    if numerator.size >= denominator.size:
-        raise ValueError("transfer function must be strictly proper")
-    A, B, C, _ = scipy.signal.tf2ss(numerator, denominator)
-    return float(impulse_response_l1_norm(A, B[:, 0], C[0]))
 
 
 def _sinh_over(rate: FloatArray, time: FloatArray) -> FloatArray:
@@ -502,7 +369,7 @@ def euclidean_peak_gain_2d(A: ArrayLike, B: ArrayLike, *, directions: int = 720)
         values = gains(coarse)
     best = int(np.argmax(values))
     spacing = coarse[1] - coarse[0]
-    refined = scipy.optimize.minimize_scalar(
+    refined = scipy_optimize.minimize_scalar(
         lambda angle: -float(np.ravel(gains(angle))[0]),
         bounds=(coarse[best] - spacing, coarse[best] + spacing),
         method="bounded",
@@ -555,7 +422,7 @@ def free_response_peak(
     best = int(np.argmax(response))
     if best == 0:
         return float(response[0])
-    refined = scipy.optimize.minimize_scalar(
+    refined = scipy_optimize.minimize_scalar(
         lambda time: -abs(float(row @ scipy.linalg.expm(A * time) @ state)),
         bounds=(times[best - 1], times[min(best + 1, count - 1)]),
         method="bounded",

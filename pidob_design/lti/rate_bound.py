@@ -18,13 +18,13 @@ be supplied (source ``"empirical"``); this module never invents one.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from pidob_design.design.schema import AXES, Design, DisturbanceTerm
-from pidob_design.serialisation import finite_or_none
+from pidob_design.serialisation import Serialisable
 
 __all__ = [
     "AxisRateBound",
@@ -44,7 +44,7 @@ _DIFFERENCE_STEP = 1e-6
 
 
 @dataclass(frozen=True)
-class RateComponent:
+class RateComponent(Serialisable):
     """One contribution to the bound on |ḋ_i|.
 
     Attributes
@@ -67,7 +67,7 @@ class RateComponent:
 
 
 @dataclass(frozen=True)
-class AxisRateBound:
+class AxisRateBound(Serialisable):
     """The bound bζ on |ḋ| of one axis.
 
     Attributes
@@ -92,27 +92,9 @@ class AxisRateBound:
     components: tuple[RateComponent, ...]
     notes: tuple[str, ...] = ()
 
-    def to_dict(self) -> dict[str, Any]:
-        """Return plain JSON-ready data."""
-        return {
-            "axis": self.axis,
-            "value": finite_or_none(self.value),
-            "source": self.source,
-            "components": [
-                {
-                    "label": item.label,
-                    "value": finite_or_none(item.value),
-                    "kind": item.kind,
-                    "method": item.method,
-                }
-                for item in self.components
-            ],
-            "notes": list(self.notes),
-        }
-
 
 @dataclass(frozen=True)
-class DisturbanceRateBound:
+class DisturbanceRateBound(Serialisable):
     """bζ for the three axes, with the envelope and assumptions it rests on.
 
     Attributes
@@ -135,20 +117,12 @@ class DisturbanceRateBound:
     kinematics: str
     assumptions: tuple[str, ...]
 
+    json_keyed: ClassVar[dict[str, str]] = {"axes": "axis"}
+
     @property
     def values(self) -> tuple[float | None, float | None, float | None]:
         """bζ per axis in rad/s³ (None where unavailable)."""
         return tuple(item.value for item in self.axes)  # type: ignore[return-value]
-
-    def to_dict(self) -> dict[str, Any]:
-        """Return plain JSON-ready data keyed by axis name."""
-        return {
-            "axes": {item.axis: item.to_dict() for item in self.axes},
-            "envelope_attitude": self.envelope_attitude,
-            "envelope_rate": self.envelope_rate,
-            "kinematics": self.kinematics,
-            "assumptions": list(self.assumptions),
-        }
 
 
 def paper_disturbance(t: ArrayLike, phi: ArrayLike, theta: ArrayLike) -> FloatArray:
@@ -361,7 +335,7 @@ def disturbance_rate_bound(design: Design) -> DisturbanceRateBound:
     disturbance = design.disturbance
     kinematics = design.simulation.kinematics
     assumptions = [
-        "Ĵ = J: the observer estimates d itself (BRIEF §2); with Ĵ ≠ J the lumped disturbance "
+        "Ĵ = J: the observer estimates d itself; with Ĵ ≠ J the lumped disturbance "
         "has no a-priori rate bound (its rate contains τ̇), only an empirical one from "
         "simulation",
     ]

@@ -1,7 +1,7 @@
 """ρ sweeps under the three scaling laws and the bandwidth–noise frontier.
 
 Both run on the vectorised engine :func:`pidob_design.lti.observer_metrics.evaluate_gains`,
-so 10⁵ points or more cost milliseconds. BRIEF §3.4 is the point of the ρ sweep: under the
+so 10⁵ points or more cost milliseconds. docs/theory.md §6 is the point of the ρ sweep: under the
 paper's linear law L = ρ(k1⁰, k2⁰) (eq. 5) one pole tends to −k2⁰/k1⁰, so the bandwidth
 saturates and the ramp error k1/k2 stays at k1⁰/k2⁰; under the high-gain law
 (ρk1⁰, ρ²k2⁰) and the bandwidth law (2ω_o, ω_o²), everything scales with ρ.
@@ -11,7 +11,6 @@ saturates and the ramp error k1/k2 stays at k1⁰/k2⁰; under the high-gain law
 from __future__ import annotations
 
 import csv
-import html
 import io
 import math
 import os
@@ -23,6 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from pidob_design.atomic import atomic_write_text
 from pidob_design.design.schema import AXES, SCALING_LAWS, Design
+from pidob_design.display import MISSING, format_number, html_block, html_table
 from pidob_design.errors import UsageError
 from pidob_design.lti.observer_metrics import (
     BANDWIDTH_LEVEL,
@@ -30,6 +30,7 @@ from pidob_design.lti.observer_metrics import (
     GainMetrics,
     evaluate_gains,
 )
+from pidob_design.serialisation import Serialisable, data_frame
 from pidob_design.symbolic import bridge
 
 __all__ = [
@@ -62,10 +63,6 @@ def _readonly(array: ArrayLike) -> NDArray:
     return result
 
 
-def _json_number(value: float) -> float | None:
-    return float(value) if math.isfinite(value) else None
-
-
 def _csv_column(values: NDArray) -> list[str]:
     """Cell texts of one column: exact floats (``repr``), empty where undefined, true/false."""
     array = np.asarray(values)
@@ -74,25 +71,6 @@ def _csv_column(values: NDArray) -> list[str]:
     if array.dtype.kind in "US":
         return array.astype(str).tolist()
     return [repr(value) if math.isfinite(value) else "" for value in array.astype(float).tolist()]
-
-
-def _metric_columns(metrics: GainMetrics) -> list[tuple[str, NDArray]]:
-    """Flat (name, array) columns of ``metrics``: gains, pole parts, then every metric."""
-    poles = metrics.poles.reshape(-1, 2)
-    columns: list[tuple[str, NDArray]] = [
-        ("k1", metrics.k1.reshape(-1)),
-        ("k2", metrics.k2.reshape(-1)),
-        ("pole0_re", poles[:, 0].real),
-        ("pole0_im", poles[:, 0].imag),
-        ("pole1_re", poles[:, 1].real),
-        ("pole1_im", poles[:, 1].imag),
-    ]
-    columns += [
-        (name, getattr(metrics, name).reshape(-1))
-        for name in metrics.scalar_names()
-        if name not in ("k1", "k2")
-    ]
-    return columns
 
 
 def _write_csv(header: list[str], columns: list[list[str]], path: str | os.PathLike | None) -> str:
@@ -107,7 +85,7 @@ def _write_csv(header: list[str], columns: list[list[str]], path: str | os.PathL
 
 
 @dataclass(frozen=True)
-class ScalingAsymptotes:
+class ScalingAsymptotes(Serialisable):
     """Limits as ρ → ∞ of one scaling law from given base gains (``inf`` = unbounded).
 
     Attributes
@@ -133,20 +111,9 @@ class ScalingAsymptotes:
     peak_gain_zeta_to_e: float
     settling_time: float
 
-    def to_dict(self) -> dict[str, float | None]:
-        """Plain data; ``None`` marks an unbounded limit."""
-        return {
-            "slow_pole": _json_number(self.slow_pole),
-            "bandwidth": _json_number(self.bandwidth),
-            "ramp_error": _json_number(self.ramp_error),
-            "noise_peak_gain": _json_number(self.noise_peak_gain),
-            "peak_gain_zeta_to_e": _json_number(self.peak_gain_zeta_to_e),
-            "settling_time": _json_number(self.settling_time),
-        }
-
 
 def scaling_asymptotes(law: str, k1_base: float, k2_base: float) -> ScalingAsymptotes:
-    """ρ → ∞ limits of the observer metrics under a scaling law (BRIEF §3.4).
+    """ρ → ∞ limits of the observer metrics under a scaling law (docs/theory.md §6).
 
     Linear law, k = ρ(k1⁰, k2⁰): the poles are ρ-times those of s² + k1⁰s + k2⁰/ρ, so one
     tends to −∞ and the other to −k2⁰/k1⁰; d → d̂ tends to the first-order
@@ -190,7 +157,7 @@ def scaling_asymptotes(law: str, k1_base: float, k2_base: float) -> ScalingAsymp
 
 
 @dataclass(frozen=True)
-class BandwidthNoiseFrontier:
+class BandwidthNoiseFrontier(Serialisable):
     """The least noise peak gain achievable at each d → d̂ bandwidth, and the gains achieving it.
 
     With y = ω_b²/ωn² the bandwidth equation reads 4ζ²y = 10^0.3 − 1 + 2y − y², and the
@@ -216,15 +183,11 @@ class BandwidthNoiseFrontier:
     k2: NDArray[np.float64]
     damping_ratio: float
 
-    def to_dict(self) -> dict[str, Any]:
-        """Plain lists."""
-        return {
-            "bandwidth": self.bandwidth.tolist(),
-            "noise_peak_gain": self.noise_peak_gain.tolist(),
-            "k1": self.k1.tolist(),
-            "k2": self.k2.tolist(),
-            "damping_ratio": self.damping_ratio,
-        }
+    def to_pandas(self) -> Any:
+        """The frontier as a ``pandas.DataFrame``, one row per bandwidth."""
+        return data_frame(
+            (name, getattr(self, name)) for name in ("bandwidth", "noise_peak_gain", "k1", "k2")
+        )
 
 
 def bandwidth_noise_frontier(bandwidth: ArrayLike) -> BandwidthNoiseFrontier:
@@ -306,7 +269,7 @@ class RhoSweep:
         """Flat (name, values) columns: rho, gains, pole parts, every metric, noise_excess."""
         return [
             ("rho", self.rho),
-            *_metric_columns(self.metrics),
+            *self.metrics.columns(),
             ("noise_excess", self.noise_excess),
         ]
 
@@ -325,36 +288,55 @@ class RhoSweep:
         return data
 
     def _repr_html_(self) -> str:
-        metrics = self.metrics
-        limits = self.asymptotes.to_dict()
+        metrics, limits = self.metrics, self.asymptotes
 
         def span(values: NDArray) -> str:
             finite = values[np.isfinite(values)]
-            return f"{finite.min():.4g} – {finite.max():.4g}" if finite.size else "—"
+            if not finite.size:
+                return MISSING
+            return f"{format_number(finite.min())} – {format_number(finite.max())}"
 
-        def limit_text(value: float | None) -> str:
-            return "unbounded" if value is None else f"{value:.6g}"
+        def limit(value: float) -> float | str:
+            return value if math.isfinite(value) else "unbounded"
 
         rows = [
-            ("ρ", "", span(self.rho), None),
-            ("bandwidth d→d̂", "rad/s", span(metrics.bandwidth), limits["bandwidth"]),
-            ("ramp error", "s", span(metrics.ramp_error), limits["ramp_error"]),
-            ("noise peak gain", "1/s", span(metrics.noise_peak_gain), limits["noise_peak_gain"]),
-            ("‖h‖₁ ζ→e", "s", span(metrics.peak_gain_zeta_to_e), limits["peak_gain_zeta_to_e"]),
-            ("settling time", "s", span(metrics.settling_time), limits["settling_time"]),
+            ("ρ", "", span(self.rho), MISSING),
+            ("bandwidth d→d̂", "rad/s", span(metrics.bandwidth), limit(limits.bandwidth)),
+            ("ramp error", "s", span(metrics.ramp_error), limit(limits.ramp_error)),
+            (
+                "noise peak gain",
+                "1/s",
+                span(metrics.noise_peak_gain),
+                limit(limits.noise_peak_gain),
+            ),
+            (
+                "‖h‖₁ ζ→e",
+                "s",
+                span(metrics.peak_gain_zeta_to_e),
+                limit(limits.peak_gain_zeta_to_e),
+            ),
+            ("settling time", "s", span(metrics.settling_time), limit(limits.settling_time)),
         ]
-        body = "".join(
-            f"<tr><td>{html.escape(label)}</td><td>{html.escape(unit)}</td><td>{value}</td>"
-            f"<td>{'—' if label == 'ρ' else limit_text(limit)}</td></tr>"
-            for label, unit, value, limit in rows
+        axis = f" ({self.axis})" if self.axis else ""
+        caption = (
+            f"ρ sweep{axis}, {self.law} law, k1⁰ = {format_number(self.k1_base, 6)} 1/s, "
+            f"k2⁰ = {format_number(self.k2_base, 6)} 1/s², {self.rho.size} points"
         )
-        axis = f" ({html.escape(self.axis)})" if self.axis else ""
-        return (
-            f"<table><caption>ρ sweep{axis}, {html.escape(self.law)} law, k1⁰ = "
-            f"{self.k1_base:.6g} 1/s, k2⁰ = {self.k2_base:.6g} 1/s², {self.rho.size} points"
-            "</caption><tr><th>quantity</th><th>unit</th><th>range over the sweep</th>"
-            f"<th>limit as ρ → ∞</th></tr>{body}</table>"
-        )
+        columns = ("quantity", "unit", "range over the sweep", "limit as ρ → ∞")
+        return html_table(columns, rows, caption=caption, digits=6)
+
+    def to_pandas(self) -> Any:
+        """The sweep as a ``pandas.DataFrame``, one row per ρ, the columns of :meth:`to_csv`."""
+        return data_frame(self.columns())
+
+    def plot(self, axes: Any = None) -> Any:
+        """Plot the metrics against ρ with their limits; returns the matplotlib axes.
+
+        See :func:`pidob_design.report.result_plots.plot_rho_sweep` (needs matplotlib).
+        """
+        from pidob_design.report.result_plots import plot_rho_sweep
+
+        return plot_rho_sweep(self, axes)
 
     def to_csv(self, path: str | os.PathLike | None = None) -> str:
         """CSV text, one row per ρ (empty cells where undefined); written atomically to ``path``."""
@@ -371,7 +353,7 @@ def rho_sweep(
     Parameters
     ----------
     law : {"linear", "high-gain", "bandwidth"}
-        Scaling law (BRIEF §3.4).
+        Scaling law (docs/theory.md §6).
     rho : array_like, 1-D
         Positive scaling factors.
     k1_base, k2_base : float
@@ -445,8 +427,26 @@ class DesignSweep:
         return {"design": self.design_name, "law": self.law, "rho": self.rho.tolist(), "axes": axes}
 
     def _repr_html_(self) -> str:
-        title = f"<h4>{html.escape(self.design_name)}: {html.escape(self.law)} law</h4>"
-        return title + "".join(sweep._repr_html_() for sweep in self.axes)
+        title = f"{self.design_name}: {self.law} law"
+        return html_block(title, *(sweep._repr_html_() for sweep in self.axes))
+
+    def to_pandas(self) -> Any:
+        """Long format ``pandas.DataFrame``: an ``axis`` column, then those of each axis."""
+        names = [name for name, _ in self.axes[0].columns()]
+        stacked = [
+            np.concatenate([dict(item.columns())[name] for item in self.axes]) for name in names
+        ]
+        axis = np.concatenate([np.full(item.rho.size, str(item.axis)) for item in self.axes])
+        return data_frame([("axis", axis), *zip(names, stacked, strict=True)])
+
+    def plot(self, axes: Any = None) -> Any:
+        """Plot every axis's metrics against ρ; returns the matplotlib axes.
+
+        See :func:`pidob_design.report.result_plots.plot_design_sweep` (needs matplotlib).
+        """
+        from pidob_design.report.result_plots import plot_design_sweep
+
+        return plot_design_sweep(self, axes)
 
     def to_csv(self, path: str | os.PathLike | None = None) -> str:
         """Long-format CSV: an ``axis`` column, then those of :meth:`RhoSweep.to_csv`."""

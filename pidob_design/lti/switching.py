@@ -1,4 +1,4 @@
-"""The paper's switching law α2 = β/|z2| (section IV.B): local stability only (BRIEF §3.7).
+"""The paper's switching law α2 = β/|z2| (section IV.B): local stability only (docs/theory.md §9).
 
 With α2 = β/|z2| the z2 dynamics become ż2 = α1 z2 − β sign(z2) − e, so for |e| ≤ b_e
 
@@ -19,14 +19,15 @@ w < (β − b_e)/α1); otherwise no region is guaranteed.
 
 from __future__ import annotations
 
-import html
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from pidob_design.serialisation import finite_or_none
+from pidob_design.display import html_table
+from pidob_design.serialisation import Serialisable, to_jsonable
 from pidob_design.symbolic.bridge import switching_attraction_radius
 
 __all__ = ["SwitchingAnalysis", "boundary_layer_bounds", "switching_analysis"]
@@ -124,8 +125,8 @@ def boundary_layer_bounds(
 
 
 @dataclass(frozen=True)
-class SwitchingAnalysis:
-    """Stability of the switching law on one axis (BRIEF §3.7).
+class SwitchingAnalysis(Serialisable):
+    """Stability of the switching law on one axis (docs/theory.md §9).
 
     Attributes
     ----------
@@ -161,6 +162,9 @@ class SwitchingAnalysis:
         Widths w tabulated for the layer study, fractions of (β − b_e)/α1.
     layer_attitude_saturation, layer_attitude_tanh : tuple of float
         Ultimate |z1| bound r_lo/α1 at those widths for sat and tanh.
+    broken_assumptions : tuple of str
+        Assumptions of the analysis (and of b_e) that the design or run breaks (names from
+        :mod:`.assumptions`); the region and the bounds are then estimates.
     """
 
     axis: str
@@ -180,6 +184,21 @@ class SwitchingAnalysis:
     layer_widths: tuple[float, ...]
     layer_attitude_saturation: tuple[float, ...]
     layer_attitude_tanh: tuple[float, ...]
+    broken_assumptions: tuple[str, ...] = ()
+
+    json_omitted = frozenset({"layer_widths", "layer_attitude_saturation", "layer_attitude_tanh"})
+    json_properties = (
+        "guaranteed",
+        "beta_margin",
+        "initial_state_inside",
+        "initial_state_inside_transient",
+        "diverges",
+    )
+
+    @property
+    def guaranteed(self) -> bool:
+        """Whether the region of attraction is a guarantee: it exists, nothing is broken."""
+        return bool(np.isfinite(self.roa_z2) and not self.broken_assumptions)
 
     @property
     def beta_margin(self) -> float:
@@ -204,50 +223,27 @@ class SwitchingAnalysis:
         return bool(abs(self.z2_initial) > self.divergence_radius)
 
     def to_dict(self) -> dict[str, Any]:
-        """Return plain JSON-ready data (non-finite values become None)."""
-        return {
-            "axis": self.axis,
-            "active": self.active,
-            "variant": self.variant,
-            "width": self.width,
-            "alpha_odd": self.alpha_odd,
-            "beta": self.beta,
-            "error_bound": finite_or_none(self.error_bound),
-            "beta_margin": finite_or_none(self.beta_margin),
-            "roa_z2": finite_or_none(self.roa_z2),
-            "z2_initial": self.z2_initial,
-            "initial_state_inside": self.initial_state_inside,
-            "peak_error_bound": finite_or_none(self.peak_error_bound),
-            "roa_z2_transient": finite_or_none(self.roa_z2_transient),
-            "initial_state_inside_transient": self.initial_state_inside_transient,
-            "divergence_radius": finite_or_none(self.divergence_radius),
-            "diverges": self.diverges,
-            "ultimate_z2": finite_or_none(self.ultimate_z2),
-            "ultimate_z1": finite_or_none(self.ultimate_z1),
-            "layer_study": {
-                "widths": [finite_or_none(item) for item in self.layer_widths],
-                "attitude_saturation": [
-                    finite_or_none(item) for item in self.layer_attitude_saturation
-                ],
-                "attitude_tanh": [finite_or_none(item) for item in self.layer_attitude_tanh],
-            },
+        """Return plain JSON-ready data, the layer study grouped under ``layer_study``."""
+        layer_study = {
+            "widths": self.layer_widths,
+            "attitude_saturation": self.layer_attitude_saturation,
+            "attitude_tanh": self.layer_attitude_tanh,
         }
+        return {**super().to_dict(), "layer_study": to_jsonable(layer_study)}
 
     def _repr_html_(self) -> str:
-        return (
-            f"<table><caption>Switching law α2 = β/|z2|, {html.escape(self.axis)} "
-            f"({'active' if self.active else 'not the design law'})</caption>"
-            f"<tr><td>β − b_e</td><td>{self.beta_margin:.4g} rad/s²</td></tr>"
-            f"<tr><td>region of attraction |z2| &lt;</td><td>{_cell(self.roa_z2)} rad/s</td></tr>"
-            f"<tr><td>z2(0)</td><td>{self.z2_initial:.4g} rad/s</td></tr>"
-            f"<tr><td>initial state inside</td><td>{self.initial_state_inside}</td></tr>"
-            f"<tr><td>diverges for every admissible e</td><td>{self.diverges}</td></tr></table>"
+        rows = [
+            ("β − b_e", self.beta_margin, "rad/s²"),
+            ("region of attraction |z2| <", self.roa_z2, "rad/s"),
+            ("z2(0)", self.z2_initial, "rad/s"),
+            ("initial state inside", self.initial_state_inside, ""),
+            ("diverges for every admissible e", self.diverges, ""),
+        ]
+        caption = (
+            f"Switching law α2 = β/|z2|, {self.axis} "
+            f"({'active' if self.active else 'not the design law'})"
         )
-
-
-def _cell(value: float | None) -> str:
-    value = finite_or_none(value)
-    return "–" if value is None else f"{value:.4g}"
+        return html_table(("quantity", "value", "unit"), rows, caption=caption)
 
 
 def _radius(alpha_odd: float, beta: float, bound: float, variant: str, width: float) -> FloatArray:
@@ -268,6 +264,7 @@ def switching_analysis(
     width: float = 0.0,
     axis: str = "roll",
     active: bool = True,
+    broken_assumptions: Sequence[str] = (),
 ) -> SwitchingAnalysis:
     """Analyse the switching law of one axis for |e| ≤ b_e.
 
@@ -291,6 +288,8 @@ def switching_analysis(
         Axis name.
     active : bool
         Whether the design uses the switching law.
+    broken_assumptions : sequence of str
+        Assumptions the system analysed breaks (:mod:`.assumptions`).
 
     Returns
     -------
@@ -326,4 +325,5 @@ def switching_analysis(
         layer_widths=tuple(float(item) for item in widths),
         layer_attitude_saturation=tuple(float(item) for item in study_saturation / alpha_odd),
         layer_attitude_tanh=tuple(float(item) for item in study_tanh / alpha_odd),
+        broken_assumptions=tuple(broken_assumptions),
     )

@@ -8,7 +8,6 @@ every inserted value: user text can never become markup.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -29,7 +28,6 @@ __all__ = [
     "Status",
     "Subsection",
     "Table",
-    "bullet_list",
 ]
 
 Text = str | Markup
@@ -213,9 +211,3 @@ class SectionContext:
     def subsections(self) -> tuple[Subsection, ...]:
         """The subsections, for the table of contents."""
         return tuple(block for block in self.blocks if isinstance(block, Subsection))
-
-
-def bullet_list(items: Sequence[Text]) -> Markup:
-    """Return an escaped ``<ul>`` of ``items`` (each str is escaped, Markup kept)."""
-    body = Markup("").join(Markup("<li>{}</li>").format(item) for item in items)
-    return Markup("<ul>{}</ul>").format(body)

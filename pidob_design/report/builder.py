@@ -44,7 +44,8 @@ from pidob_design.report.sections import (
     SectionInputs,
     SectionOutcome,
     available_companions,
-    available_sections,
+    design_sections,
+    omitted_sections,
     section_usable,
 )
 
@@ -183,15 +184,13 @@ def compute_report(
     now : datetime, optional
         Generation time recorded in the provenance (default: now).
     sections : sequence of Section, optional
-        Override the registry (tests); default :func:`available_sections`.
+        Override the registry (tests); default :func:`design_sections` of ``design``.
     companions : sequence of Companion, optional
         Override the companion pages; default :func:`available_companions`.
     """
-    present = tuple(sections) if sections is not None else available_sections()
+    present = tuple(sections) if sections is not None else design_sections(design)
     pages = tuple(companions) if companions is not None else available_companions()
-    order = [item for item in present if not item.compute_last] + [
-        item for item in present if item.compute_last
-    ]
+    order = sorted(present, key=lambda item: (item.compute_last, item.compute_rank))
     outcomes: dict[str, SectionOutcome] = {}
     for section in order:
         with stopwatch.stage(section.stage or section.key):
@@ -214,6 +213,7 @@ def compute_report(
                 "parameters": design.to_dict(),
             },
             "sections": [item.key for item in present],
+            "omitted_sections": omitted_sections(design),
             "companions": {
                 companion.key: {"label": companion.label, "file": companion.filename}
                 for companion in pages
@@ -329,9 +329,10 @@ def build_report(
     Examples
     --------
     >>> from pidob_design.design import load_design
-    >>> output = build_report(load_design("paper"), "reports")  # doctest: +SKIP
-    >>> output.folder
-    PosixPath('reports/paper')
+    >>> short = ["simulation.duration=1.5", "simulation.transient=1.0", "montecarlo.samples=4"]
+    >>> output = build_report(load_design("paper", short), "reports", pdf=False)
+    >>> output.folder.name, (output.folder / "index.html").is_file()
+    ('paper', True)
     """
     stopwatch = Stopwatch(design.slug, progress)
     computed = compute_report(design, stopwatch, now=now)

@@ -1,124 +1,74 @@
-"""Verdict items: a requirement or a check, its value, its limit, pass or fail and the margin.
+"""Verdict items: a requirement or a check, its value, its limit, its verdict and the margin.
 
 Sections put their verdict items in ``results[section]["checks"]``; the summary collects them,
-matches the design's requirements by ``id`` and shows the rest as additional checks. A verdict
-only compares numbers that a capability computed with the limit the design file gives.
+matches the design's requirements by ``id`` and shows the rest as further checks. Every item
+carries one of the four verdicts of :class:`pidob_design.design.requirements.Verdict`, decided
+by the one rule of that module, and the reason in words. A verdict only compares numbers that
+a capability computed with the limit the design file gives.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import Any, Literal
+from collections.abc import Mapping, Sequence
+from typing import Any
 
-__all__ = [
-    "REQUIREMENTS",
-    "RequirementInfo",
-    "check_item",
-    "requirement_check",
-    "requirement_checks",
-    "worst_axis",
-]
+from pidob_design.design.requirements import REQUIREMENTS, Judgement, judge_worst
 
-Direction = Literal["max", "min"]
-
-
-@dataclass(frozen=True)
-class RequirementInfo:
-    """How to read one requirement of :class:`pidob_design.design.schema.Requirements`."""
-
-    label: str
-    unit: str
-    direction: Direction
-    basis: Literal["analysis", "bound", "simulation"]
-
-
-REQUIREMENTS: dict[str, RequirementInfo] = {
-    "min_observer_bandwidth": RequirementInfo(
-        "Observer bandwidth, d → d̂ (−3 dB)", "rad/s", "min", "analysis"
-    ),
-    "max_ramp_error": RequirementInfo("Ramp error per unit slope", "s", "max", "analysis"),
-    "max_noise_peak_gain": RequirementInfo("Peak rate-noise gain, n → d̂", "1/s", "max", "analysis"),
-    "min_damping_ratio": RequirementInfo("Observer damping ratio", "", "min", "analysis"),
-    "max_observer_settling_time": RequirementInfo(
-        "Observer 2 % settling time", "s", "max", "analysis"
-    ),
-    "min_separation_ratio": RequirementInfo(
-        "Observer / loop bandwidth ratio", "", "min", "analysis"
-    ),
-    "max_estimation_error_bound": RequirementInfo(
-        "Guaranteed bound on |e| = |d − d̂|", "rad/s²", "max", "bound"
-    ),
-    "max_attitude_error_bound": RequirementInfo(
-        "Guaranteed attitude-error bound", "rad", "max", "bound"
-    ),
-    "max_attitude_error": RequirementInfo(
-        "Simulated attitude error after the transient", "rad", "max", "simulation"
-    ),
-    "max_settling_time": RequirementInfo(
-        "Simulated 2 % attitude settling time", "s", "max", "simulation"
-    ),
-    "max_peak_torque": RequirementInfo("Simulated peak torque", "N·m", "max", "simulation"),
-}
-"""Every requirement the design schema knows, with its reading."""
-
-
-def worst_axis(
-    values: Sequence[float | None], direction: Direction, axes: Sequence[str]
-) -> tuple[float | None, str | None]:
-    """The worst value over the axes for a ``direction`` limit, and its axis.
-
-    A ``None`` value (a quantity that does not exist, e.g. an unbounded error) is the worst.
-    """
-    for value, axis in zip(values, axes, strict=True):
-        if value is None:
-            return None, axis
-    pairs = list(zip(values, axes, strict=True))
-    chosen = (
-        max(pairs, key=lambda p: p[0]) if direction == "max" else min(pairs, key=lambda p: p[0])
-    )
-    return float(chosen[0]), chosen[1]
+__all__ = ["check_item", "requirement_check", "requirement_checks"]
 
 
 def check_item(
     identifier: str,
     label: str,
-    value: float | None,
-    limit: float | None,
-    direction: Direction | None,
+    judgement: Judgement,
     *,
+    direction: str | None = None,
     unit: str = "",
     axis: str | None = None,
+    run: str | None = None,
     source: str = "",
     basis: str = "analysis",
-    passed: bool | None = None,
     note: str = "",
 ) -> dict[str, Any]:
-    """Build one verdict item.
+    """Build one verdict item from a judgement.
 
-    ``passed`` and the relative ``margin`` follow from ``value``, ``limit`` and ``direction``
-    when a limit is given: for "max", margin = (limit − value)/limit; for "min",
-    margin = (value − limit)/limit; a positive margin passes. Without a limit ``passed`` must
-    be given (a qualitative check such as "α2 > α1"). A ``None`` value fails.
+    Parameters
+    ----------
+    identifier, label : str
+        Key (a requirement key for a requirement) and text.
+    judgement : Judgement
+        The verdict and the numbers behind it.
+    direction : {"max", "min", "interval"} or None
+        Direction of the limit, for the limit's symbol (None for a qualitative check).
+    unit : str
+        Unit of value and limit.
+    axis, run : str or None
+        The axis and the simulated run that gave the deciding value.
+    source, basis : str
+        The section that computed it and what decides it.
+    note : str
+        Further detail shown beside the verdict.
+
+    Returns
+    -------
+    dict
+        ``id, label, verdict, passed, reason, value, limit, direction, unit, axis, run,
+        margin, source, basis, note``; ``passed`` is True, False or None (not evaluated, not
+        applicable).
     """
-    margin = None
-    if limit is not None and direction is not None:
-        if value is None:
-            passed = False
-        else:
-            slack = limit - value if direction == "max" else value - limit
-            margin = slack / abs(limit) if limit != 0 else None
-            passed = slack >= 0
     return {
         "id": identifier,
         "label": label,
-        "value": value,
-        "limit": limit,
+        "verdict": judgement.verdict.value,
+        "passed": judgement.passed,
+        "reason": judgement.reason,
+        "value": judgement.value,
+        "limit": judgement.limit,
         "direction": direction,
         "unit": unit,
         "axis": axis,
-        "passed": passed,
-        "margin": margin,
+        "run": run,
+        "margin": judgement.margin,
         "source": source,
         "basis": basis,
         "note": note,
@@ -127,40 +77,83 @@ def check_item(
 
 def requirement_check(
     name: str,
-    values: Sequence[float | None],
+    runs: Mapping[str, Sequence[float | None]],
     limit: float,
     axes: Sequence[str],
     *,
     source: str,
     note: str = "",
+    reason: str = "",
 ) -> dict[str, Any]:
-    """Verdict of requirement ``name`` on per-axis ``values`` (the worst axis decides)."""
-    info = REQUIREMENTS[name]
-    value, axis = worst_axis(values, info.direction, axes)
+    """Verdict of requirement ``name`` on per-axis values of one or more runs.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`~pidob_design.design.requirements.REQUIREMENTS`.
+    runs : mapping of str to sequence of float or None
+        Per run (``""`` when there is a single, unnamed one), the value on each axis.
+    limit : float
+        The design's limit.
+    axes : sequence of str
+        Axis names, in the order of the values.
+    source : str
+        The section computing it.
+    note : str
+        Extra detail.
+    reason : str
+        Why a missing (None, NaN) value is missing.
+
+    Returns
+    -------
+    dict
+        A :func:`check_item`; the worst (axis, run) decides.
+    """
+    requirement = REQUIREMENTS[name]
+    where: dict[str, tuple[str | None, str]] = {}
+    pairs = []
+    for run, values in runs.items():
+        for axis, value in zip(axes, values, strict=True):
+            label = f"{run}, {axis}" if run else axis
+            where[label] = (run or None, axis)
+            pairs.append((label, value))
+    judgement = judge_worst(
+        pairs, limit, requirement.direction, unit=requirement.unit, reason=reason
+    )
+    run, axis = where.get(judgement.worst or "", (None, None))
     return check_item(
         name,
-        info.label,
-        value,
-        limit,
-        info.direction,
-        unit=info.unit,
+        requirement.label,
+        judgement,
+        direction=requirement.direction,
+        unit=requirement.unit,
         axis=axis,
+        run=run,
         source=source,
-        basis=info.basis,
+        basis=requirement.basis,
         note=note,
     )
 
 
 def requirement_checks(
-    values: dict[str, list[float | None]],
-    requirements: dict[str, float],
+    values: Mapping[str, Mapping[str, Sequence[float | None]] | Sequence[float | None]],
+    requirements: Mapping[str, float],
     axes: Sequence[str],
     *,
     source: str,
+    reasons: Mapping[str, str] | None = None,
 ) -> list[dict[str, Any]]:
-    """Verdicts of the active ``requirements`` that ``values`` (name → per-axis) can decide."""
-    return [
-        requirement_check(name, values[name], limit, axes, source=source)
-        for name, limit in requirements.items()
-        if name in values
-    ]
+    """Verdicts of the active ``requirements`` that ``values`` can decide.
+
+    ``values`` maps a requirement key to its per-axis values, or to a mapping run → per-axis
+    values; ``reasons`` optionally says, per key, why a missing value is missing.
+    """
+    checks = []
+    for name, limit in requirements.items():
+        if name not in values:
+            continue
+        entry = values[name]
+        runs = entry if isinstance(entry, Mapping) else {"": entry}
+        reason = (reasons or {}).get(name, "")
+        checks.append(requirement_check(name, runs, limit, axes, source=source, reason=reason))
+    return checks

@@ -1,19 +1,22 @@
-"""``pidob compare A B``: two designs side by side for a design meeting.
+"""``pidob compare A B [C …]``: designs side by side, fairly, for a design meeting.
 
-Both designs are computed exactly as for their own reports (:func:`compute_report`); the
-comparison adds the parameter differences and the winner of each requirement, stores it all in
-one ``results.json``, draws overlaid figures and renders one HTML page and one PDF.
+Every design is computed exactly as for its own report (:func:`compute_report`). The
+comparison first states where the designs differ beyond their gains (vehicle, scenario,
+sampling, noise, Monte Carlo settings, limits: :func:`comparison_notices`) and refuses, unless
+forced, to rank designs of different vehicles. It then stores the rows of
+:mod:`pidob_design.report.comparison_rows` in one ``results.json``, draws overlaid figures and
+renders one HTML page and one PDF.
 """
 
 from __future__ import annotations
 
-import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from datetime import datetime
 from pathlib import Path
 from typing import Any
 
 from pidob_design.design import Design
+from pidob_design.errors import UsageError
 from pidob_design.report import results as results_io
 from pidob_design.report.builder import (
     ComputedReport,
@@ -24,8 +27,19 @@ from pidob_design.report.builder import (
     render_sections,
     write_folder,
 )
-from pidob_design.report.checks import REQUIREMENTS
 from pidob_design.report.comparison_figures import comparison_figures
+from pidob_design.report.comparison_rows import (
+    LETTERS,
+    MAX_DESIGNS,
+    comparability,
+    format_parameter,
+    guarantee_rows,
+    loop_rows,
+    misleading_differences,
+    montecarlo_rows,
+    parameter_differences,
+    requirement_rows,
+)
 from pidob_design.report.comparison_sections import COMPARISON_SECTIONS
 from pidob_design.report.context import RenderContext
 from pidob_design.report.figures import report_style
@@ -34,128 +48,124 @@ from pidob_design.report.render import Document, render_html
 
 __all__ = [
     "build_comparison",
+    "check_comparable",
+    "comparison_notices",
     "comparison_slug",
-    "flatten_parameters",
-    "parameter_differences",
-    "requirement_winners",
 ]
 
-LABELS: tuple[str, str] = ("A", "B")
+
+def comparison_slug(designs: Sequence[Design]) -> str:
+    """Folder name of a comparison: ``<A>-vs-<B>[-vs-<C>…]``."""
+    return "-vs-".join(design.slug for design in designs)
 
 
-def comparison_slug(first: Design, second: Design) -> str:
-    """Folder name of a comparison: ``<A>-vs-<B>``."""
-    return f"{first.slug}-vs-{second.slug}"
+def _check_count(designs: Sequence[Design]) -> None:
+    if not 2 <= len(designs) <= MAX_DESIGNS:
+        raise UsageError(f"DESIGN: compare takes 2 to {MAX_DESIGNS} designs, got {len(designs)}")
 
 
-def flatten_parameters(data: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Dotted keys of a resolved design: ``{"observer.k1": [10, 10, 10], ...}``."""
-    flat: dict[str, Any] = {}
-    for key, value in data.items():
-        name = f"{prefix}.{key}" if prefix else key
-        if isinstance(value, Mapping):
-            flat.update(flatten_parameters(value, name))
-        else:
-            flat[name] = value
-    return flat
+def comparison_notices(
+    differences: Sequence[Mapping[str, Any]], labels: Sequence[str]
+) -> list[str]:
+    """One warning line per aspect in which the designs differ beyond their gains."""
+    lines = []
+    for item in differences:
+        shown = []
+        for key in item["keys"][:3]:
+            values = item["values"][key]
+            shown.append(
+                f"{key} = "
+                + " / ".join(f"{label}: {format_parameter(values.get(label))}" for label in labels)
+            )
+        more = len(item["keys"]) - len(shown)
+        consequence = (
+            f"{', '.join(item['unlike_bases'])} results do not compare like for like"
+            if item["unlike_bases"]
+            else "each design is judged on its own limits"
+        )
+        lines.append(
+            f"warning: the designs differ in {item['aspect']} ("
+            + "; ".join(shown)
+            + (f"; and {more} more" if more > 0 else "")
+            + f"): {consequence}"
+        )
+    return lines
 
 
-def parameter_differences(first: Mapping[str, Any], second: Mapping[str, Any]) -> list[dict]:
-    """Every parameter of either design with both values and whether they differ."""
-    a, b = flatten_parameters(first), flatten_parameters(second)
-    keys = list(dict.fromkeys([*a, *b]))
-    return [
-        {"key": key, "A": a.get(key), "B": b.get(key), "differs": a.get(key) != b.get(key)}
-        for key in keys
-    ]
+def check_comparable(designs: Sequence[Design], *, force: bool = False) -> list[str]:
+    """The warnings of comparing ``designs``; refuses designs of different vehicles.
 
+    Parameters
+    ----------
+    designs : sequence of Design
+        Two to :data:`~pidob_design.report.comparison_rows.MAX_DESIGNS` designs, A first.
+    force : bool
+        Compare designs of different vehicles anyway (the warnings stay).
 
-def _worst(values: list[float | None], direction: str) -> float | None:
-    if not values or any(value is None for value in values):
-        return None
-    return max(values) if direction == "max" else min(values)
+    Returns
+    -------
+    list of str
+        One warning line per aspect that differs (empty when the designs differ only in
+        their gains and controller).
 
-
-def _requirement_values(results: Mapping[str, Any]) -> dict[str, list[float | None]]:
-    merged: dict[str, list[float | None]] = {}
-    for key in results["sections"]:
-        merged.update(results[key].get("requirement_values", {}))
-    return merged
-
-
-def requirement_winners(first: Mapping[str, Any], second: Mapping[str, Any]) -> list[dict]:
-    """For each requirement either design states: both worst-axis values and the winner.
-
-    A requirement is judged for each design against that design's own limit when it states
-    one, else against the other design's limit. The winner has the better worst-axis value in
-    the requirement's direction ("tie" within 1e-9 relative; a value that does not exist loses).
+    Raises
+    ------
+    UsageError
+        If the designs are of different vehicles (inertia or mass) and ``force`` is false.
     """
-    limits = [
-        results["design"]["parameters"].get("requirements", {}) for results in (first, second)
-    ]
-    values = [_requirement_values(results) for results in (first, second)]
-    names = [name for name in REQUIREMENTS if name in limits[0] or name in limits[1]]
-    rows = []
-    for name in names:
-        info = REQUIREMENTS[name]
-        row: dict[str, Any] = {
-            "id": name,
-            "label": info.label,
-            "unit": info.unit,
-            "direction": info.direction,
-        }
-        worst = []
-        for label, own, other, table in zip(LABELS, limits, reversed(limits), values, strict=True):
-            limit = own.get(name, other.get(name))
-            evaluated = name in table
-            value = _worst(table[name], info.direction) if evaluated else None
-            passed = None
-            if evaluated and value is not None:
-                passed = value <= limit if info.direction == "max" else value >= limit
-            elif evaluated:
-                passed = False
-            row[label] = {
-                "value": value,
-                "limit": limit,
-                "evaluated": evaluated,
-                "passed": passed,
-                "own_limit": name in own,
-            }
-            worst.append((evaluated, value))
-        row["winner"] = _winner(worst, info.direction)
-        rows.append(row)
-    return rows
+    _check_count(designs)
+    documents = [{"design": {"parameters": design.to_dict()}} for design in designs]
+    differences = comparability(documents)
+    labels = list(LETTERS[: len(designs)])
+    misleading = misleading_differences(differences)
+    if misleading and not force:
+        names = ", ".join(design.name for design in designs)
+        raise UsageError(
+            f"DESIGN: {names} are designs of different vehicles ({', '.join(misleading)} "
+            "differ): a ranking would mislead; pass --force to compare them anyway"
+        )
+    return comparison_notices(differences, labels)
 
 
-def _winner(entries: list[tuple[bool, float | None]], direction: str) -> str | None:
-    (a_known, a), (b_known, b) = entries
-    if not (a_known and b_known):
-        return None
-    if a is None and b is None:
-        return "tie"
-    if a is None or b is None:
-        return "B" if a is None else "A"
-    if math.isclose(a, b, rel_tol=1e-9, abs_tol=0.0):
-        return "tie"
-    better_a = a < b if direction == "max" else a > b
-    return "A" if better_a else "B"
+def comparison_document(computed: Sequence[ComputedReport]) -> dict[str, Any]:
+    """The comparison's ``results.json`` document (before serialisation)."""
+    documents = [item.results for item in computed]
+    labels = list(LETTERS[: len(documents)])
+    differences = comparability(documents)
+    return {
+        "schema": results_io.RESULTS_SCHEMA,
+        "kind": "comparison",
+        "labels": labels,
+        "designs": dict(zip(labels, documents, strict=True)),
+        "comparison": {
+            "differences": differences,
+            "notices": comparison_notices(differences, labels),
+            "parameters": parameter_differences(
+                [item["design"]["parameters"] for item in documents]
+            ),
+            "requirements": requirement_rows(documents, differences),
+            "loop": loop_rows(documents, differences),
+            "montecarlo": montecarlo_rows(documents),
+            "guarantees": guarantee_rows(documents),
+        },
+    }
 
 
 def build_comparison(
-    first: Design,
-    second: Design,
+    designs: Sequence[Design],
     out: str | Path = "reports",
     *,
     progress: ProgressCallback | None = None,
     now: datetime | None = None,
     pdf: bool = True,
+    force: bool = False,
 ) -> ReportOutput:
-    """Write ``<out>/<A>-vs-<B>/`` with the two designs side by side.
+    """Write ``<out>/<A>-vs-<B>[-vs-…]/`` with the designs side by side.
 
     Parameters
     ----------
-    first, second : Design
-        Designs A and B.
+    designs : sequence of Design
+        Two to eight designs; the first, A, is the reference of the signed differences.
     out : path-like
         Parent folder.
     progress : callable, optional
@@ -164,32 +174,24 @@ def build_comparison(
         Generation time for the provenance.
     pdf : bool
         Also print the PDF.
+    force : bool
+        Compare designs of different vehicles anyway (see :func:`check_comparable`).
 
     Returns
     -------
     ReportOutput
     """
-    slug = comparison_slug(first, second)
-    stopwatches = [Stopwatch(f"{slug} [{label}]", progress) for label in LABELS]
+    check_comparable(designs, force=force)
+    slug = comparison_slug(designs)
+    labels = LETTERS[: len(designs)]
+    stopwatches = [Stopwatch(f"{slug} [{label}]", progress) for label in labels]
     computed: list[ComputedReport] = [
         compute_report(design, watch, now=now)
-        for design, watch in zip((first, second), stopwatches, strict=True)
+        for design, watch in zip(designs, stopwatches, strict=True)
     ]
     stopwatch = Stopwatch(slug, progress)
     with stopwatch.stage("comparison results"):
-        document = {
-            "schema": results_io.RESULTS_SCHEMA,
-            "kind": "comparison",
-            "designs": {label: item.results for label, item in zip(LABELS, computed, strict=True)},
-            "comparison": {
-                "parameters": parameter_differences(
-                    computed[0].results["design"]["parameters"],
-                    computed[1].results["design"]["parameters"],
-                ),
-                "requirements": requirement_winners(computed[0].results, computed[1].results),
-            },
-        }
-        text = results_io.dumps(document)
+        text = results_io.dumps(comparison_document(computed))
         results = results_io.loads(text)
     with stopwatch.stage("figures"), report_style():
         figures = {figure.key: figure for figure in comparison_figures(results, computed)}
@@ -201,15 +203,20 @@ def build_comparison(
         context = RenderContext(figures)
         present = [item for item in COMPARISON_SECTIONS if item.applies(results)]
         sections = render_sections(present, results, context)
-        names = [results["designs"][label]["design"]["name"] for label in LABELS]
+        names = [results["designs"][label]["design"]["name"] for label in labels]
         page = Document(
-            title=f"Design comparison: {names[0]} vs {names[1]}",
-            heading=f"{names[0]}  vs  {names[1]}",
-            description="A = " + names[0] + ", B = " + names[1] + ".",
+            title="Design comparison: " + " vs ".join(names),
+            heading="  vs  ".join(names),
+            description=", ".join(
+                f"{label} = {name}" for label, name in zip(labels, names, strict=True)
+            )
+            + ".",
             sections=sections,
             facts=[
-                ("Design A", results["designs"]["A"]["provenance"]["origin"]),
-                ("Design B", results["designs"]["B"]["provenance"]["origin"]),
+                *(
+                    (f"Design {label}", results["designs"][label]["provenance"]["origin"])
+                    for label in labels
+                ),
                 ("Generated", results["designs"]["A"]["provenance"]["generated_at"]),
             ],
             links=[("PDF", f"{slug}.pdf"), ("results.json", "results.json")],

@@ -14,13 +14,16 @@ import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import matplotlib
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure as MatplotlibFigure
+from matplotlib.ticker import FixedLocator, NullLocator
 from numpy.typing import ArrayLike, NDArray
+from scipy import signal
 
 __all__ = [
     "AXIS_COLOURS",
@@ -31,10 +34,13 @@ __all__ = [
     "Figure",
     "decimate",
     "finish",
+    "legend_outside",
     "new_figure",
     "plot_pole_map",
     "report_style",
     "style_axes",
+    "symlog_decade_ticks",
+    "zero_phase_lowpass",
 ]
 
 TEXT_WIDTH = 6.7
@@ -169,6 +175,132 @@ def finish(
     )
 
 
+def legend_outside(
+    figure: MatplotlibFigure,
+    axes: Sequence[Axes] | NDArray,
+    *,
+    columns: int | None = None,
+    fontsize: float = 7.0,
+) -> None:
+    """One legend for the whole figure, below the axes, so that no line is hidden by it.
+
+    Entries of every axes are gathered in order and each label is kept once. Needs the
+    constrained layout of :func:`new_figure` (``loc="outside lower center"``).
+
+    Parameters
+    ----------
+    figure : matplotlib.figure.Figure
+    axes : sequence of Axes
+        The axes whose labelled artists make the legend.
+    columns : int, optional
+        Legend columns (default: every entry on one row, at most 5 per row).
+    fontsize : float
+        In pt.
+    """
+    entries: dict[str, Any] = {}
+    for item in np.asarray(axes, dtype=object).ravel():
+        for handle, label in zip(*item.get_legend_handles_labels(), strict=True):
+            if not label.startswith("_"):
+                entries.setdefault(label, handle)
+    if not entries:
+        return
+    figure.legend(
+        list(entries.values()),
+        list(entries),
+        loc="outside lower center",
+        ncol=columns or min(len(entries), 5),
+        fontsize=fontsize,
+        frameon=False,
+    )
+
+
+def symlog_decade_ticks(
+    axes: Axes, which: str, low: float, high: float, *, max_labels: int = 4
+) -> None:
+    """Readable ticks for a symmetric-log axis (``linthresh`` = 1): 0 and a few decades.
+
+    Matplotlib labels every decade, which on a narrow panel runs the labels together
+    ("−10³−10²−10¹"). This keeps 0 and, on each side of it, at most ``max_labels`` decades
+    evenly thinned (always the outermost), labelled as powers of ten.
+
+    Parameters
+    ----------
+    axes : Axes
+    which : {"x", "y"}
+    low, high : float
+        The axis limits, in data units.
+    max_labels : int
+        Most decades labelled on each side of 0.
+    """
+
+    def decades(reach: float) -> list[int]:
+        if reach <= 1.0:
+            return []
+        top = math.floor(math.log10(reach))
+        exponents = list(range(0, top + 1))
+        step = max(1, math.ceil(len(exponents) / max_labels))
+        return exponents[::-1][::step][::-1]
+
+    ticks = [-(10.0**k) for k in reversed(decades(-low))] if low < 0 else []
+    ticks += [0.0] if low <= 0.0 <= high else []
+    ticks += [10.0**k for k in decades(high)] if high > 0 else []
+
+    def label(value: float) -> str:
+        if value == 0.0:
+            return "0"
+        exponent = round(math.log10(abs(value)))
+        return ("−" if value < 0 else "") + f"$10^{{{exponent}}}$"
+
+    axis = axes.xaxis if which == "x" else axes.yaxis
+    axis.set_major_locator(FixedLocator(ticks))
+    axis.set_minor_locator(NullLocator())
+    axis.set_ticklabels([label(value) for value in ticks])
+
+
+def zero_phase_lowpass(
+    time: ArrayLike, values: ArrayLike, cutoff: float, *, order: int = 2
+) -> NDArray[np.float64]:
+    """A noisy trace low-pass filtered forward and backward (no phase lag), for drawing only.
+
+    A Butterworth filter of ``order`` at ``cutoff`` Hz, applied by
+    :func:`scipy.signal.sosfiltfilt`; the trace must be uniformly sampled. The filtered line
+    is a reading aid beside the raw one: no number of the report is computed from it.
+
+    Parameters
+    ----------
+    time : array_like, shape (n,)
+        Uniform sample times, s.
+    values : array_like, shape (n,) or (n, m)
+        One or more series; filtered along the first axis.
+    cutoff : float
+        Cut-off frequency, Hz (below half the sample rate).
+    order : int
+        Filter order.
+
+    Returns
+    -------
+    ndarray
+        Same shape as ``values``; returned unchanged when too short to filter or when the
+        cut-off is not below the Nyquist frequency.
+    """
+    time_array = np.asarray(time, dtype=float)
+    value_array = np.asarray(values, dtype=float)
+    count = min(time_array.shape[0], value_array.shape[0])
+    value_array = value_array[:count]
+    if count < 16:
+        return value_array
+    rate = (count - 1) / float(time_array[count - 1] - time_array[0])
+    if not 0.0 < cutoff < 0.5 * rate:
+        return value_array
+    sections = signal.butter(order, cutoff, fs=rate, output="sos")
+    finite = np.all(np.isfinite(value_array.reshape(count, -1)), axis=1)
+    last = count if finite.all() else int(np.argmin(finite))
+    filtered = value_array.copy()
+    if last > 3 * (2 * sections.shape[0] + 1):  # sosfiltfilt's default padding length
+        filtered[:last] = signal.sosfiltfilt(sections, value_array[:last], axis=0)
+    return filtered
+
+
 def decimate(
     time: ArrayLike, values: ArrayLike, max_points: int = 1600
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -185,11 +317,14 @@ def decimate(
     Returns
     -------
     time, values : ndarray
-        The kept samples, in time order; ``values`` keeps its trailing shape.
+        The kept samples, in time order; ``values`` keeps its trailing shape. A trace and a
+        time axis of different lengths (a run stopped early by divergence beside one that
+        ran on) are cut to the shorter of the two first.
     """
     time_array = np.asarray(time, dtype=float)
     value_array = np.asarray(values, dtype=float)
-    count = time_array.shape[0]
+    count = min(time_array.shape[0], value_array.shape[0])
+    time_array, value_array = time_array[:count], value_array[:count]
     if count <= max_points:
         return time_array, value_array
     buckets = max(1, max_points // 2)

@@ -19,6 +19,7 @@ from typing import Any
 import tomli_w
 
 from pidob_design.design import Design
+from pidob_design.serialisation import Serialisable
 
 __all__ = [
     "PACKAGES",
@@ -48,7 +49,7 @@ _NUMBER_ARRAY = re.compile(r"\[\n((?:\s+[^\[\]\n{}]+,\n)+)\]")
 
 
 @dataclass(frozen=True)
-class Provenance:
+class Provenance(Serialisable):
     """Where a report's numbers came from.
 
     Attributes
@@ -91,23 +92,6 @@ class Provenance:
     git_dirty: bool | None
     seeds: dict[str, int]
     generated_at: str
-
-    def to_dict(self) -> dict[str, Any]:
-        """Return the provenance as JSON-ready data."""
-        return {
-            "origin": self.origin,
-            "design_text": self.design_text,
-            "design_sha256": self.design_sha256,
-            "preset": self.preset,
-            "overrides": list(self.overrides),
-            "resolved_toml": self.resolved_toml,
-            "packages": dict(self.packages),
-            "python": self.python,
-            "git_commit": self.git_commit,
-            "git_dirty": self.git_dirty,
-            "seeds": dict(self.seeds),
-            "generated_at": self.generated_at,
-        }
 
 
 def compact_toml(data: dict[str, Any]) -> str:

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import TYPE_CHECKING, Any
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -14,13 +15,43 @@ from pidob_design.report.figures import (
     Figure,
     decimate,
     finish,
+    legend_outside,
     new_figure,
+    zero_phase_lowpass,
 )
+from pidob_design.sim.montecarlo import MonteCarloResult
+from pidob_design.sim.paper import PaperFigureData
+from pidob_design.sim.results import SimulationResult
 
-if TYPE_CHECKING:  # the artifacts type lives in the section module, which imports this one
-    from pidob_design.report.sections.verification import VerificationArtifacts
+__all__ = ["VerificationArtifacts", "verification_figures"]
 
-__all__ = ["verification_figures"]
+
+@dataclass(frozen=True)
+class VerificationArtifacts:
+    """The runs of the verification section, for its figures and its trace files.
+
+    Attributes
+    ----------
+    nominal : SimulationResult
+        The design's run with Ĵ = J.
+    mismatch : SimulationResult or None
+        The run with the design's mismatch ε (None when ε = 0).
+    paper : PaperFigureData
+        The runs of the paper's Fig. 3 and Fig. 4.
+    montecarlo, envelope : MonteCarloResult
+        Monte Carlo over the design interval of ε and over the envelope interval.
+    switching : SimulationResult or None
+        The proof's switching law from the same initial state (None unless the design uses the
+        constant law).
+    """
+
+    nominal: SimulationResult
+    mismatch: SimulationResult | None
+    paper: PaperFigureData
+    montecarlo: MonteCarloResult
+    envelope: MonteCarloResult
+    switching: SimulationResult | None
+
 
 _RUNS = (
     ("attitude_no_compensation", "no compensation", "#8a929c", (0, (4, 2))),
@@ -30,54 +61,95 @@ _RUNS = (
 )
 
 
-def _figure3(artifacts: VerificationArtifacts) -> Figure:
+SMOOTHING_CUTOFF = 2.0
+"""Cut-off (Hz) of the zero-phase low-pass drawn over noisy traces (a reading aid only)."""
+
+
+def noise_present(parameters: Mapping[str, Any]) -> bool:
+    """Whether the design's runs have sensor noise (``simulation.noise``)."""
+    noise = parameters["simulation"]["noise"]
+    return any(bool(value) for value in noise.values() if isinstance(value, int | float))
+
+
+def _trace(
+    plot: Any,
+    time: np.ndarray,
+    values: np.ndarray,
+    *,
+    noisy: bool,
+    colour: str,
+    label: str,
+    linestyle: Any = "-",
+) -> None:
+    """One trace: as it is, or, when noisy, a light raw line under a zero-phase filtered one."""
+    if noisy:
+        raw_time, raw = decimate(time, values)
+        plot.plot(raw_time, raw, color=colour, linewidth=0.5, alpha=0.4)
+        values = zero_phase_lowpass(time, values, SMOOTHING_CUTOFF)
+    thin_time, thin = decimate(time, values)
+    plot.plot(thin_time, thin, color=colour, linestyle=linestyle, label=label)
+
+
+def _figure3(artifacts: VerificationArtifacts, noisy: bool) -> Figure:
     paper = artifacts.paper
-    figure, grid = new_figure(3, 2, height=4.8, sharex=True)
+    figure, grid = new_figure(3, 2, height=5.0, sharex=True)
+    dashed = (0, (4, 2))
     for row, axis in enumerate(AXIS_NAMES):
         left, right = grid[row, 0], grid[row, 1]
-        time, values = decimate(
-            paper.time,
-            np.column_stack(
-                (
-                    paper.disturbance_mismatch[:, row],
-                    paper.disturbance_estimate_mismatch[:, row],
-                    paper.disturbance_estimate_nominal[:, row],
-                )
+        for values, colour, label, style in (
+            (
+                paper.disturbance_estimate_mismatch,
+                SERIES_COLOURS[1],
+                "d̂ and e, with mismatch",
+                "-",
             ),
-        )
-        left.plot(time, values[:, 0], color="#23272e", label="d")
-        left.plot(time, values[:, 1], color=SERIES_COLOURS[1], label=r"$\hat{d}$, with mismatch")
-        left.plot(
-            time,
-            values[:, 2],
-            color=SERIES_COLOURS[0],
-            linestyle=(0, (4, 2)),
-            label=r"$\hat{d}$, Ĵ = J",
-        )
+            (paper.disturbance_estimate_nominal, SERIES_COLOURS[0], "d̂ and e, Ĵ = J", dashed),
+        ):
+            _trace(
+                left,
+                paper.time,
+                values[:, row],
+                noisy=noisy,
+                colour=colour,
+                label=label,
+                linestyle=style,
+            )
+        time, disturbance = decimate(paper.time, paper.disturbance_mismatch[:, row])
+        left.plot(time, disturbance, color="#23272e", linewidth=1.0, label="d", zorder=3)
         left.set_ylabel(f"{axis}  [rad/s²]")
-        time, errors = decimate(
-            paper.time,
-            np.column_stack(
-                (paper.estimation_error_mismatch[:, row], paper.estimation_error_nominal[:, row])
-            ),
-        )
-        right.plot(time, errors[:, 0], color=SERIES_COLOURS[1], label="with mismatch")
-        right.plot(
-            time, errors[:, 1], color=SERIES_COLOURS[0], linestyle=(0, (4, 2)), label="Ĵ = J"
-        )
+        for values, colour, label, style in (
+            (paper.estimation_error_mismatch, SERIES_COLOURS[1], "d̂ and e, with mismatch", "-"),
+            (paper.estimation_error_nominal, SERIES_COLOURS[0], "d̂ and e, Ĵ = J", dashed),
+        ):
+            _trace(
+                right,
+                paper.time,
+                values[:, row],
+                noisy=noisy,
+                colour=colour,
+                label=label,
+                linestyle=style,
+            )
         right.set_ylabel(r"$e = d - \hat{d}$")
         right.axvline(paper.transient, color="#b9c0c9", linewidth=0.7)
     grid[0, 0].set_title("Disturbance and its estimate")
     grid[0, 1].set_title("Estimation error")
-    grid[0, 0].legend(loc="upper right", fontsize=6.5)
-    grid[0, 1].legend(loc="upper right", fontsize=6.5)
     grid[2, 0].set_xlabel("t  [s]")
     grid[2, 1].set_xlabel("t  [s]")
+    legend_outside(figure, grid, columns=5)
+    smoothing = (
+        f" With sensor noise: light lines are the raw traces, solid and dashed lines the same "
+        f"traces low-pass filtered forward and backward at {SMOOTHING_CUTOFF:g} Hz (no phase "
+        "lag; for reading only, no number is computed from them)."
+        if noisy
+        else ""
+    )
     return finish(
         figure,
         "verification-fig3",
         "Recomputed Fig. 3: disturbance d and estimate d̂ per axis (left), and the estimation "
-        "error (right), with the mismatched observer and with Ĵ = J.",
+        "error (right), with the mismatched observer and with Ĵ = J. Grey line: end of the "
+        "transient." + smoothing,
         "disturbance, estimate and estimation error per axis",
     )
 
@@ -99,7 +171,7 @@ def _figure4(artifacts: VerificationArtifacts) -> Figure:
         bottom.set_xlabel("t  [s]")
     grid[0, 0].set_ylabel("attitude  [rad]")
     grid[1, 0].set_ylabel("|attitude error|  [rad]")
-    grid[0, 2].legend(loc="upper right", fontsize=6.5)
+    legend_outside(figure, grid)
     return finish(
         figure,
         "verification-fig4",
@@ -108,6 +180,10 @@ def _figure4(artifacts: VerificationArtifacts) -> Figure:
         "with the ideal controller. Grey line: end of the transient.",
         "attitude per axis for four controllers",
     )
+
+
+_ROTOR_COLOURS = ("#7a4fa3", "#e09f1f", "#23272e", "#8a929c")
+"""Rotor colours, distinct from the axis colours the torques use."""
 
 
 def _torque(artifacts: VerificationArtifacts) -> Figure:
@@ -121,18 +197,20 @@ def _torque(artifacts: VerificationArtifacts) -> Figure:
     plot.set_xlabel("t  [s]")
     plot.set_ylabel("torque  [N·m]")
     plot.set_title("Applied torque (composite, Ĵ = J)")
-    plot.legend(loc="upper right")
     if rotors:
         plot = grid[0, 1]
         time, speed = decimate(nominal.time, nominal.rotor_speed)
         for index in range(speed.shape[1]):
             plot.plot(
-                time, speed[:, index], color=SERIES_COLOURS[index], label=f"rotor {index + 1}"
+                time,
+                speed[:, index],
+                color=_ROTOR_COLOURS[index % len(_ROTOR_COLOURS)],
+                label=f"rotor {index + 1}",
             )
         plot.set_xlabel("t  [s]")
         plot.set_ylabel("rotor speed  [rad/s]")
         plot.set_title("Rotor speeds")
-        plot.legend(loc="upper right", fontsize=6.5)
+    legend_outside(figure, grid, columns=7)
     return finish(
         figure,
         "verification-torque",
@@ -141,12 +219,24 @@ def _torque(artifacts: VerificationArtifacts) -> Figure:
     )
 
 
+def _survivor_limits(*envelopes: np.ndarray) -> tuple[float, float] | None:
+    """y-limits (5 % margin) spanning the finite survivor envelopes; None if none is finite."""
+    values = np.concatenate([envelope[np.isfinite(envelope)] for envelope in envelopes])
+    if values.size == 0:
+        return None
+    low, high = float(values.min()), float(values.max())
+    margin = 0.05 * (high - low) or 0.05 * max(abs(high), 1e-12)
+    return low - margin, high + margin
+
+
 def _montecarlo(artifacts: VerificationArtifacts) -> Figure:
     figure, grid = new_figure(1, 3, height=2.5, sharey=True)
     campaigns = (
         (artifacts.envelope, "#c9d6e6", "#9fb6d4"),
         (artifacts.montecarlo, "#7fa4cf", "#0b5fa5"),
     )
+    # the envelopes are over the survivors only, and so are the axis limits
+    limits = _survivor_limits(*(result.attitude_envelope for result, _, _ in campaigns))
     for column, axis in enumerate(AXIS_NAMES):
         plot = grid[0, column]
         for result, band, line in campaigns:
@@ -161,6 +251,8 @@ def _montecarlo(artifacts: VerificationArtifacts) -> Figure:
         plot.set_title(axis)
         plot.set_xlabel("t  [s]")
         plot.set_xlim(0, float(artifacts.montecarlo.time[-1]))
+        if limits is not None:
+            plot.set_ylim(*limits)
         if worst is not None and worst.axis == axis:
             plot.annotate(
                 "worst case",
@@ -171,13 +263,16 @@ def _montecarlo(artifacts: VerificationArtifacts) -> Figure:
                 color="#5b6470",
             )
     grid[0, 0].set_ylabel("attitude  [rad]")
-    grid[0, 0].legend(loc="upper right", fontsize=6)
+    legend_outside(figure, grid, columns=2)
+    design, wide = artifacts.montecarlo, artifacts.envelope
     return finish(
         figure,
         "verification-montecarlo",
         "Monte Carlo envelopes of the attitude over the observer mismatch ε: the design "
         "interval (dark) and the wider envelope interval (light); bands are min–max, lines the "
-        "median.",
+        "median, over the samples that did not diverge "
+        f"(design interval: {design.divergence_summary()}; envelope interval: "
+        f"{wide.divergence_summary()}; diverged samples are left out).",
         "Monte Carlo attitude envelopes per axis",
     )
 
@@ -208,7 +303,7 @@ def _switching(artifacts: VerificationArtifacts) -> Figure | None:
         plot.axvline(run.diverged_at, color=SERIES_COLOURS[1], linewidth=0.7, linestyle=(0, (3, 2)))
     plot.set_xlabel("t  [s]")
     plot.set_ylabel("|roll|  [rad]")
-    plot.legend(loc="upper left")
+    legend_outside(figure, grid)
     return finish(
         figure,
         "verification-switching",
@@ -222,7 +317,13 @@ def verification_figures(
     results: Mapping[str, Any], artifacts: VerificationArtifacts
 ) -> list[Figure]:
     """Every figure of the verification section."""
-    figures = [_figure3(artifacts), _figure4(artifacts), _torque(artifacts), _montecarlo(artifacts)]
+    noisy = noise_present(results["design"]["parameters"])
+    figures = [
+        _figure3(artifacts, noisy),
+        _figure4(artifacts),
+        _torque(artifacts),
+        _montecarlo(artifacts),
+    ]
     switching = _switching(artifacts)
     if switching is not None:
         figures.append(switching)

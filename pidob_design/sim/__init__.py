@@ -10,45 +10,36 @@ Main entry points:
 - :func:`validate_bounds` — simulated peaks set against the guaranteed bounds
   (:class:`BoundValidation`);
 - :class:`PIDisturbanceObserver`, :class:`CompositeController` — embeddable objects.
+
+Each name loads its module on first use: the simulation itself needs numpy and scipy.linalg
+only, and python-control is imported only by :func:`closed_loop_iosys`.
 """
 
-from pidob_design.sim.bound_check import BoundValidation, validate_bounds
-from pidob_design.sim.controllers import (
-    COMPENSATIONS,
-    BacksteppingController,
-    BacksteppingLaw,
-    CompositeController,
-)
-from pidob_design.sim.disturbances import DisturbanceModel, DisturbanceParameters
-from pidob_design.sim.engine import mismatch_epsilon, simulate, simulate_batch
-from pidob_design.sim.iosys import closed_loop_initial_state, closed_loop_iosys
-from pidob_design.sim.metrics import Metrics
-from pidob_design.sim.montecarlo import MonteCarloResult, draw_samples, run_montecarlo
-from pidob_design.sim.observer import PIDisturbanceObserver
-from pidob_design.sim.paper import PaperFigureData, paper_figures
-from pidob_design.sim.results import BatchResult, SimulationResult
+from pidob_design.lazy import lazy_exports
 
-__all__ = [
-    "COMPENSATIONS",
-    "BacksteppingController",
-    "BacksteppingLaw",
-    "BatchResult",
-    "BoundValidation",
-    "CompositeController",
-    "DisturbanceModel",
-    "DisturbanceParameters",
-    "Metrics",
-    "MonteCarloResult",
-    "PIDisturbanceObserver",
-    "PaperFigureData",
-    "SimulationResult",
-    "closed_loop_initial_state",
-    "closed_loop_iosys",
-    "draw_samples",
-    "mismatch_epsilon",
-    "paper_figures",
-    "run_montecarlo",
-    "simulate",
-    "simulate_batch",
-    "validate_bounds",
-]
+_EXPORTS = {
+    "COMPENSATIONS": "pidob_design.sim.controllers",
+    "BacksteppingController": "pidob_design.sim.controllers",
+    "BacksteppingLaw": "pidob_design.sim.controllers",
+    "BatchResult": "pidob_design.sim.results",
+    "BoundValidation": "pidob_design.sim.bound_check",
+    "CompositeController": "pidob_design.sim.controllers",
+    "DisturbanceModel": "pidob_design.sim.disturbances",
+    "DisturbanceParameters": "pidob_design.sim.disturbances",
+    "Metrics": "pidob_design.sim.metrics",
+    "MonteCarloResult": "pidob_design.sim.montecarlo",
+    "PIDisturbanceObserver": "pidob_design.sim.observer",
+    "PaperFigureData": "pidob_design.sim.paper",
+    "SimulationResult": "pidob_design.sim.results",
+    "closed_loop_initial_state": "pidob_design.sim.iosys",
+    "closed_loop_iosys": "pidob_design.sim.iosys",
+    "draw_samples": "pidob_design.sim.sampling",
+    "mismatch_epsilon": "pidob_design.sim.engine",
+    "paper_figures": "pidob_design.sim.paper",
+    "run_montecarlo": "pidob_design.sim.montecarlo",
+    "simulate": "pidob_design.sim.engine",
+    "simulate_batch": "pidob_design.sim.engine",
+    "validate_bounds": "pidob_design.sim.bound_check",
+}
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

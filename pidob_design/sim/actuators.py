@@ -20,7 +20,12 @@ s_i M_i, with spin signs s = (+1, −1, +1, −1).
 Collective thrust is held at hover, m g (an attitude-only study). The allocation inverts
 [T_total; τ] = B T, clips each thrust to [k_T Ω_min², k_T Ω_max²] (thrust cannot reverse) and
 recomputes the delivered torque: per-rotor clipping, no axis priority. Without a vehicle mass
-the hover thrust is unknown, so rotor speeds and torque saturation are not modelled.
+the hover thrust is unknown, so rotor speeds and rotor-speed saturation are not modelled.
+
+Torque limit: ``vehicle.max_torque`` clips the commanded torque per axis to ±max_torque
+(:func:`clip_torque`) before anything else. Without a mixer it is the only limit; with one the
+clipped command is then allocated within the rotor-speed limits, so both apply (per-rotor
+clipping, having no axis priority, may then move torque between axes).
 """
 
 from __future__ import annotations
@@ -39,6 +44,7 @@ __all__ = [
     "Allocation",
     "RotorMixer",
     "build_mixer",
+    "clip_torque",
     "rotor_constants",
 ]
 
@@ -56,6 +62,25 @@ def rotor_constants(
     """Return (k_T, k_M): T = k_T Ω² in N and M = k_M Ω² in N·m for Ω in rad/s."""
     disc = air_density * np.pi * radius**2 * radius**2
     return float(thrust_coefficient * disc), float(torque_coefficient * disc * radius)
+
+
+def clip_torque(torque: ArrayLike, max_torque: ArrayLike) -> Array:
+    """Clip a torque command per axis to [−max_torque, max_torque].
+
+    Parameters
+    ----------
+    torque : array_like, shape (..., 3)
+        Commanded torque in N·m.
+    max_torque : array_like, shape (3,)
+        ``vehicle.max_torque``, the largest |τ| per axis in N·m (positive).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        The torque the actuators apply, N·m.
+    """
+    limit = np.asarray(max_torque, dtype=float)
+    return np.clip(np.asarray(torque, dtype=float), -limit, limit)
 
 
 def _times_transpose(vectors: Array, matrix: Array) -> Array:

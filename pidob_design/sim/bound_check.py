@@ -1,18 +1,19 @@
-"""Closed-loop check of the bounds: simulated peaks set against the guaranteed bounds (issue 5).
+"""Closed-loop check of the bounds: simulated peaks against guaranteed bounds (docs/theory.md §7.5).
 
 :func:`validate_bounds` simulates the design's scenario (nominal Ĵ = J, and optionally with
 the design's inertia mismatch) and compares, per axis:
 
 - the late estimation error |e| with the exact, invariant-ellipsoid and Lyapunov bounds of
-  :func:`~pidob_design.lti.bounds.compute_bounds` (BRIEF §3.5);
+  :func:`~pidob_design.lti.bounds.compute_bounds` (docs/theory.md §7);
 - the late attitude error |z1| with the cascade bound b_e‖e → z1‖₁, ‖e → z1‖₁ =
-  1/(α1(α2 − α1)) (BRIEF §3.6);
+  1/(α1(α2 − α1)) (docs/theory.md §8);
 - the rate ζ of the lumped disturbance measured along the run by finite differences
   (labelled ``empirical``), the a-priori bζ it should respect, and the bounds recomputed
   with it;
-- a late-time cascade figure, from the rate measured for t ≥ transient, set against the
-  simulated steady attitude error (BRIEF §3.6: "the cascade bound |φ| ≤ b_e/15 matches the
-  simulated steady attitude error closely").
+- a late-time cascade figure, from the rate measured for t ≥ transient and the simulated
+  state at the transient, set against the simulated steady attitude error (docs/theory.md
+  §8: read with the late rate, the cascade bound |φ| ≤ b_e/15 comes within a factor of about
+  2 of the simulated late error).
 
 The bounds are ultimate (t → ∞). At a finite time T the error also holds what is left of the
 response to the initial state, so every comparison adds the *transient tail*: the peak over
@@ -26,6 +27,18 @@ while the attitude is driven by the true error d − d̂ = e_obs − m (the cont
 Without mismatch m = 0. With mismatch m contains (J⁻¹ − Ĵ⁻¹)τ and ζ contains τ̇: neither has
 an a-priori bound, so the mismatch run reports only empirical figures, labelled so. An
 empirical bound is a number measured on one trajectory, never a guarantee.
+
+The late-time figure takes the maxima of ζ and m over t ≥ T only, so it must restart the
+cascade at T (docs/theory.md (7.8)): for t ≥ T the split above holds with the free response
+of the *simulated* state x(T) = (η, e, z1, z2)(T), which holds the cascade's memory of the
+inputs before T (the free response of x(0) alone misses it; on the paper's mismatch run the
+yaw error at T is still decaying from that memory and would exceed the figure).
+
+Comparisons with an a-priori bound whose assumptions hold (``guaranteed``) and with the
+envelope it rests on (``assumption``) are pass/fail. Comparisons with an ``estimate`` or an
+``empirical`` figure decide nothing: they are *not applicable* (informational), and whether
+the simulated peak lies within the figure is recorded beside the verdict
+(:attr:`~pidob_design.sim.bound_check_results.BoundComparison.within`).
 """
 
 from __future__ import annotations
@@ -38,6 +51,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from pidob_design.design.schema import AXES, Design
 from pidob_design.errors import UsageError
+from pidob_design.lti.assumptions import run_broken_assumptions
 from pidob_design.lti.bounds import BoundsReport, compute_bounds
 from pidob_design.lti.peak_gain import (
     backstepping_l1_norm,
@@ -85,7 +99,7 @@ def _late_max(time: Array, values: Array, start: float) -> Array:
 
 
 def _cascade_matrix(design: Design, axis: int) -> Array:
-    """State matrix of (η, e, z1, z2) for one axis, constant law: ż2 = … − e (BRIEF §3.6)."""
+    """State matrix of (η, e, z1, z2) for one axis, constant law: ż2 = … − e (docs/theory.md §8)."""
     observer, _ = observer_error_matrices(design.observer.k1[axis], design.observer.k2[axis])
     controller, input_column = backstepping_error_matrices(*design.controller.axis_gains(axis))
     matrix = np.zeros((4, 4))
@@ -210,6 +224,7 @@ class _MeasuredRun:
 
     time: Array
     initial: Array  # (3, 4): (η, e, z1, z2) at t = 0 per axis
+    late_state: Array  # (3, 4): (η, e, z1, z2) at the first sample t ≥ transient per axis
     observer_error: Array  # lumped − d̂
     true_error: Array  # late max |d − d̂|
     attitude: Array  # late max |z1|
@@ -231,18 +246,20 @@ def _measure(design: Design, result: SimulationResult) -> tuple[_MeasuredRun, st
     observer_error = result.estimation_error
     if has_model_error:
         observer_error = result.lumped_disturbance - result.disturbance_estimate
-    initial = np.stack(
+    states = np.stack(
         [
-            result.rates[0] - result.rate_estimate[0],
-            observer_error[0],
-            result.attitude_error[0],
-            result.rate_tracking_error[0],
+            result.rates - result.rate_estimate,
+            observer_error,
+            result.attitude_error,
+            result.rate_tracking_error,
         ],
         axis=-1,
     )
+    late = np.flatnonzero(time >= transient)
     measured = _MeasuredRun(
         time=time,
-        initial=initial,
+        initial=states[0],
+        late_state=states[late[0]] if late.size else np.full_like(states[0], np.nan),
         observer_error=observer_error,
         true_error=_late_max(time, result.estimation_error, transient),
         attitude=_late_max(time, result.attitude_error, transient),
@@ -289,7 +306,8 @@ def _axis_check(
         empirical_attitude = measured.attitude_bound + model_all * cascade_gain
     else:
         empirical_attitude = measured.attitude_bound if model_all == 0.0 else nan
-    late_time = (error_gain * rate_late + model_late) * cascade_gain + attitude_tail
+    window_tail = _tail(matrix, run.late_state[axis], 0.0, _STATE_ROWS["z1"]) if constant else nan
+    late_time = (error_gain * rate_late + model_late) * cascade_gain + window_tail
     tail_z1 = attitude_tail if constant else 0.0
     tail_text = (
         f"+ transient tail {attitude_tail:.3g} rad (free response of (η, e, z1, z2), "
@@ -305,7 +323,7 @@ def _axis_check(
 
     observer = prior.observer
     if a_priori:
-        kind = "estimate" if observer.rate.source == "estimate" else "guaranteed"
+        kind = "guaranteed" if observer.guaranteed else "estimate"
         rate_text = f"bζ = {observer.rate.value:g} rad/s³ ({observer.rate.source})"
         for label, method in (
             ("exact", observer.exact),
@@ -328,7 +346,7 @@ def _axis_check(
             "late |z1| ≤ cascade attitude bound",
             attitude,
             prior.attitude_bound + tail_z1,
-            kind,
+            "guaranteed" if prior.guaranteed else "estimate",
             "rad",
             how,
         )
@@ -352,8 +370,9 @@ def _axis_check(
     if constant:
         how = (
             f"(‖h‖₁·max|ζ| + max|m|)·‖e → z1‖₁ with maxima over t ≥ {transient:g} s "
-            f"(max|ζ| = {rate_late:.4g} rad/s³, max|m| = {model_late:.3g} rad/s²) {tail_text}; "
-            "ignores the cascade's memory of t < transient"
+            f"(max|ζ| = {rate_late:.4g} rad/s³, max|m| = {model_late:.3g} rad/s²) + free "
+            f"response {window_tail:.3g} rad of the simulated (η, e, z1, z2) at t = "
+            f"{transient:g} s (the cascade's memory of earlier inputs)"
         )
         add("late |z1| ≤ late-time cascade bound", attitude, late_time, "empirical", "rad", how)
     return AxisBoundCheck(
@@ -369,6 +388,7 @@ def _axis_check(
         late_model_error=float(model_late),
         error_tail=error_tail,
         attitude_tail=float(attitude_tail),
+        late_window_tail=float(window_tail),
         exact_error_bound=float(observer.exact.error) if a_priori else nan,
         ellipsoid_error_bound=float(observer.ellipsoid.error) if a_priori else nan,
         lyapunov_error_bound=float(observer.lyapunov.error) if a_priori else nan,
@@ -381,10 +401,32 @@ def _axis_check(
     )
 
 
+def _observed_assumptions(report: BoundsReport, result: SimulationResult) -> tuple[str, ...]:
+    """Assumptions of the bounds ``result`` was seen to break: a rotor at its speed limit, the
+    state leaving the bζ envelope (when bζ rests on it)."""
+    sources = {item.source for item in report.rate.axes}
+    saturated = result.metrics.time_saturated
+    with np.errstate(invalid="ignore"):
+        attitude = float(np.nanmax(np.abs(result.attitude))) if result.attitude.size else 0.0
+        rates = float(np.nanmax(np.abs(result.rates))) if result.rates.size else 0.0
+    return run_broken_assumptions(
+        max_abs_attitude=attitude,
+        max_abs_rate=rates,
+        envelope_attitude=report.rate.envelope_attitude,
+        envelope_rate=report.rate.envelope_rate,
+        envelope_matters=bool(sources & {"model", "estimate"}),
+        time_saturated=() if saturated is None else np.asarray(saturated).tolist(),
+    )
+
+
 def _scenario_check(design: Design, result: SimulationResult, scenario: str) -> ScenarioBoundCheck:
     run, method = _measure(design, result)
     method = f"{scenario} {method}"
-    report = compute_bounds(design, empirical_rate=run.rate_all, empirical_method=method)
+    options = {"empirical_rate": run.rate_all, "empirical_method": method}
+    report = compute_bounds(design, epsilon=result.epsilon, **options)
+    observed = _observed_assumptions(report, result)
+    if observed:  # what the run broke turns the affected bounds into estimates
+        report = compute_bounds(design, epsilon=result.epsilon, observed=observed, **options)
     mismatch = bool(np.any(np.asarray(result.epsilon) != 0.0))
     a_priori, statement = _a_priori_statement(report, mismatch, run.has_model_error)
     axes = tuple(_axis_check(design, axis, report, a_priori, run) for axis in range(3))
@@ -400,6 +442,7 @@ def _scenario_check(design: Design, result: SimulationResult, scenario: str) -> 
         envelope=tuple(_envelope_checks(report, result)) if a_priori else (),
         diverged=bool(result.diverged),
         notes=tuple(_scenario_notes(design, result)),
+        observed_assumptions=observed,
         simulation=result,
     )
 
@@ -428,9 +471,11 @@ def validate_bounds(
     Returns
     -------
     BoundValidation
-        ``nominal`` scenario first, then ``mismatch``. Each comparison is a pass/fail item
-        with its margin, labelled ``guaranteed``, ``estimate``, ``empirical`` or
-        ``assumption``. With mismatch no a-priori bound exists; only empirical ones are given.
+        ``nominal`` scenario first, then ``mismatch``. Each comparison has its margin and is
+        labelled ``guaranteed`` or ``assumption`` (pass/fail), or ``estimate`` or
+        ``empirical`` (informational: not applicable, with ``within`` saying whether the
+        simulated peak lies within the figure). With mismatch no a-priori bound exists; only
+        empirical figures are given.
 
     Examples
     --------
@@ -455,14 +500,17 @@ def validate_bounds(
         "(η, e, z1, z2) from the simulated initial state",
         f"a comparison passes when simulated ≤ bound·(1 + {RELATIVE_TOLERANCE:g}) + "
         f"{ABSOLUTE_TOLERANCE:g} (integration error of RK4 at the design step)",
+        "comparisons with an estimate or an empirical figure are informational (not "
+        "applicable): such a figure can be exceeded, so it decides no verdict",
         "the attitude is driven by d − d̂ = (lumped − d̂) − m with m = lumped − d, because the "
         "controller uses the true J: the cascade input bound is ‖h‖₁·max|ζ| + max|m|, and the "
         "empirical attitude_bound of compute_bounds alone (which omits m) is no attitude bound "
         "under mismatch",
         "empirical figures (rates, their bounds, the late-time cascade) are measured on one "
         "trajectory and are not guarantees",
-        "late-time cascade: maxima over t ≥ transient only; the cascade bound of BRIEF §3.6 "
-        "(|φ| ≤ b_e/15) read with b_e = the simulated late |d − d̂| is reported as "
+        "late-time cascade: maxima over t ≥ transient, restarted from the simulated state at "
+        "the transient (its free response holds the memory of earlier inputs); the cascade bound "
+        "|z1| ≤ b_e/(α1(α2 − α1)) read with b_e = the simulated late |d − d̂| is reported as "
         "observed_error_attitude_bound",
     )
     return BoundValidation(design.name, scenarios, notes)

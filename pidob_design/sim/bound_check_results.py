@@ -3,24 +3,36 @@
 :class:`BoundValidation` holds one :class:`ScenarioBoundCheck` per simulated scenario, each
 with three :class:`AxisBoundCheck` (roll, pitch, yaw) made of :class:`BoundComparison` items:
 a simulated peak, the bound it is set against, the kind of bound (``guaranteed``,
-``estimate``, ``empirical`` or ``assumption``), pass/fail and margin.
+``estimate``, ``empirical`` or ``assumption``), its verdict and margin. A comparison with no
+finite bound is *not evaluated*; a scenario with nothing to compare does not pass. A
+comparison with an estimate or an empirical figure is informational: such a figure can be
+exceeded, so its verdict is *not applicable* and :attr:`BoundComparison.within` records what
+the comparison found.
 """
 
 from __future__ import annotations
 
-import html
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
+from pidob_design.design.requirements import (
+    Judgement,
+    Verdict,
+    combine_verdicts,
+    judge,
+    not_evaluated,
+)
 from pidob_design.design.schema import AXES
-from pidob_design.lti.bounds import BoundsReport, Verdict
-from pidob_design.serialisation import finite_or_none
+from pidob_design.display import format_plain, html_block, html_list, html_table
+from pidob_design.lti.bounds import BoundCheck, BoundsReport
+from pidob_design.serialisation import Serialisable, finite_or_none
 from pidob_design.sim.results import SimulationResult
 
 __all__ = [
     "ABSOLUTE_TOLERANCE",
+    "INFORMATIONAL_KINDS",
     "RELATIVE_TOLERANCE",
     "SUMMARY_ROWS",
     "AxisBoundCheck",
@@ -39,10 +51,14 @@ ABSOLUTE_TOLERANCE = 1e-12
 
 EMPIRICAL_LABEL = "empirical: measured on one simulated trajectory, not an a-priori guarantee"
 
+INFORMATIONAL_KINDS = ("estimate", "empirical")
+"""Kinds of bound a simulated peak may exceed without anything being wrong: comparisons with
+them are *not applicable* (informational), never a pass or a failure."""
+
 
 @dataclass(frozen=True)
-class BoundComparison:
-    """One simulated peak set against one bound: a pass/fail item with its margin.
+class BoundComparison(Serialisable):
+    """One simulated peak set against one bound: a verdict with its margin.
 
     Attributes
     ----------
@@ -56,14 +72,24 @@ class BoundComparison:
         The bound it is compared with, transient tail included.
     kind : {"guaranteed", "estimate", "empirical", "assumption"}
         ``guaranteed``: an a-priori bound (bζ given or bounded from the model over the
-        envelope); ``estimate``: bζ sampled from an expression; ``empirical``: built from
-        quantities measured in this simulation, not a guarantee; ``assumption``: the
-        simulated state against the envelope an a-priori bζ rests on.
-    passed : bool
-        simulated ≤ bound (with :data:`RELATIVE_TOLERANCE`, :data:`ABSOLUTE_TOLERANCE`).
+        envelope, its assumptions holding); ``estimate``: an a-priori figure whose
+        assumptions the design breaks (or whose bζ was sampled); ``empirical``: built from
+        quantities measured in this simulation; ``assumption``: the simulated state against
+        the envelope an a-priori bζ rests on. Estimates and empirical figures are
+        :data:`INFORMATIONAL_KINDS`.
+    verdict : Verdict
+        For ``guaranteed`` and ``assumption``: pass when simulated ≤ bound (with
+        :data:`RELATIVE_TOLERANCE`, :data:`ABSOLUTE_TOLERANCE`), not evaluated when there is
+        no finite bound, fail otherwise (a simulated value that is not finite fails). For an
+        informational kind: not applicable.
     unit : str
     detail : str
         How the bound was formed.
+    reason : str
+        The comparison made, or why none was.
+    within : bool or None
+        What the comparison found, whatever the verdict: True when simulated ≤ bound (with
+        the tolerance), False when not, None when there was nothing to compare.
     """
 
     name: str
@@ -71,9 +97,18 @@ class BoundComparison:
     simulated: float
     bound: float
     kind: str
-    passed: bool
+    verdict: Verdict
     unit: str
     detail: str
+    reason: str = ""
+    within: bool | None = None
+
+    json_properties = ("passed", "margin", "ratio")
+
+    @property
+    def passed(self) -> bool | None:
+        """True for a pass, False for a failure, None when not evaluated."""
+        return self.verdict.passed
 
     @property
     def margin(self) -> float:
@@ -87,51 +122,58 @@ class BoundComparison:
             return float("nan")
         return float(self.bound / self.simulated)
 
-    def verdict(self) -> Verdict:
-        """Return this comparison as a :class:`~pidob_design.lti.bounds.Verdict`."""
-        return Verdict(
+    def as_check(self) -> BoundCheck:
+        """Return this comparison as a :class:`~pidob_design.lti.bounds.BoundCheck`."""
+        return BoundCheck(
             f"{self.name} ({self.kind})",
             finite_or_none(self.simulated),
             finite_or_none(self.bound),
-            self.passed,
+            self.verdict,
             finite_or_none(self.margin),
             self.unit,
             self.detail,
+            self.reason,
         )
-
-    def to_dict(self) -> dict[str, Any]:
-        """Return plain JSON-ready data (non-finite values become None)."""
-        return {
-            "name": self.name,
-            "axis": self.axis,
-            "simulated": finite_or_none(self.simulated),
-            "bound": finite_or_none(self.bound),
-            "kind": self.kind,
-            "passed": self.passed,
-            "margin": finite_or_none(self.margin),
-            "ratio": finite_or_none(self.ratio),
-            "unit": self.unit,
-            "detail": self.detail,
-        }
 
 
 def compare_to_bound(
     name: str, axis: str, simulated: float, bound: float, kind: str, unit: str, detail: str
 ) -> BoundComparison:
-    """Return the comparison simulated ≤ bound; it fails when either is not finite.
+    """Return the comparison simulated ≤ bound, judged by the one rule of
+    :func:`pidob_design.design.requirements.judge`.
 
-    The tolerance is :data:`RELATIVE_TOLERANCE` and :data:`ABSOLUTE_TOLERANCE`.
+    The tolerance is :data:`RELATIVE_TOLERANCE` and :data:`ABSOLUTE_TOLERANCE`. With no
+    finite bound there is nothing to compare: *not evaluated*. A simulated value that is not
+    finite fails. A ``kind`` in :data:`INFORMATIONAL_KINDS` makes the verdict *not
+    applicable* (an estimate or an empirical figure decides nothing); what the comparison
+    found stays in ``within`` and in the reason.
     """
-    finite = bool(np.isfinite(simulated) and np.isfinite(bound))
-    allowed = bound * (1.0 + RELATIVE_TOLERANCE) + ABSOLUTE_TOLERANCE
-    passed = finite and simulated <= allowed
+    judgement: Judgement
+    if not np.isfinite(bound):
+        judgement = not_evaluated("no finite bound to compare with")
+    elif not np.isfinite(simulated):
+        judgement = Judgement(Verdict.FAIL, "the simulated value is not finite")
+    else:
+        judgement = judge(
+            float(simulated),
+            float(bound),
+            "max",
+            unit=unit,
+            relative_tolerance=RELATIVE_TOLERANCE,
+            absolute_tolerance=ABSOLUTE_TOLERANCE,
+        )
+    verdict, reason, within = judgement.verdict, judgement.reason, judgement.passed
+    if kind in INFORMATIONAL_KINDS:
+        found = {True: "within", False: "exceeds"}.get(within, "nothing compared")
+        reason = f"informational ({kind} figure, decides nothing; {found}): {reason}"
+        verdict = Verdict.NOT_APPLICABLE
     return BoundComparison(
-        name, axis, float(simulated), float(bound), kind, bool(passed), unit, detail
+        name, axis, float(simulated), float(bound), kind, verdict, unit, detail, reason, within
     )
 
 
 @dataclass(frozen=True)
-class AxisBoundCheck:
+class AxisBoundCheck(Serialisable):
     """Simulated peaks and bounds of one axis in one scenario.
 
     Errors: e = lumped − d̂ is the observer's error (the state of its error dynamics, rad/s²);
@@ -157,8 +199,12 @@ class AxisBoundCheck:
     model_error, late_model_error : float
         max |lumped − d| over the run and over t ≥ transient (0 without mismatch).
     error_tail, attitude_tail : float
-        Peak over t ≥ the window start of the free response of e and z1 (NaN: no linear
-        cascade, e.g. the switching law).
+        Peak over t ≥ the window start of the free response of e and z1 from the initial
+        state (NaN: no linear cascade, e.g. the switching law).
+    late_window_tail : float
+        Peak over t ≥ transient of the free response of z1 from the *simulated* state
+        (η, e, z1, z2) at the transient: what the cascade remembers of t < transient (NaN:
+        no linear cascade).
     exact_error_bound, ellipsoid_error_bound, lyapunov_error_bound : float
         Guaranteed ultimate bounds on |e| (NaN when none applies).
     attitude_bound : float
@@ -167,10 +213,11 @@ class AxisBoundCheck:
         The exact |e| bound and the cascade from ``empirical_rate`` and ``model_error``
         (empirical, transient tail not included).
     late_time_attitude_bound : float
-        (‖h‖₁·empirical_late_rate + late_model_error)·‖e → z1‖₁ + attitude_tail (empirical).
+        (‖h‖₁·empirical_late_rate + late_model_error)·‖e → z1‖₁ + late_window_tail
+        (empirical).
     observed_error_attitude_bound : float
         simulated_late_true_error·‖e → z1‖₁: the cascade of the simulated error itself, the
-        reading of BRIEF §3.6's "b_e/15" (empirical, not a bound).
+        cascade bound b_e/15 of docs/theory.md (8.6) read with that b_e (empirical, not a bound).
     comparisons : tuple of BoundComparison
     """
 
@@ -186,6 +233,7 @@ class AxisBoundCheck:
     late_model_error: float
     error_tail: float
     attitude_tail: float
+    late_window_tail: float
     exact_error_bound: float
     ellipsoid_error_bound: float
     lyapunov_error_bound: float
@@ -195,6 +243,8 @@ class AxisBoundCheck:
     late_time_attitude_bound: float
     observed_error_attitude_bound: float
     comparisons: tuple[BoundComparison, ...]
+
+    json_properties = ("ratio", "observed_error_ratio", "verdict", "passed")
 
     @property
     def ratio(self) -> float:
@@ -207,21 +257,20 @@ class AxisBoundCheck:
         return _ratio(self.observed_error_attitude_bound, self.simulated_late_attitude_error)
 
     @property
-    def passed(self) -> bool:
-        """True when every comparison of the axis passes."""
-        return all(item.passed for item in self.comparisons)
+    def verdict(self) -> Verdict:
+        """The comparisons of the axis together (:func:`~pidob_design.design.requirements.
+        combine_verdicts`): none compared is *not evaluated*, never a pass; informational
+        ones alone are *not applicable*."""
+        return combine_verdicts(item.verdict for item in self.comparisons)
+
+    @property
+    def passed(self) -> bool | None:
+        """True for a pass, False for a failure, None when nothing was decided."""
+        return self.verdict.passed
 
     def to_dict(self) -> dict[str, Any]:
         """Return the per-axis block of ``pidob bounds --empirical --json``."""
-        names = [name for name in self.__dataclass_fields__ if name not in ("axis", "comparisons")]
-        data: dict[str, Any] = {name: finite_or_none(getattr(self, name)) for name in names}
-        data["axis"] = self.axis
-        data["empirical_rate_label"] = EMPIRICAL_LABEL
-        data["ratio"] = finite_or_none(self.ratio)
-        data["observed_error_ratio"] = finite_or_none(self.observed_error_ratio)
-        data["passed"] = self.passed
-        data["comparisons"] = [item.to_dict() for item in self.comparisons]
-        return data
+        return {**super().to_dict(), "empirical_rate_label": EMPIRICAL_LABEL}
 
 
 def _ratio(value: float, reference: float) -> float:
@@ -256,6 +305,9 @@ class ScenarioBoundCheck:
     notes : tuple of str
     simulation : SimulationResult
         The simulated run itself (traces for figures); not part of ``to_dict``.
+    observed_assumptions : tuple of str
+        Assumptions of the bounds the run was seen to break (saturation, the state leaving
+        the bζ envelope); they are part of ``bounds`` (its figures become estimates).
     """
 
     scenario: str
@@ -270,6 +322,7 @@ class ScenarioBoundCheck:
     diverged: bool
     notes: tuple[str, ...]
     simulation: SimulationResult = field(repr=False, compare=False)
+    observed_assumptions: tuple[str, ...] = ()
 
     def axis(self, name: str) -> AxisBoundCheck:
         """Return the check of axis ``name``."""
@@ -281,9 +334,18 @@ class ScenarioBoundCheck:
         return (*self.envelope, *(item for axis in self.axes for item in axis.comparisons))
 
     @property
-    def passed(self) -> bool:
-        """True when every comparison passes and the run did not diverge."""
-        return not self.diverged and all(item.passed for item in self.comparisons)
+    def verdict(self) -> Verdict:
+        """Fail when the run diverged, else the comparisons together (none compared: not
+        evaluated)."""
+        if self.diverged:
+            return Verdict.FAIL
+        return combine_verdicts(item.verdict for item in self.comparisons)
+
+    @property
+    def passed(self) -> bool | None:
+        """True for a pass, False for a failure (or a diverged run), None when nothing was
+        decided (nothing compared, or informational comparisons only)."""
+        return self.verdict.passed
 
     def to_dict(self, include_bounds: bool = True) -> dict[str, Any]:
         """Return plain JSON-ready data; ``include_bounds`` adds the full BoundsReport."""
@@ -295,10 +357,12 @@ class ScenarioBoundCheck:
             "attitude_start": self.attitude_start,
             "rate_method": self.rate_method,
             "diverged": self.diverged,
+            "verdict": self.verdict.value,
             "passed": self.passed,
             "axes": {item.axis: item.to_dict() for item in self.axes},
             "envelope": [item.to_dict() for item in self.envelope],
             "notes": list(self.notes),
+            "observed_assumptions": list(self.observed_assumptions),
         }
         if include_bounds:
             data["bounds"] = self.bounds.to_dict()
@@ -334,76 +398,80 @@ class BoundValidation:
         return tuple(item for scenario in self.scenarios for item in scenario.comparisons)
 
     @property
-    def verdicts(self) -> tuple[Verdict, ...]:
-        """The comparisons as Verdicts, names prefixed by the scenario, for report summaries."""
+    def verdicts(self) -> tuple[BoundCheck, ...]:
+        """The comparisons as BoundChecks, names prefixed by the scenario, for summaries."""
         result = []
         for scenario in self.scenarios:
             for item in scenario.comparisons:
-                verdict = item.verdict()
-                name = f"closed loop, {scenario.scenario}: {verdict.name}"
-                result.append(replace(verdict, name=name))
+                check = item.as_check()
+                name = f"closed loop, {scenario.scenario}: {check.name}"
+                result.append(replace(check, name=name))
         return tuple(result)
 
     @property
-    def passed(self) -> bool:
-        """True when every scenario passes."""
-        return all(item.passed for item in self.scenarios)
+    def verdict(self) -> Verdict:
+        """The scenarios together."""
+        return combine_verdicts(item.verdict for item in self.scenarios)
+
+    @property
+    def passed(self) -> bool | None:
+        """True for a pass, False for a failure, None when nothing was decided."""
+        return self.verdict.passed
 
     def to_dict(self, include_bounds: bool = True) -> dict[str, Any]:
         """Return plain JSON-ready data (no NaN or infinity)."""
         return {
             "design": self.design_name,
-            "label": "closed-loop check: simulated peaks against guaranteed and empirical bounds",
+            "label": "closed-loop check: simulated peaks against the a-priori bounds (pass/fail) "
+            "and the estimates and empirical figures (informational)",
+            "verdict": self.verdict.value,
             "passed": self.passed,
             "scenarios": {item.scenario: item.to_dict(include_bounds) for item in self.scenarios},
             "notes": list(self.notes),
         }
 
     def _repr_html_(self) -> str:
-        parts = [
-            f"<div><p><b>Closed-loop bound check, design {html.escape(self.design_name)}</b>"
-            f" — {'PASS' if self.passed else 'FAIL'}</p>"
-        ]
-        header = "".join(f"<th>{axis}</th>" for axis in AXES)
+        parts = []
         for scenario in self.scenarios:
-            rows = []
-            for label, unit, getter in SUMMARY_ROWS:
-                cells = "".join(f"<td>{html.escape(getter(item))}</td>" for item in scenario.axes)
-                rows.append(f"<tr><td>{html.escape(label)}</td><td>{unit}</td>{cells}</tr>")
-            items = "".join(
-                f"<li>{'PASS' if item.passed else 'FAIL'} ({html.escape(item.kind)}): "
-                f"{html.escape(item.name)}: {_format(item.simulated)} ≤ {_format(item.bound)} "
-                f"{html.escape(item.unit)}</li>"
+            rows = [
+                [label, unit, *(getter(item) for item in scenario.axes)]
+                for label, unit, getter in SUMMARY_ROWS
+            ]
+            caption = (
+                f"{scenario.scenario} (ε = {list(scenario.epsilon)}; {scenario.a_priori_statement})"
+            )
+            checks = [
+                f"{item.verdict.value} ({item.kind}): {item.name}: {item.reason}"
                 for item in scenario.comparisons
-            )
-            notes = "".join(f"<li>{html.escape(note)}</li>" for note in scenario.notes)
-            parts.append(
-                f"<table><caption>{html.escape(scenario.scenario)} (ε = "
-                f"{html.escape(str(list(scenario.epsilon)))}; "
-                f"{html.escape(scenario.a_priori_statement)})</caption><tr><th>quantity</th>"
-                f"<th>unit</th>{header}</tr>{''.join(rows)}</table><ul>{items}</ul>"
-                f"<ul>{notes}</ul>"
-            )
-        parts.append("".join(f"<p>{html.escape(note)}</p>" for note in self.notes) + "</div>")
-        return "".join(parts)
-
-
-def _format(value: float | None, digits: int = 4) -> str:
-    value = finite_or_none(value)
-    return "–" if value is None else f"{value:.{digits}g}"
+            ]
+            parts += [
+                html_table(("quantity", "unit", *AXES), rows, caption=caption),
+                html_list(checks),
+                html_list(scenario.notes),
+            ]
+        title = f"Closed-loop bound check, design {self.design_name} — {self.verdict.value}"
+        return html_block(title, *parts, notes=self.notes)
 
 
 SUMMARY_ROWS = (
-    ("|e| window starts (t_e)", "s", lambda a: _format(a.estimation_start)),
-    ("late |e| simulated", "rad/s²", lambda a: _format(a.simulated_late_error)),
-    ("|e| exact bound (a priori)", "rad/s²", lambda a: _format(a.exact_error_bound)),
-    ("late |z1| simulated", "rad", lambda a: _format(a.simulated_late_attitude_error)),
-    ("attitude bound (a priori)", "rad", lambda a: _format(a.attitude_bound)),
-    ("max |ζ| simulated (empirical)", "rad/s³", lambda a: _format(a.empirical_rate)),
-    ("late max |ζ| (empirical)", "rad/s³", lambda a: _format(a.empirical_late_rate)),
-    ("late-time attitude bound (empirical)", "rad", lambda a: _format(a.late_time_attitude_bound)),
-    ("late-time bound / simulated", "–", lambda a: _format(a.ratio, 3)),
-    ("cascade of simulated |d − d̂|", "rad", lambda a: _format(a.observed_error_attitude_bound)),
-    ("axis checks", "", lambda a: "pass" if a.passed else "FAIL"),
+    ("|e| window starts (t_e)", "s", lambda a: format_plain(a.estimation_start)),
+    ("late |e| simulated", "rad/s²", lambda a: format_plain(a.simulated_late_error)),
+    ("|e| exact bound (a priori)", "rad/s²", lambda a: format_plain(a.exact_error_bound)),
+    ("late |z1| simulated", "rad", lambda a: format_plain(a.simulated_late_attitude_error)),
+    ("attitude bound (a priori)", "rad", lambda a: format_plain(a.attitude_bound)),
+    ("max |ζ| simulated (empirical)", "rad/s³", lambda a: format_plain(a.empirical_rate)),
+    ("late max |ζ| (empirical)", "rad/s³", lambda a: format_plain(a.empirical_late_rate)),
+    (
+        "late-time attitude bound (empirical)",
+        "rad",
+        lambda a: format_plain(a.late_time_attitude_bound),
+    ),
+    ("late-time bound / simulated", "–", lambda a: format_plain(a.ratio, 3)),
+    (
+        "cascade of simulated |d − d̂|",
+        "rad",
+        lambda a: format_plain(a.observed_error_attitude_bound),
+    ),
+    ("axis checks", "", lambda a: a.verdict.value),
 )
 """Rows of the human-readable table: label, unit, formatter of an AxisBoundCheck."""

@@ -18,8 +18,11 @@ it reads the measurements, computes τₖ from d̂ₖ, and the exact ZOH observe
 hold (ω̂ₖ, d̂ₖ) with zero derivative. Measurement noise is drawn once per tick (or per step in
 continuous time) and held.
 
-The observer is fed the torque the allocation delivers after rotor-speed clipping (a known,
-static map); the motor lag is not known to it and enters its lumped disturbance.
+The observer is fed the torque the allocation delivers after clipping (a known, static map):
+the command is first clipped per axis to ±``vehicle.max_torque`` when one is given
+(:func:`~pidob_design.sim.actuators.clip_torque`), then, with an actuator model, allocated to
+rotor thrusts within the rotor-speed limits; both limits apply when both are given. The motor
+lag is not known to the observer and enters its lumped disturbance.
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from pidob_design.design.schema import Design
-from pidob_design.sim.actuators import RotorMixer, build_mixer
+from pidob_design.sim.actuators import RotorMixer, build_mixer, clip_torque
 from pidob_design.sim.controllers import BacksteppingLaw, CompositeController
 from pidob_design.sim.disturbances import DisturbanceModel, DisturbanceParameters
 from pidob_design.sim.observer import PIDisturbanceObserver
@@ -145,6 +148,8 @@ class ClosedLoopModel:
         mixer, note = build_mixer(design.vehicle)
         self.mixer: RotorMixer | None = mixer
         self.notes: list[str] = [note] if note else []
+        limit = design.vehicle.max_torque
+        self.max_torque: Array | None = None if limit is None else np.asarray(limit, dtype=float)
         lag = design.vehicle.rotor.motor_time_constant if design.vehicle.rotor else 0.0
         self.lag = float(lag)
         if self.lag > 0 and mixer is None:
@@ -164,8 +169,26 @@ class ClosedLoopModel:
                 design.simulation.initial_rate_estimate,
                 design.simulation.initial_disturbance_estimate,
             )
-            allocate = None if mixer is None else mixer.delivered_torque
+            limited = mixer is not None or self.max_torque is not None
+            allocate = self.delivered_torque if limited else None
             self.controller = CompositeController(law, observer, compensation, allocate)
+
+    def actuate(self, command: Array) -> tuple[Array, Array | None, NDArray[np.bool_] | None]:
+        """Return (delivered torque, rotor-speed command, rotor saturated) for a torque command.
+
+        The command (N·m) is clipped to ±``max_torque`` per axis when the vehicle has one, then
+        allocated by the mixer when there is one; the rotor outputs are ``None`` without it.
+        """
+        if self.max_torque is not None:
+            command = clip_torque(command, self.max_torque)
+        if self.mixer is None:
+            return command, None, None
+        allocation = self.mixer.allocate(command)
+        return allocation.torque, allocation.speed, allocation.saturated
+
+    def delivered_torque(self, command: Array) -> Array:
+        """The torque in N·m the actuators deliver for ``command`` (:meth:`actuate`)."""
+        return self.actuate(command)[0]
 
     @property
     def channels(self) -> dict[str, int]:
@@ -223,13 +246,7 @@ class ClosedLoopModel:
         period = 1.0 / self.design.simulation.sample_rate
         command = controller.update(measured_rates, measured_attitude, period, true)
         held.torque_command = command
-        if self.mixer is not None:
-            allocation = self.mixer.allocate(command)
-            held.observer_torque = allocation.torque
-            held.speed_command = allocation.speed
-            held.saturated = allocation.saturated
-        else:
-            held.observer_torque = command
+        held.observer_torque, held.speed_command, held.saturated = self.actuate(command)
 
     def evaluate(
         self, t: float, state: Array, held: HeldInputs, signals: bool = False
@@ -258,12 +275,7 @@ class ClosedLoopModel:
             command = self.law.torque(
                 measured_attitude, measured_rates, compensated, measured_products
             )
-            if self.mixer is not None:
-                allocation = self.mixer.allocate(command)
-                observer_torque, speed_command = allocation.torque, allocation.speed
-                saturated = allocation.saturated
-            else:
-                observer_torque, speed_command, saturated = command, None, None
+            observer_torque, speed_command, saturated = self.actuate(command)
         derivative = np.empty_like(state)
         speeds = speed_command
         if self.lag_mode == "rotor":

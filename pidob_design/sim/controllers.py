@@ -8,7 +8,7 @@ law (8)/(11),
     u1 = (Izz − Iyy) x4 x6 + Ixx (α2 z2 − α1² z1 − d̂x),
 
 cancels the gyroscopic term exactly ((Izz − Iyy) q r + (Iyy − Izz) q r = 0) and leaves
-ż2 = −(α2 − α1) z2 − e with e = dx − d̂x, the z-dynamics of BRIEF §3.6, for a set-point
+ż2 = −(α2 − α1) z2 − e with e = dx − d̂x, the z-dynamics of docs/theory.md §8, for a set-point
 (ẍ1ᵈ = 0). The printed signs are therefore consistent; note that the z2 pole sits at
 −(α2 − α1), not −α2, so the loop needs α2 > α1. In vector form the law is
 
@@ -24,7 +24,7 @@ The Euler-angle errors then obey ż1 = −α1 z1 + z2, ż2 = −(α2 − α1) z2
 loop, driven by the estimation error seen through W, which grows without bound at θ → ±90°.
 
 Switching law (section IV.B): α2 = β/|z2| turns α2 z2 into β sign(z2), so
-ż2 = α1 z2 − β sign(z2) − e: locally stable only, for |z2| < (β − b_e)/α1 (BRIEF §3.7).
+ż2 = α1 z2 − β sign(z2) − e: locally stable only, for |z2| < (β − b_e)/α1 (docs/theory.md §9).
 ``boundary-layer`` replaces sign(z2) by tanh(z2/w), ``saturation`` by sat(z2/w).
 """
 

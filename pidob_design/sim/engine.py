@@ -14,9 +14,11 @@ Conventions
 - Noise: white, std ``design.simulation.noise`` per measurement (per tick, or per integration
   step in continuous time), drawn from ``numpy.random.default_rng(noise_seed)``, attitude noise
   in columns 0–2 and gyro noise in 3–5 of each draw.
-- Divergence: a sample stops when a state turns non-finite or exceeds ``divergence_limit``
-  (default 1e10) in magnitude, or, with ``full`` kinematics, when |θ| reaches 89.5°. The time,
-  axis and value are reported; a single run's traces end there.
+- Divergence (:mod:`pidob_design.sim.divergence`): a sample stops when its attitude leaves the
+  physical envelope (|φ|, |θ| > ``simulation.divergence.attitude_limit``), its torque exceeds
+  what the vehicle can deliver, its late error grows exponentially, a state turns non-finite
+  or exceeds ``divergence_limit`` (default 1e10), or, with ``full`` kinematics, |θ| reaches
+  89.5°. The time, cause, axis and value are reported; a single run's traces end there.
 """
 
 from __future__ import annotations
@@ -29,24 +31,24 @@ from numpy.typing import ArrayLike, NDArray
 from pidob_design.design.schema import AXES, Design
 from pidob_design.errors import UsageError
 from pidob_design.sim.closedloop import CHANNELS, ClosedLoopModel, HeldInputs
+from pidob_design.sim.compiled_engine import compiled_unavailable, integrate_compiled
 from pidob_design.sim.controllers import COMPENSATIONS
 from pidob_design.sim.disturbances import DisturbanceParameters
-from pidob_design.sim.integrator import (
-    DEFAULT_DIVERGENCE_LIMIT,
+from pidob_design.sim.divergence import (
+    DEFAULT_STATE_LIMIT,
     DivergenceMonitor,
-    StepPlan,
-    plan_steps,
-    rk4_step,
+    DivergenceRule,
 )
+from pidob_design.sim.integrator import StepPlan, plan_steps, rk4_step
 from pidob_design.sim.metrics import MetricAccumulator, Metrics, settling_band
 from pidob_design.sim.plant import GIMBAL_STOP_ANGLE, GIMBAL_WARNING_ANGLE
 from pidob_design.sim.results import BatchResult, SimulationResult, read_only
+from pidob_design.sim.sampling import draw_samples
 
 __all__ = ["mismatch_epsilon", "simulate", "simulate_batch"]
 
 Array = NDArray[np.float64]
 
-_EPSILON_STREAM = 16
 _METRIC_CHANNELS = (
     "attitude",
     "torque",
@@ -60,15 +62,16 @@ _METRIC_CHANNELS = (
 def mismatch_epsilon(design: Design) -> Array:
     """Return the ε of the design's "with mismatch" run, shape (3,).
 
-    ``design.mismatch.epsilon`` when given; otherwise drawn uniformly from
-    ``design.mismatch.interval`` with ``numpy.random.default_rng([seed, 16])``, seed being
-    ``design.simulation.seed`` (a stream separate from the noise).
+    ``design.mismatch.epsilon`` when given; otherwise the ε of sample 0 drawn from
+    ``design.mismatch.interval`` by the Monte Carlo sampler
+    (:func:`~pidob_design.sim.sampling.draw_samples`) with root seed
+    ``design.simulation.seed``: the same ε as sample 0 of ``pidob montecarlo --seed S`` with
+    S = ``simulation.seed``. The run's noise keeps the seed ``simulation.seed`` itself.
     """
     if design.mismatch.epsilon is not None:
         return np.asarray(design.mismatch.epsilon, dtype=float)
-    low, high = design.mismatch.interval
-    generator = np.random.default_rng([design.simulation.seed, _EPSILON_STREAM])
-    return generator.uniform(low, high, 3)
+    drawn = draw_samples(design.simulation.seed, 0, 1, epsilon=design.mismatch.interval)
+    return np.array(drawn.epsilon[0])
 
 
 def _resolve_epsilon(design: Design, epsilon: ArrayLike | str | None) -> Array:
@@ -203,7 +206,15 @@ def _integrate(
         samples, band, simulation.transient, estimation_start, step, model.mixer is not None
     )
     recorder = _Recorder(model, plan, record, record_every, accumulator)
-    monitor = DivergenceMonitor(samples, model.column_axes, divergence_limit)
+    monitor = DivergenceMonitor(
+        samples,
+        model.column_axes,
+        DivergenceRule.from_design(model.design, divergence_limit),
+        target=simulation.target,
+        band=band,
+        transient=simulation.transient,
+        duration=plan.duration,
+    )
     full_kinematics = model.kinematics == "full"
     max_pitch = np.abs(state[:, 1]).copy()
     gimbal_warning = np.full(samples, np.nan)
@@ -224,6 +235,11 @@ def _integrate(
                 if model.sampled:
                     model.tick(t, state, held)
             slope, signals = model.evaluate(t, state, held, signals=True)
+            observed = monitor.observe(t, state, signals["torque"])
+            if index == plan.steps:
+                observed |= monitor.finish(t)
+            if observed.any():
+                safe[observed] = state[observed]
             any_diverged = bool(monitor.diverged.any())
             frozen = monitor.diverged & (monitor.time < t) if any_diverged else None
             recorder.add(signals, frozen)
@@ -237,8 +253,10 @@ def _integrate(
                 new_state[monitor.diverged] = safe[monitor.diverged]
             pitch = np.abs(new_state[:, 1])
             gimbal = full_kinematics and pitch.max() >= GIMBAL_STOP_ANGLE
-            if not np.abs(new_state).max() <= divergence_limit or gimbal:
-                newly = monitor.check(t + step, new_state, model.gimbal_stop(new_state))
+            newly = monitor.check_state(
+                t + step, new_state, model.gimbal_stop(new_state) if gimbal else None
+            )
+            if newly.any():
                 safe[newly] = state[newly]
             state = new_state
             np.maximum(max_pitch, np.where(monitor.diverged, 0.0, pitch), out=max_pitch)
@@ -281,6 +299,13 @@ def _invalidate(metrics: Metrics, diverged: NDArray[np.bool_]) -> Metrics:
     return Metrics(**{**metrics.__dict__, **values})
 
 
+def _seed_array(seeds: Sequence[int]) -> NDArray:
+    """Seeds as int64 where they fit, else as Python ints (seeds go up to 2**128 − 1)."""
+    values = [int(seed) for seed in seeds]
+    fits = all(-(2**63) <= value < 2**63 for value in values)
+    return np.array(values, dtype=np.int64 if fits else object)
+
+
 def _run_batch(
     design: Design,
     epsilon: ArrayLike,
@@ -303,9 +328,9 @@ def _run_batch(
     samples = epsilon.shape[0]
     simulation = design.simulation
     if noise_seeds is None:
-        seeds = np.full(samples, simulation.seed, dtype=np.int64)
+        seeds = _seed_array([simulation.seed] * samples)
     else:
-        seeds = np.asarray(noise_seeds).astype(np.int64).reshape(samples)
+        seeds = _seed_array(np.asarray(noise_seeds, dtype=object).reshape(samples).tolist())
     parameters = disturbance_parameters or DisturbanceParameters.nominal(samples)
     if parameters.samples != samples:
         raise UsageError("disturbance_parameters: sample count differs from epsilon")
@@ -324,7 +349,9 @@ def _run_batch(
     )
     noisy = simulation.noise.gyro > 0 or simulation.noise.attitude > 0
     noise = _NoiseSource(seeds, simulation.noise.attitude, simulation.noise.gyro) if noisy else None
-    run = _integrate(
+    fallback = compiled_unavailable(model)
+    integrate = _integrate if fallback else integrate_compiled
+    run = integrate(
         model, plan, noise, record, record_every, estimation_start, divergence_limit, progress
     )
     monitor = run["monitor"]
@@ -345,6 +372,8 @@ def _run_batch(
         )
         metrics = metrics.with_baseline(reference.metrics.max_error_after_transient)
     notes = list(model.notes)
+    if fallback:
+        notes.append(fallback)
     if abs(plan.duration - simulation.duration) > 1e-9:
         notes.append(f"run length rounded to {plan.duration:g} s (whole controller periods)")
     if plan.step < simulation.step * (1 - 1e-12):
@@ -365,6 +394,9 @@ def _run_batch(
         diverged=read_only(monitor.diverged),
         diverged_at=read_only(monitor.time),
         diverged_axis=read_only(monitor.axis),
+        divergence_cause=monitor.cause_names(),
+        divergence_reason=monitor.reasons(model.state_names),
+        diverged_value=read_only(monitor.value),
         max_abs_pitch=read_only(run["max_pitch"]),
         time=read_only(run["time"]),
         traces={name: read_only(array) for name, array in run["traces"].items()},
@@ -383,7 +415,7 @@ def simulate_batch(
     record: Sequence[str] = ("attitude",),
     record_every: int = 10,
     estimation_settling_time: float | None = None,
-    divergence_limit: float = DEFAULT_DIVERGENCE_LIMIT,
+    divergence_limit: float = DEFAULT_STATE_LIMIT,
     baseline: bool = False,
     progress: Callable[[float], None] | None = None,
 ) -> BatchResult:
@@ -410,7 +442,8 @@ def simulate_batch(
     estimation_settling_time : float, optional
         t_e of the estimation-error metric; default ``design.simulation.transient``.
     divergence_limit : float
-        Magnitude above which a state counts as diverged.
+        Numerical backstop: a state magnitude above it counts as diverged (the physical
+        rule of :mod:`pidob_design.sim.divergence` applies too).
     baseline : bool
         Also run the no-compensation baseline per sample and fill ``metrics.improvement``.
     progress : callable, optional
@@ -454,7 +487,7 @@ def simulate(
     noise_seed: int | None = None,
     disturbance_parameters: DisturbanceParameters | None = None,
     estimation_settling_time: float | None = None,
-    divergence_limit: float = DEFAULT_DIVERGENCE_LIMIT,
+    divergence_limit: float = DEFAULT_STATE_LIMIT,
     baseline: bool = True,
 ) -> SimulationResult:
     """Simulate one closed-loop run with full traces.
@@ -475,7 +508,8 @@ def simulate(
     estimation_settling_time : float, optional
         t_e for the estimation-error metric; default ``design.simulation.transient``.
     divergence_limit : float
-        Magnitude above which a state counts as diverged (default 1e10).
+        Numerical backstop: a state magnitude above it counts as diverged (default 1e10; the
+        physical rule of :mod:`pidob_design.sim.divergence` applies too).
     baseline : bool
         Also run the no-compensation baseline and report the improvement (ignored for
         ``controller="none"``).
@@ -506,27 +540,14 @@ def simulate(
         baseline,
         None,
     )
-    monitor, model = run["monitor"], run["model"]
+    monitor = run["monitor"]
     traces = {name: read_only(array[0]) for name, array in run["traces"].items()}
     diverged = bool(monitor.diverged[0])
-    axis_name = None
-    reason = None
+    axis_name = cause = reason = None
     if diverged:
-        column = int(monitor.column[0])
         axis_name = AXES[monitor.axis[0]] if monitor.axis[0] >= 0 else "rotor"
-        value_at = monitor.value[0]
-        state_name = model.state_names[column]
-        if (
-            model.kinematics == "full"
-            and column == 1
-            and np.isfinite(value_at)
-            and abs(value_at) < divergence_limit
-        ):
-            reason = "gimbal lock: |θ| reached 89.5° (ZYX Euler kinematics singular at 90°)"
-        elif not np.isfinite(value_at):
-            reason = f"{state_name} became non-finite"
-        else:
-            reason = f"|{state_name}| exceeded {divergence_limit:g}"
+        cause = batch.divergence_cause[0]
+        reason = batch.divergence_reason[0]
     warning = run["gimbal_warning"][0]
     notes = list(batch.notes)
     if np.isfinite(warning):
@@ -548,6 +569,7 @@ def simulate(
         diverged_at=float(monitor.time[0]) if diverged else None,
         diverged_axis=axis_name,
         divergence_reason=reason,
+        divergence_cause=cause,
         diverged_value=float(monitor.value[0]) if diverged else None,
         max_abs_pitch=float(run["max_pitch"][0]),
         gimbal_warning_at=float(warning) if np.isfinite(warning) else None,

@@ -1,4 +1,4 @@
-"""Fixed-step RK4 batched over Monte Carlo samples, step planning and divergence detection.
+"""Fixed-step RK4 batched over Monte Carlo samples, and step planning.
 
 States are arrays of shape (samples, n): one RK4 step advances every sample at once, so a
 Monte Carlo campaign costs one vectorised run instead of a Python loop of solver calls.
@@ -18,12 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["DivergenceMonitor", "StepPlan", "plan_steps", "rk4_step"]
+__all__ = ["StepPlan", "plan_steps", "rk4_step"]
 
 Array = NDArray[np.float64]
-
-DEFAULT_DIVERGENCE_LIMIT = 1e10
-"""A state magnitude above this (rad, rad/s, rad/s², rad/s) counts as divergence."""
 
 
 def rk4_step(
@@ -120,59 +117,3 @@ def plan_steps(duration: float, step: float, sample_rate: float | None) -> StepP
     size = period / substeps
     steps = max(substeps, substeps * round(duration / period))
     return StepPlan(size, steps, substeps, period)
-
-
-class DivergenceMonitor:
-    """Flags samples whose state becomes non-finite or exceeds a magnitude limit.
-
-    Parameters
-    ----------
-    samples : int
-        Batch size.
-    block_axes : sequence of int
-        For each state column, the axis (0 roll, 1 pitch, 2 yaw, −1 none) it belongs to.
-    limit : float
-        Magnitude limit on any state component.
-
-    Attributes
-    ----------
-    diverged : ndarray of bool, shape (samples,)
-    time : ndarray, shape (samples,)
-        First time a sample diverged, NaN if never.
-    axis : ndarray of int, shape (samples,)
-        Axis of the offending component (−1 if none).
-    column : ndarray of int, shape (samples,)
-        State column that diverged first (−1 if none).
-    value : ndarray, shape (samples,)
-        Its value at detection (may be NaN or inf).
-    """
-
-    def __init__(self, samples: int, block_axes: list[int], limit: float) -> None:
-        self.limit = limit
-        self.block_axes = np.asarray(block_axes, dtype=int)
-        self.diverged = np.zeros(samples, dtype=bool)
-        self.time = np.full(samples, np.nan)
-        self.axis = np.full(samples, -1, dtype=int)
-        self.column = np.full(samples, -1, dtype=int)
-        self.value = np.full(samples, np.nan)
-
-    def check(self, t: float, state: Array, extra_bad: NDArray[np.bool_] | None = None) -> NDArray:
-        """Record samples newly diverged at time ``t``; return their boolean mask.
-
-        ``extra_bad`` marks samples to stop for another reason (per column, same shape as
-        ``state``), for example gimbal lock.
-        """
-        with np.errstate(invalid="ignore"):
-            bad = ~np.isfinite(state) | (np.abs(state) > self.limit)
-        if extra_bad is not None:
-            bad |= extra_bad
-        new = bad.any(axis=1) & ~self.diverged
-        if new.any():
-            rows = np.flatnonzero(new)
-            columns = bad[rows].argmax(axis=1)
-            self.diverged[rows] = True
-            self.time[rows] = t
-            self.column[rows] = columns
-            self.axis[rows] = self.block_axes[columns]
-            self.value[rows] = state[rows, columns]
-        return new

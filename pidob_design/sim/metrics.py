@@ -40,11 +40,8 @@ __all__ = [
     "SETTLING_FRACTION",
     "MetricAccumulator",
     "Metrics",
-    "max_after",
-    "rms",
     "settling_band",
     "settling_time",
-    "sign_change_rate",
 ]
 
 Array = NDArray[np.float64]
@@ -77,31 +74,6 @@ def settling_time(times: ArrayLike, error: ArrayLike, band: ArrayLike) -> Array:
     result = np.where(last < 0, times[0], times[np.minimum(last + 1, times.size - 1)])
     result = np.where(last == times.size - 1, np.nan, result)
     return np.where(band[..., 0, :] > 0, result, np.nan)
-
-
-def max_after(times: ArrayLike, values: ArrayLike, start: float) -> Array:
-    """Return max |values| over points with t ≥ start (values shape (..., points, comps))."""
-    times = np.asarray(times, dtype=float)
-    selected = np.abs(np.asarray(values, dtype=float))[..., times >= start, :]
-    return selected.max(axis=-2)
-
-
-def rms(values: ArrayLike, times: ArrayLike | None = None, start: float | None = None) -> Array:
-    """Return the root mean square over points (axis −2), optionally only for t ≥ start."""
-    values = np.asarray(values, dtype=float)
-    if start is not None:
-        values = values[..., np.asarray(times) >= start, :]
-    return np.sqrt(np.mean(values**2, axis=-2))
-
-
-def sign_change_rate(times: ArrayLike, values: ArrayLike, start: float) -> Array:
-    """Return sign changes per second over points with t ≥ start (zeros are skipped)."""
-    times = np.asarray(times, dtype=float)
-    mask = times >= start
-    signs = np.sign(np.asarray(values, dtype=float)[..., mask, :])
-    changes = (signs[..., 1:, :] * signs[..., :-1, :] < 0).sum(axis=-2)
-    span = times[mask][-1] - times[mask][0]
-    return changes / span if span > 0 else np.zeros(changes.shape)
 
 
 def _add_in_time_order(total: Array, values: Array) -> None:
@@ -177,10 +149,11 @@ class Metrics:
         return replace(self, improvement=ratio, baseline_max_error_after_transient=baseline_error)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready metrics keyed by roll, pitch, yaw (lists over samples for a batch)."""
-        data: dict[str, Any] = {}
+        """JSON-ready metrics: the per-axis ones under ``axes`` → roll, pitch, yaw (lists over
+        samples for a batch), then the run-wide settings and the rotor summary."""
+        data: dict[str, Any] = {"axes": {}}
         for axis, name in enumerate(AXES):
-            data[name] = {
+            data["axes"][name] = {
                 item: None
                 if getattr(self, item) is None
                 else _plain(np.asarray(getattr(self, item))[..., axis])

@@ -1,20 +1,22 @@
 """Monte Carlo over observer mismatch, disturbance dispersion and sensor-noise seeds.
 
-Sampling is reproducible and independent of batch size: the root
-``numpy.random.SeedSequence(seed)`` is spawned into one child per sample; child i spawns
-(a) the generator of its ε (uniform on the interval, per axis), disturbance scale and bias, and
-(b) its 63-bit noise seed. Sample i can therefore be re-run alone with
-``simulate(design, epsilon=result.samples.epsilon[i], noise_seed=result.samples.noise_seeds[i],
-disturbance_parameters=...)``. All samples of a batch are integrated in one vectorised RK4.
+The samples come from :func:`pidob_design.sim.sampling.draw_samples`, the sampler campaigns use
+too: reproducible, attached to the sample and independent of the batch size. Sample i can be
+re-run alone with ``simulate(design, epsilon=result.samples.epsilon[i],
+noise_seed=result.samples.noise_seeds[i], disturbance_parameters=...)``. All samples of a
+batch are integrated in one vectorised RK4.
+
+Samples that diverge (:mod:`pidob_design.sim.divergence`: attitude envelope, torque limit,
+exponential growth, non-finite state) are counted, listed with when and why, and left out of
+every percentile, envelope and worst case, which are over the survivors only.
 """
 
 from __future__ import annotations
 
-import html
 import sys
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, TextIO
 
@@ -22,12 +24,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from pidob_design.design.schema import AXES, Design
+from pidob_design.display import format_number, html_block, html_table
 from pidob_design.errors import UsageError
-from pidob_design.serialisation import finite_or_none
-from pidob_design.sim.disturbances import DisturbanceParameters
+from pidob_design.serialisation import Serialisable, data_frame, finite_or_none, to_jsonable
+from pidob_design.sim.divergence import CAUSES, DivergenceRule
 from pidob_design.sim.engine import simulate_batch
 from pidob_design.sim.metrics import Metrics
 from pidob_design.sim.results import read_only
+from pidob_design.sim.sampling import MonteCarloSamples, draw_samples
 
 __all__ = [
     "ENVELOPE_PERCENTILES",
@@ -35,6 +39,7 @@ __all__ = [
     "MonteCarloSamples",
     "ProgressBar",
     "WorstCase",
+    "divergence_summary",
     "draw_samples",
     "run_montecarlo",
 ]
@@ -51,92 +56,6 @@ SUMMARY_METRICS = (
     "peak_torque",
     "max_estimation_error_after_te",
 )
-
-
-def _interval(value: tuple[float, float], name: str) -> tuple[float, float]:
-    low, high = (float(item) for item in value)
-    if not (np.isfinite(low) and np.isfinite(high)) or low > high:
-        raise UsageError(f"{name}: expected finite LOW ≤ HIGH, got [{low:g}, {high:g}]")
-    return low, high
-
-
-@dataclass(frozen=True)
-class MonteCarloSamples:
-    """The drawn inputs of every sample.
-
-    Attributes
-    ----------
-    seed : int
-        Root seed.
-    epsilon : ndarray, shape (samples, 3)
-        Observer mismatch ε (Ĵ = J (I + diag ε)).
-    noise_seeds : ndarray of int64, shape (samples,)
-        Sensor-noise seed per sample.
-    disturbance_scale, disturbance_bias : ndarray, shape (samples, 3)
-        Disturbance dispersion d_sample = scale ⊙ d + bias (bias in rad/s²).
-    epsilon_interval, scale_interval, bias_interval : tuple of two floats
-        The ranges they were drawn from (uniform).
-    """
-
-    seed: int
-    epsilon: Array
-    noise_seeds: NDArray[np.int64]
-    disturbance_scale: Array
-    disturbance_bias: Array
-    epsilon_interval: tuple[float, float]
-    scale_interval: tuple[float, float]
-    bias_interval: tuple[float, float]
-
-    @property
-    def count(self) -> int:
-        """Number of samples."""
-        return int(self.epsilon.shape[0])
-
-    def disturbance_parameters(self, rows: slice | NDArray | None = None) -> DisturbanceParameters:
-        """The disturbance dispersion of all samples, or of ``rows``."""
-        rows = slice(None) if rows is None else rows
-        return DisturbanceParameters(
-            np.array(self.disturbance_scale[rows]), np.array(self.disturbance_bias[rows])
-        )
-
-
-def draw_samples(
-    count: int,
-    seed: int,
-    epsilon_interval: tuple[float, float],
-    scale_interval: tuple[float, float] = (1.0, 1.0),
-    bias_interval: tuple[float, float] = (0.0, 0.0),
-) -> MonteCarloSamples:
-    """Draw ``count`` samples reproducibly from ``seed`` (see the module docstring)."""
-    if count < 1:
-        raise UsageError(f"samples: must be at least 1, got {count}")
-    epsilon_interval = _interval(epsilon_interval, "epsilon_interval")
-    if epsilon_interval[0] <= -1.0:
-        raise UsageError("epsilon_interval: ε ≤ −1 makes the observer inertia non-positive")
-    scale_interval = _interval(scale_interval, "scale_interval")
-    bias_interval = _interval(bias_interval, "bias_interval")
-    epsilon = np.empty((count, 3))
-    scale = np.empty((count, 3))
-    bias = np.empty((count, 3))
-    seeds = np.empty(count, dtype=np.int64)
-    for index, child in enumerate(np.random.SeedSequence(seed).spawn(count)):
-        parameters, noise = child.spawn(2)
-        generator = np.random.default_rng(parameters)
-        epsilon[index] = generator.uniform(*epsilon_interval, 3)
-        scale[index] = generator.uniform(*scale_interval, 3)
-        bias[index] = generator.uniform(*bias_interval, 3)
-        words = noise.generate_state(2, np.uint32)
-        seeds[index] = (int(words[0]) << 31) | (int(words[1]) >> 1)
-    return MonteCarloSamples(
-        seed=int(seed),
-        epsilon=read_only(epsilon),
-        noise_seeds=read_only(seeds),
-        disturbance_scale=read_only(scale),
-        disturbance_bias=read_only(bias),
-        epsilon_interval=epsilon_interval,
-        scale_interval=scale_interval,
-        bias_interval=bias_interval,
-    )
 
 
 class ProgressBar:
@@ -167,7 +86,7 @@ class ProgressBar:
 
 
 @dataclass(frozen=True)
-class WorstCase:
+class WorstCase(Serialisable):
     """The sample with the largest attitude error after the transient.
 
     Attributes
@@ -192,18 +111,6 @@ class WorstCase:
     axis: str
     max_error_after_transient: float
 
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form."""
-        return {
-            "sample": self.sample,
-            "noise_seed": self.noise_seed,
-            "epsilon": self.epsilon.tolist(),
-            "disturbance_scale": self.disturbance_scale.tolist(),
-            "disturbance_bias": self.disturbance_bias.tolist(),
-            "axis": self.axis,
-            "max_error_after_transient": self.max_error_after_transient,
-        }
-
 
 @dataclass(frozen=True)
 class MonteCarloResult:
@@ -218,22 +125,29 @@ class MonteCarloResult:
         Per-sample metrics, arrays (samples, 3).
     diverged : ndarray of bool, shape (samples,)
     diverged_at : ndarray, shape (samples,)
-        NaN where a sample did not diverge.
+        When each sample diverged in s, NaN where it did not.
     time : ndarray, shape (points,)
         Times of the envelopes, s.
     percentiles : tuple of float
         Percentiles of the envelopes.
     attitude_envelope : ndarray, shape (percentiles, points, 3)
-        Percentiles over non-diverged samples of the attitude, rad.
+        Percentiles over the surviving (non-diverged) samples of the attitude, rad.
     estimation_error_envelope : ndarray, shape (percentiles, points, 3)
-        Percentiles of |d − d̂|, rad/s².
+        Percentiles over the survivors of |d − d̂|, rad/s².
     worst : WorstCase or None
-        None when every sample diverged.
+        The worst survivor; None when every sample diverged.
     step : float
         Integration step, s.
     elapsed : float
         Wall time in s (not part of :meth:`to_dict`, which is reproducible).
     notes : tuple of str
+    divergence_cause, divergence_reason : tuple of (str or None)
+        Per sample, why it diverged: the cause (one of
+        :data:`pidob_design.sim.divergence.CAUSES`) and one sentence; None for survivors.
+    diverged_axis : ndarray of int, shape (samples,)
+        Axis of the divergence (0 roll, 1 pitch, 2 yaw; −1 none or a rotor).
+    divergence_rule : DivergenceRule or None
+        The rule the samples were judged by.
     """
 
     design_name: str
@@ -250,9 +164,49 @@ class MonteCarloResult:
     step: float
     elapsed: float
     notes: tuple[str, ...] = ()
+    divergence_cause: tuple[str | None, ...] = ()
+    divergence_reason: tuple[str | None, ...] = ()
+    diverged_axis: NDArray[np.int64] | None = None
+    divergence_rule: DivergenceRule | None = None
+
+    @property
+    def diverged_count(self) -> int:
+        """Number of samples that diverged."""
+        return int(self.diverged.sum())
+
+    @property
+    def survivor_count(self) -> int:
+        """Number of samples that did not diverge: every statistic is over these."""
+        return self.samples.count - self.diverged_count
+
+    def divergence_summary(self) -> str:
+        """The divergence count in words, e.g. ``"3 of 200 diverged (3 exponential growth)"``."""
+        return divergence_summary(
+            {
+                "samples": self.samples.count,
+                "diverged_count": self.diverged_count,
+                "divergence_causes": _counts(self.divergence_cause, self.diverged),
+            }
+        )
+
+    def divergences(self) -> list[dict[str, Any]]:
+        """One entry per diverged sample: sample, time (s), cause, axis and reason."""
+        entries = []
+        for index in np.flatnonzero(self.diverged):
+            axis = -1 if self.diverged_axis is None else int(self.diverged_axis[index])
+            entries.append(
+                {
+                    "sample": int(index),
+                    "at": finite_or_none(self.diverged_at[index]),
+                    "cause": _item(self.divergence_cause, index),
+                    "axis": AXES[axis] if axis >= 0 else None,
+                    "reason": _item(self.divergence_reason, index),
+                }
+            )
+        return entries
 
     def metric_percentiles(self, name: str) -> Array:
-        """Percentiles (rows) per axis (columns) of a per-sample metric over valid samples."""
+        """Percentiles (rows) per axis (columns) of a per-sample metric over the survivors."""
         values = np.asarray(getattr(self.metrics, name), dtype=float)
         valid = values[~self.diverged]
         if valid.size == 0:
@@ -267,14 +221,22 @@ class MonteCarloResult:
             "samples": self.samples.count,
             "seed": self.samples.seed,
             "epsilon_interval": list(self.samples.epsilon_interval),
-            "disturbance_scale_interval": list(self.samples.scale_interval),
-            "disturbance_bias_interval": list(self.samples.bias_interval),
+            "disturbance_scale_interval": to_jsonable(self.samples.scale_interval),
+            "disturbance_bias_interval": to_jsonable(self.samples.bias_interval),
             "step": self.step,
-            "diverged_count": int(self.diverged.sum()),
+            "diverged_count": self.diverged_count,
+            "survivor_count": self.survivor_count,
             "diverged_samples": [int(index) for index in np.flatnonzero(self.diverged)],
+            "divergence_causes": _counts(self.divergence_cause, self.diverged),
+            "divergence": self.divergences(),
+            "divergence_rule": None
+            if self.divergence_rule is None
+            else self.divergence_rule.to_dict(),
+            "statistics_over": "survivors",
             "percentiles": list(self.percentiles),
         }
         labels = [f"p{value:g}" for value in self.percentiles]
+        data["axes"] = {}
         for axis, name in enumerate(AXES):
             entry = {}
             for metric in SUMMARY_METRICS:
@@ -285,36 +247,111 @@ class MonteCarloResult:
                 if metric == "settling_time":
                     settled = np.isfinite(np.asarray(self.metrics.settling_time)[:, axis])
                     entry["settled_fraction"] = float(np.mean(settled & ~self.diverged))
-            data[name] = entry
+            data["axes"][name] = entry
         data["worst_case"] = None if self.worst is None else self.worst.to_dict()
         data["notes"] = list(self.notes)
         return data
 
     def _repr_html_(self) -> str:
-        data = self.to_dict()
-        rows = "".join(
-            f"<tr><th>{axis}</th>"
-            + "".join(
-                "<td>—</td>" if value is None else f"<td>{value:.3g}</td>"
-                for value in data[axis]["max_error_after_transient"].values()
-            )
-            + "</tr>"
-            for axis in AXES
+        late = self.metric_percentiles("max_error_after_transient")
+        rows = [[axis, *late[:, index]] for index, axis in enumerate(AXES)]
+        columns = ("", *(f"p{value:g}" for value in self.percentiles))
+        title = (
+            f"{self.design_name}: {self.samples.count} samples, {self.diverged_count} diverged; "
+            f"max error after transient (rad) over the {self.survivor_count} survivors"
         )
-        header = "".join(f"<th>p{value:g}</th>" for value in self.percentiles)
-        worst = (
-            ""
-            if self.worst is None
-            else (
-                f"<p>worst: sample {self.worst.sample} (seed {self.worst.noise_seed}), "
-                f"{html.escape(self.worst.axis)} {self.worst.max_error_after_transient:.3g} rad</p>"
-            )
+        worst = self.worst
+        notes = (
+            []
+            if worst is None
+            else [
+                f"worst: sample {worst.sample} (seed {worst.noise_seed}), {worst.axis} "
+                f"{format_number(worst.max_error_after_transient, 3)} rad"
+            ]
         )
-        return (
-            f"<div><p><b>{html.escape(self.design_name)}</b>: {self.samples.count} samples, "
-            f"{int(self.diverged.sum())} diverged; max error after transient (rad)</p>"
-            f"<table><tr><th></th>{header}</tr>{rows}</table>{worst}</div>"
-        )
+        return html_block(title, html_table(columns, rows, digits=3), notes=notes)
+
+    def to_pandas(self, table: str = "samples") -> Any:
+        """A ``pandas.DataFrame`` of the samples or of the envelopes.
+
+        Parameters
+        ----------
+        table : {"samples", "envelope"}
+            ``samples``: one row per sample (index ``sample``): noise seed, divergence, ε,
+            disturbance scale and bias, and every per-axis metric as ``<metric>_<axis>``.
+            ``envelope``: one row per time (index ``time``, s), columns
+            ``attitude_<axis>_p<percentile>`` (rad) and ``estimation_error_<axis>_p<percentile>``
+            (rad/s²).
+        """
+        if table == "envelope":
+            columns: list[tuple[str, Any]] = [("time", self.time)]
+            for name, envelope in (
+                ("attitude", self.attitude_envelope),
+                ("estimation_error", self.estimation_error_envelope),
+            ):
+                columns += [
+                    (f"{name}_{axis}_p{value:g}", envelope[level, :, index])
+                    for level, value in enumerate(self.percentiles)
+                    for index, axis in enumerate(AXES)
+                ]
+            return data_frame(columns, index="time")
+        if table != "samples":
+            raise UsageError(f"table: expected 'samples' or 'envelope', got {table!r}")
+        count = self.samples.count
+        causes = self.divergence_cause if len(self.divergence_cause) == count else (None,) * count
+        columns = [
+            ("sample", np.arange(count)),
+            ("noise_seed", self.samples.noise_seeds),
+            ("diverged", self.diverged),
+            ("diverged_at", self.diverged_at),
+            ("divergence_cause", np.array(causes, dtype=object)),
+        ]
+        per_axis = [
+            (name, getattr(self.samples, name))
+            for name in ("epsilon", "disturbance_scale", "disturbance_bias")
+        ]
+        per_axis += [(name, getattr(self.metrics, name)) for name in self.metrics.PER_AXIS]
+        for name, values in per_axis:
+            if values is not None:
+                array = np.asarray(values, dtype=float)
+                columns += [(f"{name}_{axis}", array[:, index]) for index, axis in enumerate(AXES)]
+        return data_frame(columns, index="sample")
+
+    def plot(self, axes: Any = None) -> Any:
+        """Plot the attitude error envelope per axis; returns the matplotlib axes.
+
+        See :func:`pidob_design.report.result_plots.plot_montecarlo` (needs matplotlib).
+        """
+        from pidob_design.report.result_plots import plot_montecarlo
+
+        return plot_montecarlo(self, axes)
+
+
+def divergence_summary(data: Mapping[str, Any]) -> str:
+    """The divergence count of a Monte Carlo summary (its :meth:`~MonteCarloResult.to_dict`)
+    in words: ``"none of 200 diverged"`` or ``"3 of 200 diverged (2 exponential growth, 1
+    attitude envelope)"``.
+
+    Examples
+    --------
+    >>> divergence_summary({"samples": 5, "diverged_count": 0, "divergence_causes": {}})
+    'none of 5 diverged'
+    """
+    count, total = data["diverged_count"], data["samples"]
+    if count == 0:
+        return f"none of {total} diverged"
+    causes = ", ".join(f"{number} {cause}" for cause, number in data["divergence_causes"].items())
+    return f"{count} of {total} diverged ({causes})"
+
+
+def _item(values: tuple[str | None, ...], index: int) -> str | None:
+    return values[index] if index < len(values) else None
+
+
+def _counts(causes: tuple[str | None, ...], diverged: NDArray[np.bool_]) -> dict[str, int]:
+    """Diverged samples per cause, in the order of :data:`CAUSES`."""
+    found = [causes[index] for index in np.flatnonzero(diverged) if index < len(causes)]
+    return {cause: found.count(cause) for cause in CAUSES if cause in found}
 
 
 def _nan_percentiles(values: Array, percentiles: tuple[float, ...]) -> Array:
@@ -378,12 +415,19 @@ def run_montecarlo(
     root = design.montecarlo.seed if seed is None else int(seed)
     if batch_size < 1:
         raise UsageError(f"batch_size: must be at least 1, got {batch_size}")
+    if count < 1:
+        raise UsageError(f"samples: must be at least 1, got {count}")
     drawn = draw_samples(
-        count,
         root,
-        epsilon_interval or design.mismatch.interval,
-        design.montecarlo.disturbance_scale if disturbance_scale is None else disturbance_scale,
-        design.montecarlo.disturbance_bias if disturbance_bias is None else disturbance_bias,
+        0,
+        count,
+        epsilon=epsilon_interval or design.mismatch.interval,
+        disturbance_scale=design.montecarlo.disturbance_scale
+        if disturbance_scale is None
+        else disturbance_scale,
+        disturbance_bias=design.montecarlo.disturbance_bias
+        if disturbance_bias is None
+        else disturbance_bias,
     )
     simulation = design.simulation
     if record_every is None:
@@ -415,6 +459,9 @@ def run_montecarlo(
     metrics = _concatenate_metrics([part.metrics for part in parts])
     diverged = np.concatenate([part.diverged for part in parts])
     diverged_at = np.concatenate([part.diverged_at for part in parts])
+    diverged_axis = np.concatenate([part.diverged_axis for part in parts])
+    causes = tuple(cause for part in parts for cause in part.divergence_cause)
+    reasons = tuple(reason for part in parts for reason in part.divergence_reason)
     points = min(part.time.size for part in parts)
     attitude = np.concatenate([part.traces["attitude"][:, :points] for part in parts])
     error = np.concatenate([np.abs(part.traces["estimation_error"][:, :points]) for part in parts])
@@ -447,6 +494,10 @@ def run_montecarlo(
         step=parts[0].step,
         elapsed=elapsed,
         notes=parts[0].notes,
+        divergence_cause=causes,
+        divergence_reason=reasons,
+        diverged_axis=read_only(diverged_axis),
+        divergence_rule=DivergenceRule.from_design(design),
     )
 
 

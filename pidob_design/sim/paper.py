@@ -80,6 +80,16 @@ class PaperFigureData:
         }
 
 
+def _padded(trace: Array, points: int) -> Array:
+    """``trace`` (points_run, 3) extended with NaN to ``points`` rows: a run stopped early by
+    divergence has no values after it stopped."""
+    if trace.shape[0] >= points:
+        return trace
+    filled = np.full((points, *trace.shape[1:]), np.nan)
+    filled[: trace.shape[0]] = trace
+    return read_only(filled)
+
+
 def paper_figures(
     design: Design | None = None, epsilon: ArrayLike | None = None, record_every: int = 1
 ) -> PaperFigureData:
@@ -113,7 +123,10 @@ def paper_figures(
         record=("attitude",),
         record_every=record_every,
     )
-    traces = composite.traces
+    points = max(composite.time.size, baseline.time.size, ideal.time.size)
+    traces = {
+        name: [_padded(run, points) for run in trace] for name, trace in composite.traces.items()
+    }
     late = {
         "mismatch": composite.metrics.max_error_after_transient[1],
         "nominal": composite.metrics.max_error_after_transient[0],
@@ -121,7 +134,7 @@ def paper_figures(
         "ideal": ideal.metrics.max_error_after_transient[0],
     }
     return PaperFigureData(
-        time=composite.time,
+        time=max((composite.time, baseline.time, ideal.time), key=len),
         epsilon=read_only(value),
         disturbance_mismatch=traces["disturbance"][1],
         disturbance_estimate_mismatch=traces["disturbance_estimate"][1],
@@ -131,8 +144,8 @@ def paper_figures(
         estimation_error_nominal=traces["estimation_error"][0],
         attitude_mismatch=traces["attitude"][1],
         attitude_nominal=traces["attitude"][0],
-        attitude_no_compensation=baseline.traces["attitude"][0],
-        attitude_ideal=ideal.traces["attitude"][0],
+        attitude_no_compensation=_padded(baseline.traces["attitude"][0], points),
+        attitude_ideal=_padded(ideal.traces["attitude"][0], points),
         late_error={key: read_only(item) for key, item in late.items()},
         transient=design.simulation.transient,
     )

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import html
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -13,7 +12,8 @@ from numpy.typing import NDArray
 
 from pidob_design.atomic import atomic_write_text
 from pidob_design.design.schema import AXES
-from pidob_design.serialisation import finite_or_none
+from pidob_design.display import format_number, html_block, html_table
+from pidob_design.serialisation import data_frame, finite_or_none
 from pidob_design.sim.metrics import Metrics
 
 __all__ = ["BatchResult", "SimulationResult", "read_only"]
@@ -92,6 +92,9 @@ class SimulationResult:
     diverged_axis : str or None
         "roll", "pitch", "yaw" or "rotor".
     divergence_reason : str or None
+        Why, in one sentence.
+    divergence_cause : str or None
+        The cause, one of :data:`pidob_design.sim.divergence.CAUSES`.
     diverged_value : float or None
         The offending state value at detection.
     max_abs_pitch : float
@@ -128,6 +131,7 @@ class SimulationResult:
     diverged_at: float | None = None
     diverged_axis: str | None = None
     divergence_reason: str | None = None
+    divergence_cause: str | None = None
     diverged_value: float | None = None
     max_abs_pitch: float = 0.0
     gimbal_warning_at: float | None = None
@@ -154,15 +158,13 @@ class SimulationResult:
             "diverged_at": finite_or_none(self.diverged_at),
             "diverged_axis": self.diverged_axis,
             "divergence_reason": self.divergence_reason,
+            "divergence_cause": self.divergence_cause,
             "diverged_value": finite_or_none(self.diverged_value),
             "attitude_at_end": [finite_or_none(value) for value in self.attitude[-1]],
             "max_abs_pitch": float(self.max_abs_pitch),
             "gimbal_warning_at": finite_or_none(self.gimbal_warning_at),
         }
-        for axis in AXES:
-            data[axis] = metrics[axis]
-        for key in ("settling_band", "transient", "estimation_settling_time", "rotors"):
-            data[key] = metrics[key]
+        data.update(metrics)
         data["notes"] = list(self.notes)
         return data
 
@@ -190,32 +192,37 @@ class SimulationResult:
 
     def _repr_html_(self) -> str:
         metrics = self.metrics.to_dict()
-        rows = []
-        for key in (
+        keys = (
             "settling_time",
             "max_error_after_transient",
             "rms_error",
             "peak_torque",
             "max_estimation_error_after_te",
             "improvement",
-        ):
-            cells = "".join(
-                "<td>—</td>" if metrics[axis][key] is None else f"<td>{metrics[axis][key]:.4g}</td>"
-                for axis in AXES
-            )
-            rows.append(f"<tr><th>{html.escape(key)}</th>{cells}</tr>")
+        )
+        rows = [[key, *(metrics["axes"][axis][key] for axis in AXES)] for key in keys]
         status = (
-            f"diverged at t = {self.diverged_at:.3f} s ({html.escape(str(self.diverged_axis))})"
+            f"diverged at t = {format_number(self.diverged_at)} s ({self.diverged_axis})"
             if self.diverged
             else "no divergence"
         )
-        header = "".join(f"<th>{axis}</th>" for axis in AXES)
-        return (
-            f"<div><p><b>{html.escape(self.design_name)}</b>, controller "
-            f"{html.escape(self.controller)}, {status}</p><table><tr><th></th>{header}</tr>"
-            + "".join(rows)
-            + "</table></div>"
-        )
+        title = f"{self.design_name}, controller {self.controller}, {status}"
+        return html_block(title, html_table(("", *AXES), rows))
+
+    def to_pandas(self) -> Any:
+        """Every trace as a ``pandas.DataFrame`` indexed by time (s), the columns of
+        :meth:`to_csv` (``attitude_roll``, ..., ``rotor_speed_1``, ...)."""
+        names, table = self.trace_table()
+        return data_frame(zip(names, table.T, strict=True), index="time")
+
+    def plot(self, axes: Any = None) -> Any:
+        """Plot the attitude and estimation errors per axis; returns the matplotlib axes.
+
+        See :func:`pidob_design.report.result_plots.plot_simulation` (needs matplotlib).
+        """
+        from pidob_design.report.result_plots import plot_simulation
+
+        return plot_simulation(self, axes)
 
 
 @dataclass(frozen=True)
@@ -237,6 +244,12 @@ class BatchResult:
         NaN where a sample did not diverge.
     diverged_axis : ndarray of int, shape (samples,)
         0 roll, 1 pitch, 2 yaw, −1 none or rotor.
+    divergence_cause : tuple of (str or None)
+        Per sample, the cause (one of :data:`pidob_design.sim.divergence.CAUSES`) or None.
+    divergence_reason : tuple of (str or None)
+        Per sample, why in one sentence, or None.
+    diverged_value : ndarray, shape (samples,)
+        The offending value at detection, NaN where a sample did not diverge.
     max_abs_pitch : ndarray, shape (samples,)
     time : ndarray, shape (points,)
         Times of the recorded traces (decimated by ``record_every``).
@@ -262,6 +275,9 @@ class BatchResult:
     time: Array
     traces: dict[str, Array]
     notes: tuple[str, ...] = ()
+    divergence_cause: tuple[str | None, ...] = ()
+    divergence_reason: tuple[str | None, ...] = ()
+    diverged_value: Array | None = None
 
     @property
     def samples(self) -> int:
@@ -287,6 +303,8 @@ class BatchResult:
             "diverged_axis": [
                 name if flag else None for name, flag in zip(axis_names, self.diverged, strict=True)
             ],
+            "divergence_cause": list(self.divergence_cause),
+            "divergence_reason": list(self.divergence_reason),
             "metrics": self.metrics.to_dict(),
             "notes": list(self.notes),
         }

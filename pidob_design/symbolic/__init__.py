@@ -19,42 +19,32 @@ latex
 summary
     JSON-safe derivation summary and audit for a design (the ``derive``/``audit`` payloads).
 
-Derivations are cached (``functools.lru_cache``); the first call costs about a second.
+Derivations are cached (``functools.lru_cache``); the first call costs about a second. The
+names below load on first use, so the numeric layers, which need only :mod:`.bridge` (numpy),
+never import sympy.
 """
 
 from __future__ import annotations
 
-from pidob_design.symbolic.backstepping import (
-    BacksteppingDerivation,
-    SwitchingLawDerivation,
-    backstepping_error_dynamics,
-    switching_law_dynamics,
-)
-from pidob_design.symbolic.mismatch import MismatchDerivation, inertia_mismatch
-from pidob_design.symbolic.observer import (
-    ObserverDerivation,
-    TransferFunctionExpression,
-    observer_error_dynamics,
-)
-from pidob_design.symbolic.scaling import (
-    SCALING_LAWS,
-    ScalingLawDerivation,
-    scaling_law,
-    scaling_laws,
-)
+from pidob_design.lazy import lazy_exports
 
-__all__ = [
-    "SCALING_LAWS",
-    "BacksteppingDerivation",
-    "MismatchDerivation",
-    "ObserverDerivation",
-    "ScalingLawDerivation",
-    "SwitchingLawDerivation",
-    "TransferFunctionExpression",
-    "backstepping_error_dynamics",
-    "inertia_mismatch",
-    "observer_error_dynamics",
-    "scaling_law",
-    "scaling_laws",
-    "switching_law_dynamics",
-]
+_BACKSTEPPING = "pidob_design.symbolic.backstepping"
+_OBSERVER = "pidob_design.symbolic.observer"
+_SCALING = "pidob_design.symbolic.scaling"
+_EXPORTS = {
+    "SCALING_LAWS": _SCALING,
+    "BacksteppingDerivation": _BACKSTEPPING,
+    "MismatchDerivation": "pidob_design.symbolic.mismatch",
+    "ObserverDerivation": _OBSERVER,
+    "ScalingLawDerivation": _SCALING,
+    "SwitchingLawDerivation": _BACKSTEPPING,
+    "TransferFunctionExpression": _OBSERVER,
+    "backstepping_error_dynamics": _BACKSTEPPING,
+    "inertia_mismatch": "pidob_design.symbolic.mismatch",
+    "observer_error_dynamics": _OBSERVER,
+    "scaling_law": _SCALING,
+    "scaling_laws": _SCALING,
+    "switching_law_dynamics": _BACKSTEPPING,
+}
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

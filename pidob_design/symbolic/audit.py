@@ -1,4 +1,4 @@
-"""The paper audit: each claim of the paper checked against the derivation (BRIEF §3).
+"""The paper audit: each claim of the paper checked against the derivation (docs/theory.md §3–12).
 
 A claim is data (:class:`PaperClaims`, what the paper states); the verdict and the evidence are
 computed at call time from the symbolic derivation and the bridge. Feeding a
@@ -16,6 +16,8 @@ import numpy as np
 import sympy as sp
 from sympy.physics import units
 
+from pidob_design.design.laws import check_scaling_law
+from pidob_design.display import format_number
 from pidob_design.errors import UsageError
 from pidob_design.symbolic import bridge
 from pidob_design.symbolic.audit_items import (
@@ -23,8 +25,8 @@ from pidob_design.symbolic.audit_items import (
     AuditItem,
     AuditReport,
 )
-from pidob_design.symbolic.audit_items import format_number as _number
-from pidob_design.symbolic.audit_items import format_numbers as _numbers
+from pidob_design.symbolic.audit_proof import in_paper_order, proof_items
+from pidob_design.symbolic.audit_references import equation_reference_item
 from pidob_design.symbolic.backstepping import (
     alpha_even,
     alpha_odd,
@@ -45,7 +47,6 @@ from pidob_design.symbolic.paper_claims import (
     claim_z2,
 )
 from pidob_design.symbolic.scaling import (
-    SCALING_LAWS,
     base_gain_1,
     base_gain_2,
     paper_rescaled_dynamics,
@@ -60,6 +61,14 @@ __all__ = [
     "PaperClaims",
     "audit_paper",
 ]
+
+
+def _number(value: complex | float) -> str:
+    return format_number(value, plain=True)
+
+
+def _numbers(values: Sequence[complex | float]) -> str:
+    return ", ".join(_number(value) for value in values)
 
 
 def _per_axis(name: str, value: float | Sequence[float]) -> tuple[float, float, float]:
@@ -171,8 +180,7 @@ def _scaling_items(claims: PaperClaims, k1: float, k2: float) -> list[AuditItem]
             values={"limit_eigenvalues": [str(v) for v in rescaled.A_limit_eigenvalues]},
         )
     ]
-    if claims.convergence_law not in SCALING_LAWS:
-        raise UsageError(f"convergence_law: unknown scaling law {claims.convergence_law!r}")
+    check_scaling_law(claims.convergence_law, "convergence_law")
     law = scaling_law(claims.convergence_law)
     at_base = {base_gain_1: k1, base_gain_2: k2}
     rho_values = np.array([1.0, 1e2, 1e4, 1e6])
@@ -212,7 +220,7 @@ def _scaling_items(claims: PaperClaims, k1: float, k2: float) -> list[AuditItem]
 def _backstepping_items(
     claims: PaperClaims,
     beta: tuple[float, float, float],
-    bound: float,
+    bounds: tuple[float, float, float],
     initial_attitude: tuple[float, float, float],
     initial_rates: tuple[float, float, float],
     target: tuple[float, float, float],
@@ -318,9 +326,13 @@ def _backstepping_items(
     radius_values = []
     for axis in range(3):
         odd = alpha[2 * axis]
+        bound = bounds[axis]
         substitution = {alpha_odd: odd, switching_gain: beta[axis], error_bound: bound}
-        radius = sp.N(switching.attraction_radius.subs(substitution))
-        escape = sp.N(switching.divergence_radius.subs(substitution))
+        if np.isfinite(bound):
+            radius = sp.N(switching.attraction_radius.subs(substitution))
+            escape = sp.N(switching.divergence_radius.subs(substitution))
+        else:  # no bound on |e|: no region can be given
+            radius = escape = sp.nan
         axis_measured = {
             sp.Symbol("x_1", real=True): initial_attitude[axis],
             sp.Symbol("x_2", real=True): initial_rates[axis],
@@ -335,7 +347,7 @@ def _backstepping_items(
                 "radius": float(radius),
                 "divergence_radius": float(escape),
                 "initial_z2": start,
-                "inside": bool(abs(start) < radius),
+                "inside": bool(np.isfinite(float(radius)) and abs(start) < float(radius)),
             }
         )
     escape_value = _escape_value(
@@ -357,7 +369,9 @@ def _backstepping_items(
                 f"{_number(r['initial_z2'])} ({'inside' if r['inside'] else 'outside'})"
                 for r in radius_values
             )
-            + f" (β = {_numbers(beta)}, b_e = {_number(bound)})"
+            + f" (β = {_numbers(beta)}, b_e = "
+            + ", ".join(_number(value) if np.isfinite(value) else "–" for value in bounds)
+            + " rad/s²)"
             + (
                 f"; roll z2(5 s) = {_number(escape_value)} rad/s with e = 0" if escape_value else ""
             ),
@@ -464,7 +478,7 @@ def _document_items(
             location="Section IV.C",
             claim=f"the observer gains follow from {', '.join(claims.referenced_results) or '-'}",
             derived="the toolbox checks the gains directly from the derived closed forms",
-            verdict="ambiguous" if missing else "holds",
+            verdict="fails" if missing else "holds",
             evidence=f"cited but not stated: {missing or 'none'}; "
             f"stated results: {len(claims.stated_results)}; k1 = {_number(k1)}, "
             f"k2 = {_number(k2)} give ωn = "
@@ -510,7 +524,8 @@ def audit_paper(
     *,
     claims: PaperClaims = PAPER_CLAIMS,
     beta: float | Sequence[float] = 1.0,
-    error_bound: float = 0.0,
+    error_bound: float | Sequence[float] = 0.0,
+    settling_time: float | Sequence[float] = float("nan"),
     initial_attitude: Sequence[float] = (0.5, 0.5, 0.0),
     initial_rates: Sequence[float] = (0.5, 0.5, 0.0),
     target: Sequence[float] = (0.0, 0.0, 0.0),
@@ -527,9 +542,13 @@ def audit_paper(
         holds α1 … α6.
     beta : float or sequence of three floats
         Switching gains β in rad/s² (the paper gives none; 1 by default).
-    error_bound : float
-        Bound b_e ≥ 0 on |e| in rad/s² used by the switching-law region; 0 is the most
-        favourable case for the paper.
+    error_bound : float or sequence of three floats
+        Bound b_e ≥ 0 on |e| in rad/s² per axis (or shared) for the switching-law region and
+        the reading of the paper's b_{e,t_e}; NaN where no bound exists. 0 is the most
+        favourable case for the paper; a design's own is
+        ``pidob_design.lti.bounds.compute_bounds(design).error_bounds``.
+    settling_time : float or sequence of three floats
+        t_e in s per axis (NaN where unknown), the reading of the paper's t_e.
     initial_attitude, initial_rates, target : sequence of three floats
         Initial Euler angles (rad), rates (rad/s) and target attitude (rad) of section IV.C.
     rotor : tuple of float
@@ -542,24 +561,41 @@ def audit_paper(
     Raises
     ------
     UsageError
-        If a number is not finite or ``error_bound`` is negative.
+        If a number is not finite, or ``error_bound`` or ``settling_time`` is negative or
+        infinite.
     """
     k1_axes, k2_axes = _per_axis("k1", k1), _per_axis("k2", k2)
     beta_axes = _per_axis("beta", beta)
-    if not np.isfinite(error_bound) or error_bound < 0:
-        raise UsageError(f"error_bound: expected a finite number ≥ 0, got {error_bound!r}")
+    bounds = _optional_per_axis("error_bound", error_bound)
+    settling = _optional_per_axis("settling_time", settling_time)
     gains = list(dict.fromkeys(zip(k1_axes, k2_axes, strict=True)))
+    proof = proof_items(claims, claims.simulation_alpha, bounds, settling)
     items = [
         *_observer_items(claims, gains),
         *_scaling_items(claims, gains[0][0], gains[0][1]),
         *_backstepping_items(
             claims,
             beta_axes,
-            float(error_bound),
+            bounds,
             _per_axis("initial_attitude", initial_attitude),
             _per_axis("initial_rates", initial_rates),
             _per_axis("target", target),
         ),
         *_document_items(claims, gains[0][0], gains[0][1], rotor),
+        equation_reference_item(claims),
     ]
-    return AuditReport(items=tuple(items))
+    return AuditReport(items=tuple(in_paper_order(items, proof)))
+
+
+def _optional_per_axis(name: str, value: float | Sequence[float]) -> tuple[float, float, float]:
+    """Three values ≥ 0, NaN allowed (unknown), None read as NaN."""
+    raw = [
+        np.nan if item is None else item for item in np.atleast_1d(np.asarray(value, dtype=object))
+    ]
+    try:
+        array = np.broadcast_to(np.asarray(raw, dtype=float), (3,))
+    except ValueError:
+        raise UsageError(f"{name}: expected one number or three, got {value!r}") from None
+    if np.any(np.isinf(array)) or np.any(array[np.isfinite(array)] < 0.0):
+        raise UsageError(f"{name}: expected finite numbers ≥ 0 (or NaN), got {value!r}")
+    return (float(array[0]), float(array[1]), float(array[2]))

@@ -1,4 +1,4 @@
-"""Symbolic derivation of the backstepping loop (paper eqs. 6–14, BRIEF §3.6–3.7).
+"""Symbolic derivation of the backstepping loop (paper eqs. 6–14, docs/theory.md §8–9).
 
 The paper's model takes Euler rates equal to body rates: X = (φ, φ̇, θ, θ̇, ψ, ψ̇) with
 ω = (x2, x4, x6) and ẋ2 from eq. 1. With the tracking errors z1 = x1ᵈ − x1, the virtual
@@ -18,7 +18,9 @@ from typing import Any
 
 import sympy as sp
 
+from pidob_design.serialisation import Serialisable
 from pidob_design.symbolic.observer import laplace_variable, observer_model, rational_cancel
+from pidob_design.symbolic.serialise import expression_text
 
 __all__ = [
     "BacksteppingDerivation",
@@ -325,7 +327,7 @@ def _reduce_positive(column: tuple[sp.Expr, ...]) -> sp.Expr:
 
 
 @dataclass(frozen=True)
-class SwitchingLawDerivation:
+class SwitchingLawDerivation(Serialisable):
     """The z2-dynamics under the switching law α2 = β/|z2| (paper section IV.B, eq. 14).
 
     Attributes
@@ -348,15 +350,7 @@ class SwitchingLawDerivation:
     attraction_radius: sp.Expr
     divergence_radius: sp.Expr
 
-    def to_dict(self) -> dict[str, Any]:
-        """Return a JSON-safe dictionary with the expressions as strings."""
-        return {
-            "gain_law": str(self.gain_law),
-            "z2_rate": str(self.z2_rate),
-            "lyapunov_derivative": str(self.lyapunov_derivative),
-            "attraction_radius": str(self.attraction_radius),
-            "divergence_radius": str(self.divergence_radius),
-        }
+    json_fallback = staticmethod(expression_text)
 
 
 def switching_law_dynamics(gain_law: sp.Expr | None = None) -> SwitchingLawDerivation:

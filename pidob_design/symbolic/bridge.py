@@ -1,9 +1,10 @@
 """The one bridge from the symbolic derivation to numbers.
 
-Every function here is built with :func:`sympy.lambdify` from an expression derived in
-:mod:`.observer`, :mod:`.scaling` or :mod:`.backstepping`; none is typed by hand. Each is
-lambdified once, on first use, and cached. Inputs are scalars or numpy arrays that broadcast;
-outputs are numpy arrays.
+Every function here evaluates an expression derived in :mod:`.observer`, :mod:`.scaling` or
+:mod:`.backstepping`; none is typed by hand. The expressions are listed in
+:mod:`.bridge_source` and printed by :func:`sympy.lambdify` into :mod:`.bridge_generated`, a
+numpy-only module (a test regenerates it and requires it to match), so numbers need no sympy
+at run time. Inputs are scalars or numpy arrays that broadcast; outputs are numpy arrays.
 
 Examples
 --------
@@ -16,30 +17,15 @@ array([-5.-8.66025404j, -5.+8.66025404j])
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from functools import lru_cache
+from collections.abc import Sequence
 
 import numpy as np
-import sympy as sp
 from numpy.typing import ArrayLike, NDArray
 
+from pidob_design.design.laws import check_scaling_law
 from pidob_design.errors import UsageError
-from pidob_design.symbolic import backstepping as _backstepping
-from pidob_design.symbolic.backstepping import backstepping_error_dynamics, switching_law_dynamics
-from pidob_design.symbolic.observer import (
-    TRANSFER_FUNCTION_NAMES,
-    gain_1,
-    gain_2,
-    laplace_variable,
-    observer_error_dynamics,
-)
-from pidob_design.symbolic.scaling import (
-    SCALING_LAWS,
-    base_gain_1,
-    base_gain_2,
-    scale,
-    scaling_law_gains,
-)
+from pidob_design.symbolic import bridge_generated as _generated
+from pidob_design.symbolic.bridge_generated import TRANSFER_FUNCTION_NAMES
 
 __all__ = [
     "backstepping_error_matrices",
@@ -58,14 +44,8 @@ __all__ = [
     "transfer_function_coefficients",
 ]
 
-_ALPHAS = (_backstepping.alpha_odd, _backstepping.alpha_even)
-
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
-
-
-def _lambdify(arguments: Sequence[sp.Symbol], expression: object) -> Callable[..., object]:
-    return sp.lambdify(arguments, expression, modules="numpy", cse=True)
 
 
 def _float_arrays(*values: ArrayLike) -> list[FloatArray]:
@@ -88,24 +68,11 @@ def _require_scalar(**values: ArrayLike) -> list[float]:
     return scalars
 
 
-def _poly_coefficients(polynomial: sp.Poly) -> list[sp.Expr]:
-    return [sp.sympify(c) for c in polynomial.all_coeffs()]
-
-
 # ---------------------------------------------------------------------------- observer
 
 
-@lru_cache(maxsize=1)
-def _pole_function() -> Callable[..., object]:
-    derivation = observer_error_dynamics()
-    far = derivation.eigenvalues[0]
-    # Vieta, λ1 λ2 = c0, gives the second pole without the cancellation in −k1/2 + √(…)/2.
-    near = derivation.characteristic_polynomial.coeff_monomial(1) / far
-    return _lambdify((gain_1, gain_2), [far, near])
-
-
 def observer_poles(k1: ArrayLike, k2: ArrayLike) -> ComplexArray:
-    """Per-axis observer poles −k1/2 ∓ √(k1² − 4k2)/2 (BRIEF §3.1).
+    """Per-axis observer poles −k1/2 ∓ √(k1² − 4k2)/2 (docs/theory.md §3).
 
     Parameters
     ----------
@@ -122,38 +89,22 @@ def observer_poles(k1: ArrayLike, k2: ArrayLike) -> ComplexArray:
         cancellation).
     """
     k1_array, k2_array = _float_arrays(k1, k2)
-    far, near = _pole_function()(k1_array.astype(complex), k2_array.astype(complex))
+    far, near = _generated.observer_poles(k1_array.astype(complex), k2_array.astype(complex))
     return _stack([far, near], k1_array.shape, complex)
-
-
-@lru_cache(maxsize=1)
-def _natural_frequency_function() -> Callable[..., object]:
-    return _lambdify((gain_1, gain_2), observer_error_dynamics().natural_frequency)
 
 
 def observer_natural_frequency(k1: ArrayLike, k2: ArrayLike) -> FloatArray:
     """Natural frequency ωn = √k2 in rad/s, broadcast over ``k1`` and ``k2``."""
     k1_array, k2_array = _float_arrays(k1, k2)
-    values = _natural_frequency_function()(k1_array, k2_array)
+    values = _generated.natural_frequency(k1_array, k2_array)
     return np.broadcast_to(np.asarray(values, dtype=float), k1_array.shape).copy()
-
-
-@lru_cache(maxsize=1)
-def _damping_ratio_function() -> Callable[..., object]:
-    return _lambdify((gain_1, gain_2), observer_error_dynamics().damping_ratio)
 
 
 def observer_damping_ratio(k1: ArrayLike, k2: ArrayLike) -> FloatArray:
     """Damping ratio k1/(2√k2), dimensionless, broadcast over ``k1`` and ``k2``."""
     k1_array, k2_array = _float_arrays(k1, k2)
-    values = _damping_ratio_function()(k1_array, k2_array)
+    values = _generated.damping_ratio(k1_array, k2_array)
     return np.broadcast_to(np.asarray(values, dtype=float), k1_array.shape).copy()
-
-
-@lru_cache(maxsize=1)
-def _observer_matrices_function() -> Callable[..., object]:
-    derivation = observer_error_dynamics()
-    return _lambdify((gain_1, gain_2), [derivation.A_axis, derivation.B_axis])
 
 
 def observer_error_matrices(k1: float, k2: float) -> tuple[FloatArray, FloatArray]:
@@ -175,23 +126,14 @@ def observer_error_matrices(k1: float, k2: float) -> tuple[FloatArray, FloatArra
         If ``k1`` or ``k2`` is not a scalar.
     """
     k1_value, k2_value = _require_scalar(k1=k1, k2=k2)
-    A, B = _observer_matrices_function()(k1_value, k2_value)
+    A, B = _generated.observer_matrices(k1_value, k2_value)
     return np.asarray(A, dtype=float), np.asarray(B, dtype=float)
-
-
-@lru_cache(maxsize=len(TRANSFER_FUNCTION_NAMES))
-def _transfer_function_functions(name: str) -> tuple[Callable[..., object], Callable[..., object]]:
-    transfer_function = observer_error_dynamics().transfer_functions[name]
-    return (
-        _lambdify((gain_1, gain_2), _poly_coefficients(transfer_function.numerator)),
-        _lambdify((gain_1, gain_2), _poly_coefficients(transfer_function.denominator)),
-    )
 
 
 def transfer_function_coefficients(
     name: str, k1: ArrayLike, k2: ArrayLike
 ) -> tuple[FloatArray, FloatArray]:
-    """Coefficients of a per-axis observer transfer function (BRIEF §3.2).
+    """Coefficients of a per-axis observer transfer function (docs/theory.md §4).
 
     Parameters
     ----------
@@ -218,36 +160,24 @@ def transfer_function_coefficients(
             f"name: unknown transfer function {name!r} (expected one of {TRANSFER_FUNCTION_NAMES})"
         )
     k1_array, k2_array = _float_arrays(k1, k2)
-    numerator_function, denominator_function = _transfer_function_functions(name)
+    numerator_function = getattr(_generated, f"{name}_numerator")
+    denominator_function = getattr(_generated, f"{name}_denominator")
     numerator = _stack(numerator_function(k1_array, k2_array), k1_array.shape, float)
     denominator = _stack(denominator_function(k1_array, k2_array), k1_array.shape, float)
     return numerator, denominator
 
 
-@lru_cache(maxsize=1)
-def _bandwidth_function() -> Callable[..., object]:
-    return _lambdify((gain_1, gain_2), observer_error_dynamics().bandwidth_stable)
-
-
 def observer_bandwidth(k1: ArrayLike, k2: ArrayLike) -> FloatArray:
     """−3 dB bandwidth of d → d̂ in rad/s, closed form (12.7119 rad/s for k1 = 10, k2 = 100)."""
     k1_array, k2_array = _float_arrays(k1, k2)
-    values = _bandwidth_function()(k1_array, k2_array)
+    values = _generated.bandwidth(k1_array, k2_array)
     return np.broadcast_to(np.asarray(values, dtype=float), k1_array.shape).copy()
-
-
-@lru_cache(maxsize=1)
-def _noise_peak_function() -> Callable[..., object]:
-    derivation = observer_error_dynamics()
-    return _lambdify(
-        (gain_1, gain_2), [derivation.noise_peak_frequency, derivation.noise_peak_gain]
-    )
 
 
 def observer_noise_peak(k1: ArrayLike, k2: ArrayLike) -> tuple[FloatArray, FloatArray]:
     """Peak of |G_{n→d̂}(jω)|: frequency √k2 in rad/s and gain k2/k1 in 1/s."""
     k1_array, k2_array = _float_arrays(k1, k2)
-    frequency, gain = _noise_peak_function()(k1_array, k2_array)
+    frequency, gain = _generated.noise_peak(k1_array, k2_array)
     shape = k1_array.shape
     return (
         np.broadcast_to(np.asarray(frequency, dtype=float), shape).copy(),
@@ -255,31 +185,20 @@ def observer_noise_peak(k1: ArrayLike, k2: ArrayLike) -> tuple[FloatArray, Float
     )
 
 
-@lru_cache(maxsize=1)
-def _ramp_error_function() -> Callable[..., object]:
-    derivation = observer_error_dynamics()
-    return _lambdify((gain_1, gain_2, derivation.ramp_slope), derivation.ramp_steady_error)
-
-
 def observer_ramp_error(k1: ArrayLike, k2: ArrayLike, slope: ArrayLike = 1.0) -> FloatArray:
     """Steady estimation error a k1/k2 for a ramp disturbance of slope a (rad/s³), in rad/s²."""
     k1_array, k2_array, slope_array = _float_arrays(k1, k2, slope)
-    values = _ramp_error_function()(k1_array, k2_array, slope_array)
+    values = _generated.ramp_error(k1_array, k2_array, slope_array)
     return np.broadcast_to(np.asarray(values, dtype=float), k1_array.shape).copy()
 
 
 # ---------------------------------------------------------------------------- scaling
 
 
-@lru_cache(maxsize=len(SCALING_LAWS))
-def _scaling_function(law: str) -> Callable[..., object]:
-    return _lambdify((scale, base_gain_1, base_gain_2), list(scaling_law_gains(law)))
-
-
 def scaled_gains(
     law: str, rho: ArrayLike, k1_base: ArrayLike, k2_base: ArrayLike
 ) -> tuple[FloatArray, FloatArray]:
-    """Observer gains (k1, k2) for scale ρ under a scaling law (BRIEF §3.4).
+    """Observer gains (k1, k2) for scale ρ under a scaling law (docs/theory.md §6).
 
     Parameters
     ----------
@@ -301,10 +220,9 @@ def scaled_gains(
     UsageError
         If ``law`` is unknown.
     """
-    if law not in SCALING_LAWS:
-        raise UsageError(f"law: unknown scaling law {law!r} (expected one of {SCALING_LAWS})")
+    check_scaling_law(law)
     rho_array, k1_array, k2_array = _float_arrays(rho, k1_base, k2_base)
-    k1, k2 = _scaling_function(law)(rho_array, k1_array, k2_array)
+    k1, k2 = getattr(_generated, f"scaling_{law.replace('-', '_')}")(rho_array, k1_array, k2_array)
     shape = rho_array.shape
     return (
         np.broadcast_to(np.asarray(k1, dtype=float), shape).copy(),
@@ -315,16 +233,10 @@ def scaled_gains(
 # ---------------------------------------------------------------------------- backstepping
 
 
-@lru_cache(maxsize=1)
-def _backstepping_matrices_function() -> Callable[..., object]:
-    derivation = backstepping_error_dynamics()
-    return _lambdify(_ALPHAS, [derivation.A_z, derivation.B_z])
-
-
 def backstepping_error_matrices(
     alpha_odd: float, alpha_even: float
 ) -> tuple[FloatArray, FloatArray]:
-    """Per-axis backstepping error dynamics ż = A_z z + B_z e, z = (z1, z2) (BRIEF §3.6).
+    """Per-axis backstepping error dynamics ż = A_z z + B_z e, z = (z1, z2) (docs/theory.md §8).
 
     ż1 = −α1 z1 + z2 and ż2 = −(α2 − α1) z2 − e at a set-point.
 
@@ -344,27 +256,8 @@ def backstepping_error_matrices(
         If a gain is not a scalar.
     """
     odd, even = _require_scalar(alpha_odd=alpha_odd, alpha_even=alpha_even)
-    A_z, B_z = _backstepping_matrices_function()(odd, even)
+    A_z, B_z = _generated.backstepping_matrices(odd, even)
     return np.asarray(A_z, dtype=float), np.asarray(B_z, dtype=float)
-
-
-@lru_cache(maxsize=1)
-def _backstepping_transfer_functions() -> tuple[Callable[..., object], Callable[..., object]]:
-    derivation = backstepping_error_dynamics()
-    numerator, denominator = sp.fraction(sp.cancel(derivation.error_to_z1))
-    numerator_poly = sp.Poly(numerator, laplace_variable)
-    denominator_poly = sp.Poly(denominator, laplace_variable)
-    leading = denominator_poly.LC()
-    return (
-        _lambdify(
-            _ALPHAS,
-            [sp.simplify(c / leading) for c in numerator_poly.all_coeffs()],
-        ),
-        _lambdify(
-            _ALPHAS,
-            [sp.expand(c / leading) for c in denominator_poly.all_coeffs()],
-        ),
-    )
 
 
 def backstepping_transfer_coefficients(
@@ -379,42 +272,25 @@ def backstepping_transfer_coefficients(
         [1, α2, α1(α2 − α1)].
     """
     odd, even = _float_arrays(alpha_odd, alpha_even)
-    numerator_function, denominator_function = _backstepping_transfer_functions()
+    numerator_function = _generated.backstepping_numerator
+    denominator_function = _generated.backstepping_denominator
     return (
         _stack(numerator_function(odd, even), odd.shape, float),
         _stack(denominator_function(odd, even), odd.shape, float),
     )
 
 
-@lru_cache(maxsize=1)
-def _backstepping_poles_function() -> Callable[..., object]:
-    return _lambdify(_ALPHAS, list(backstepping_error_dynamics().eigenvalues))
-
-
 def backstepping_poles(alpha_odd: ArrayLike, alpha_even: ArrayLike) -> FloatArray:
     """Poles (−α1, −(α2 − α1)) in rad/s, shape ``broadcast.shape + (2,)``."""
     odd, even = _float_arrays(alpha_odd, alpha_even)
-    return _stack(_backstepping_poles_function()(odd, even), odd.shape, float)
-
-
-@lru_cache(maxsize=1)
-def _backstepping_l1_function() -> Callable[..., object]:
-    return _lambdify(_ALPHAS, backstepping_error_dynamics().error_to_z1_l1_norm)
+    return _stack(_generated.backstepping_poles(odd, even), odd.shape, float)
 
 
 def backstepping_l1_norm(alpha_odd: ArrayLike, alpha_even: ArrayLike) -> FloatArray:
     """‖h‖₁ = 1/(α1(α2 − α1)) of e → z1 in s², valid for α2 > α1 (1/15 for roll)."""
     odd, even = _float_arrays(alpha_odd, alpha_even)
-    values = _backstepping_l1_function()(odd, even)
+    values = _generated.backstepping_l1_norm(odd, even)
     return np.broadcast_to(np.asarray(values, dtype=float), odd.shape).copy()
-
-
-@lru_cache(maxsize=1)
-def _attraction_function() -> Callable[..., object]:
-    radius = switching_law_dynamics().attraction_radius
-    return _lambdify(
-        (_backstepping.alpha_odd, _backstepping.switching_gain, _backstepping.error_bound), radius
-    )
 
 
 def switching_attraction_radius(
@@ -425,5 +301,5 @@ def switching_attraction_radius(
     A value ≤ 0 (β ≤ b_e) means that no region is guaranteed.
     """
     odd, beta_array, bound = _float_arrays(alpha_odd, beta, error_bound)
-    values = _attraction_function()(odd, beta_array, bound)
+    values = _generated.attraction_radius(odd, beta_array, bound)
     return np.broadcast_to(np.asarray(values, dtype=float), odd.shape).copy()

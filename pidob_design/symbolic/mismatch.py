@@ -1,4 +1,4 @@
-"""The lumped disturbance that the observer estimates when Ĵ ≠ J (BRIEF §2, paper eq. 16).
+"""The lumped disturbance that the observer estimates when Ĵ ≠ J (docs/theory.md §10, paper eq. 16).
 
 With a model inertia Ĵ ≠ J the rigid-body terms of the plant (eq. 1) and the observer (eq. 3)
 no longer cancel in η̇. Whatever is left enters η̇ exactly where d does, so the observer

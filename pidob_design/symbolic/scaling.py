@@ -1,4 +1,4 @@
-"""ρ-scaling laws of the observer gains and their limits as ρ → ∞ (paper eq. 5, BRIEF §3.4).
+"""ρ-scaling laws of the observer gains and their limits as ρ → ∞ (paper eq. 5, docs/theory.md §6).
 
 Three laws map a base design (k1⁰, k2⁰) and a scale ρ > 0 to gains (k1, k2):
 
@@ -20,7 +20,11 @@ from typing import Any
 
 import sympy as sp
 
+from pidob_design.design.laws import check_scaling_law
+from pidob_design.design.schema import SCALING_LAWS as _DESIGN_SCALING_LAWS
+from pidob_design.serialisation import Serialisable
 from pidob_design.symbolic.observer import gain_1, gain_2, observer_error_dynamics
+from pidob_design.symbolic.serialise import expression_text
 
 __all__ = [
     "SCALING_LAWS",
@@ -35,7 +39,7 @@ __all__ = [
     "scaling_laws",
 ]
 
-SCALING_LAWS: tuple[str, str, str] = ("linear", "high-gain", "bandwidth")
+SCALING_LAWS: tuple[str, ...] = _DESIGN_SCALING_LAWS
 
 scale = sp.Symbol("rho", positive=True)
 """The scaling factor ρ, dimensionless."""
@@ -50,8 +54,8 @@ def scaling_law_gains(law: str) -> tuple[sp.Expr, sp.Expr]:
 
     Raises
     ------
-    ValueError
-        If ``law`` is not one of :data:`SCALING_LAWS`.
+    UsageError
+        If ``law`` is not one of :data:`SCALING_LAWS` (also a ``ValueError``).
     """
     rho, k1_base, k2_base = scale, base_gain_1, base_gain_2
     if law == "linear":
@@ -61,7 +65,8 @@ def scaling_law_gains(law: str) -> tuple[sp.Expr, sp.Expr]:
     if law == "bandwidth":
         observer_bandwidth = rho * sp.sqrt(k2_base)
         return 2 * observer_bandwidth, observer_bandwidth**2
-    raise ValueError(f"law: unknown scaling law {law!r} (expected one of {SCALING_LAWS})")
+    check_scaling_law(law)
+    raise AssertionError(law)  # pragma: no cover - the three laws are handled above
 
 
 @dataclass(frozen=True)
@@ -189,7 +194,7 @@ def scaling_laws() -> Mapping[str, ScalingLawDerivation]:
 
 
 @dataclass(frozen=True)
-class RescaledDynamics:
+class RescaledDynamics(Serialisable):
     """Paper eq. 5: the per-axis error dynamics divided by ρ under the linear law.
 
     Attributes
@@ -207,14 +212,7 @@ class RescaledDynamics:
     A_limit: sp.ImmutableMatrix
     A_limit_eigenvalues: tuple[sp.Expr, ...]
 
-    def to_dict(self) -> dict[str, Any]:
-        """Return a JSON-safe dictionary with the expressions as strings."""
-        return {
-            "A_over_rho": [[str(v) for v in row] for row in self.A_over_rho.tolist()],
-            "B_over_rho": [[str(v) for v in row] for row in self.B_over_rho.tolist()],
-            "A_limit": [[str(v) for v in row] for row in self.A_limit.tolist()],
-            "A_limit_eigenvalues": [str(v) for v in self.A_limit_eigenvalues],
-        }
+    json_fallback = staticmethod(expression_text)
 
 
 @lru_cache(maxsize=1)

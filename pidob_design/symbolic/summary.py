@@ -18,7 +18,6 @@ import sympy as sp
 from pidob_design.errors import UsageError
 from pidob_design.symbolic import bridge
 from pidob_design.symbolic.audit import PAPER_CLAIMS, AuditReport, PaperClaims, audit_paper
-from pidob_design.symbolic.audit_items import json_safe
 from pidob_design.symbolic.backstepping import backstepping_error_dynamics, switching_law_dynamics
 from pidob_design.symbolic.latex import derivation_latex
 from pidob_design.symbolic.mismatch import inertia_mismatch
@@ -28,6 +27,7 @@ from pidob_design.symbolic.observer import (
     observer_error_dynamics,
 )
 from pidob_design.symbolic.scaling import SCALING_LAWS, base_gain_1, base_gain_2, scaling_law
+from pidob_design.symbolic.serialise import json_safe
 
 __all__ = ["derivation_summary", "design_audit", "design_derivation_summary"]
 
@@ -140,7 +140,11 @@ def design_derivation_summary(design: Any, *, include_latex: bool = False) -> di
 
 
 def design_audit(
-    design: Any, *, claims: PaperClaims = PAPER_CLAIMS, error_bound: float = 0.0
+    design: Any,
+    *,
+    claims: PaperClaims = PAPER_CLAIMS,
+    error_bound: float | Sequence[float] = 0.0,
+    settling_time: float | Sequence[float] = float("nan"),
 ) -> AuditReport:
     """:func:`.audit.audit_paper` at the gains and set-up of a design.
 
@@ -151,8 +155,11 @@ def design_audit(
     ----------
     design : pidob_design.design.Design
     claims : PaperClaims
-    error_bound : float
-        Bound b_e on |e| in rad/s² for the switching-law region.
+    error_bound : float or sequence of three floats
+        Bound b_e on |e| in rad/s² per axis (NaN where none) for the switching-law region;
+        the design's own is ``pidob_design.lti.bounds.compute_bounds(design).error_bounds``.
+    settling_time : float or sequence of three floats
+        t_e in s per axis, the reading of the paper's t_e (NaN where unknown).
     """
     rotor = design.vehicle.rotor
     rotor_data = (
@@ -166,6 +173,7 @@ def design_audit(
         claims=claims.with_changes(simulation_alpha=tuple(design.controller.alpha)),
         beta=design.controller.beta,
         error_bound=error_bound,
+        settling_time=settling_time,
         initial_attitude=design.simulation.initial_attitude,
         initial_rates=design.simulation.initial_rates,
         target=design.simulation.target,

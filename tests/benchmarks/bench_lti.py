@@ -4,7 +4,7 @@ Both evaluate the same gains: the high-gain law k1 = 10ρ, k2 = 100ρ² over ρ 
 (ζ = 0.5 throughout, so the poles are well conditioned for python-control's ``np.roots``).
 The loop is timed on an evenly spaced subset and its cost per point extrapolated; the
 vectorised engine computes every metric (poles, ωn, ζ, bandwidths, ramp error, noise peak and
-variance, ‖h‖₁, settling time, d̂ peaking, Euler limit) for 10⁵ points. Targets (issue 4):
+variance, ‖h‖₁, settling time, d̂ peaking, Euler limit) for 10⁵ points. Targets:
 ≥ 1000× cheaper per point, agreement ≤ 1e-9 relative.
 """
 

@@ -1,9 +1,9 @@
-"""``make bench``: time every stage of ``make report`` against the issue's 60 s budget.
+"""``make bench``: time every stage of ``make report`` against a 60 s budget.
 
 Builds the reports of every design in ``analysis/`` exactly as ``make report`` does (one worker
 process per CPU), prints the wall and CPU time of each stage per design, and the total wall
-time as a ratio of the budget (issue 7: the bundled designs, Monte Carlo included, within
-60 s on a 2-core machine). It measures; it asserts nothing.
+time as a ratio of the budget (the bundled designs, Monte Carlo included, within 60 s on a
+2-core machine). It measures; it asserts nothing.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from pathlib import Path
 from pidob_design.design import load_design
 from pidob_design.report import build_reports
 
-BUDGET = 60.0  # s, issue 7 "Performance"
+BUDGET = 60.0  # s, for the bundled designs on a 2-core machine
 ANALYSIS = Path(__file__).resolve().parents[2] / "analysis"
 
 

@@ -1,4 +1,4 @@
-"""Simulation engine vs python-control and scipy, on the same closed-loop model (issue 6).
+"""Simulation engine vs python-control and scipy, on the same closed-loop model.
 
 1. One 10 s run of the paper scenario: the engine's fixed-step RK4 (h = 1e-3 s, the design's
    step) against ``control.input_output_response`` and ``solve_ivp`` (RK45, default
@@ -27,7 +27,7 @@ from scipy.integrate import solve_ivp
 from pidob_design.design import load_design
 from pidob_design.sim import closed_loop_initial_state, closed_loop_iosys, simulate_batch
 from pidob_design.sim.closedloop import ClosedLoopModel
-from pidob_design.sim.montecarlo import draw_samples
+from pidob_design.sim.sampling import draw_samples
 
 SAMPLES = 1000
 LOOP_SAMPLES = 5
@@ -144,7 +144,7 @@ def _engine_step(design_overrides: list[str], epsilon: np.ndarray, references) -
 
 def montecarlo() -> None:
     design = load_design("paper")
-    drawn = draw_samples(SAMPLES, 2024, design.mismatch.interval)
+    drawn = draw_samples(2024, 0, SAMPLES, epsilon=design.mismatch.interval)
     check = np.asarray(drawn.epsilon[:CHECK_SAMPLES])
     dense = []
     for row in check:

@@ -64,12 +64,13 @@
     return `${formatNumber(re1)}, ${formatNumber(re2)}`;
   }
 
-  /** TOML literal of a float: shortest round-trip digits, always with a '.' or exponent. */
+  /** TOML literal of a float rounded to 4 significant digits, always with a '.' or exponent. */
   function tomlNumber(value) {
-    if (Number.isInteger(value) && Math.abs(value) < 1e15) {
-      return value.toFixed(1);
+    const rounded = Number(value.toPrecision(4));
+    if (Number.isInteger(rounded) && Math.abs(rounded) < 1e15) {
+      return rounded.toFixed(1);
     }
-    return String(value);
+    return String(rounded);
   }
 
   function tomlVector(values) {
@@ -88,23 +89,19 @@
     return value === null || value === undefined ? null : value;
   }
 
-  /** "pass", "fail" or "na" for one requirement on one axis, from the live analysis. */
+  /**
+   * The verdict of one requirement on one axis from the live analysis, by the toolbox's rule
+   * (M.judge): "pass", "fail", or "not evaluated" (no value: an unstable observer, or a
+   * requirement the page cannot compute, which the report checks on its own basis).
+   */
   function verdict(requirement, result) {
-    if (!requirement.evaluable) {
-      return "na";
+    if (!requirement.evaluable || !result.stable) {
+      return "not evaluated";
     }
-    const value = requirementValue(requirement, 0, result);
-    if (value === null || !result.stable) {
-      return "fail";
-    }
-    return requirement.sense === "min"
-      ? value >= requirement.limit
-        ? "pass"
-        : "fail"
-      : value <= requirement.limit
-        ? "pass"
-        : "fail";
+    return M.judge(requirementValue(requirement, 0, result), requirement.limit, requirement.direction);
   }
+
+  const BADGE_CLASS = { pass: "pass", fail: "fail", "not evaluated": "na" };
 
   function analyse() {
     state.analysis = AXES.map((_, axis) => {
@@ -175,23 +172,35 @@
         const cell = $(
           `td[data-quantity="requirement"][data-requirement="${requirement.key}"][data-axis="${axisName}"]`,
         );
-        const outcome = verdict(requirement, state.analysis[axis]);
-        const value = requirementValue(requirement, axis, state.analysis[axis]);
+        const live = window.PidobCockpit ? window.PidobCockpit.requirementCell(requirement, axis) : null;
+        const outcome = live ? live.outcome : verdict(requirement, state.analysis[axis]);
+        const value = live ? live.value : requirementValue(requirement, axis, state.analysis[axis]);
         cell.dataset.pass = outcome;
         cell.dataset.value = JSON.stringify(value);
-        const label =
-          outcome === "na" ? "simulation" : `${outcome === "pass" ? "✓" : "✗"} ${formatNumber(value, 3)}`;
+        let label = `${outcome === "pass" ? "✓" : "✗"} ${live ? live.text : formatNumber(value, 3)}`;
+        let title = live ? live.title : `${requirement.label} ${requirement.limit_text}`;
+        if (outcome === "not evaluated" && live) {
+          label = live.text;
+        } else if (outcome === "not evaluated") {
+          label = requirement.evaluable ? "unstable" : requirement.basis;
+          title = requirement.evaluable
+            ? "not evaluated: the observer is unstable, the metric does not exist"
+            : `not evaluated here: checked on its ${requirement.basis} basis in the report`;
+        }
         cell.innerHTML = "";
         const badge = document.createElement("span");
-        badge.className = outcome;
+        badge.className = BADGE_CLASS[outcome];
         badge.textContent = label;
-        badge.title =
-          outcome === "na" ? "checked by the closed-loop simulation in the report" : requirement.label;
+        badge.title = title;
         cell.appendChild(badge);
       });
-      if (requirement.evaluable) {
+      const cockpit = window.PidobCockpit && (requirement.basis === "simulation" || requirement.basis === "loop");
+      if (requirement.evaluable || cockpit) {
         checked += 1;
-        if (AXES.every((_, axis) => verdict(requirement, state.analysis[axis]) === "pass")) {
+        const outcomes = AXES.map((_, axis) =>
+          cockpit ? window.PidobCockpit.requirementCell(requirement, axis).outcome : verdict(requirement, state.analysis[axis]),
+        );
+        if (outcomes.every((outcome) => outcome === "pass")) {
           met += 1;
         }
       }
@@ -213,10 +222,13 @@
       `# roll: ζ ${formatNumber(focus.zeta)}, ωn ${formatNumber(focus.wn)} rad/s, ` +
         `ω_bw ${formatNumber(focus.bandwidth)} rad/s`,
       "[observer]",
-      `k1 = ${tomlVector(k1)}    # 1/s (roll, pitch, yaw)`,
-      `k2 = ${tomlVector(k2)}    # 1/s²`,
     ];
-    if (state.law !== "linear" || state.rho !== 1) {
+    const scaled = state.law !== "linear" || state.rho !== 1;
+    if (!scaled) {
+      lines.push(`k1 = ${tomlVector(k1)}    # 1/s (roll, pitch, yaw)`, `k2 = ${tomlVector(k2)}    # 1/s²`);
+    } else {
+      // the loader derives k1, k2 from the (rounded) scaling law; they are shown, not set
+      lines.push(`# gives k1 = ${tomlVector(k1)} 1/s, k2 = ${tomlVector(k2)} 1/s²`);
       lines.push(
         "",
         "[observer.scaling]",
@@ -238,12 +250,13 @@
         const slider = quantityInput(quantity, "slider", axisName);
         const number = quantityInput(quantity, "number", axisName);
         if (slider !== except) {
-          slider.value = String(Math.log10(values[axis]));
+          slider.value = values[axis] > 0 ? String(Math.log10(values[axis])) : slider.min;
         }
         if (number !== except) {
           number.value = formatInputValue(values[axis]);
           number.classList.remove("invalid");
         }
+        number.classList.toggle("unstable-gain", !(values[axis] > 0));
       }
       const bZeta = quantityInput("b_zeta", "number", axisName);
       if (bZeta !== except) {
@@ -283,6 +296,9 @@
     renderReadouts();
     renderRequirements();
     renderToml();
+    if (window.PidobCockpit) {
+      window.PidobCockpit.schedule(state);
+    }
     updates += 1;
     document.body.dataset.updates = String(updates);
     if (window.PidobCharts && !chartFrame) {
@@ -330,8 +346,11 @@
         });
         const number = quantityInput(quantity, "number", axisName);
         number.addEventListener("input", () => {
-          const value = parsePositive(number);
-          if (value !== null) {
+          // any finite gain is taken: zero or negative gains are shown as unstable, with why
+          const value = Number(number.value);
+          const ok = number.value.trim() !== "" && Number.isFinite(value);
+          number.classList.toggle("invalid", !ok);
+          if (ok) {
             setBaseGain(quantity, axis, value);
             update(number);
           }
@@ -424,8 +443,27 @@
     update: update,
     setEffectiveGains: setEffectiveGains,
     formatNumber: formatNumber,
+    renderRequirements: renderRequirements,
+    setGains: setGains,
   };
 
+  /** Set the gains used on every axis (a candidate): the linear law at ρ = 1, axes unlinked
+   * unless the gains agree. */
+  function setGains(k1, k2) {
+    state.law = "linear";
+    state.rho = 1;
+    state.k1Base = k1.slice();
+    state.k2Base = k2.slice();
+    state.linked = k1.every((value) => value === k1[0]) && k2.every((value) => value === k2[0]);
+    update();
+  }
+
+  if (window.PidobCockpit) {
+    window.PidobCockpit.init(data, state, () => update());
+    window.PidobCandidates.init(data, () => window.PidobCockpit.gainsOf(state), () => update());
+    window.PidobRegions.init(data, () => window.PidobCharts && window.PidobCharts.update(state));
+    document.getElementById("map-regions-legend").textContent = window.PidobRegions.legend();
+  }
   bindInputs();
   update();
   if (window.PidobCharts) {

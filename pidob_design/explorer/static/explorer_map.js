@@ -51,17 +51,13 @@
     }
   }
 
-  /** Signed margin log(value/limit) (min) or log(limit/value) (max): >= 0 where it passes. */
+  /** Signed margin M.logMargin per grid point (direction from the payload): >= 0 where it passes. */
   function marginGrid(requirement, axis, state) {
-    const values = grid.metrics[requirement.metric];
+    const values = grid.metrics[requirement.grid_metric];
     const factor = requirementFactor(requirement, axis, state);
     const margin = new Float32Array(values.length);
     for (let i = 0; i < values.length; i++) {
-      const value = values[i] * factor;
-      let g = Math.log(value / requirement.limit);
-      if (requirement.sense === "max") {
-        g = -g;
-      }
+      const g = M.logMargin(values[i] * factor, requirement.limit, requirement.direction);
       margin[i] = Number.isNaN(g) ? -50 : Math.max(-50, Math.min(50, g));
     }
     return margin;
@@ -129,7 +125,7 @@
     if (layerCache.key === key) {
       return layerCache.layers;
     }
-    const requirements = data.requirements.filter((item) => item.metric && grid.metrics[item.metric]);
+    const requirements = data.requirements.filter((item) => item.grid_metric && grid.metrics[item.grid_metric]);
     const layers = requirements.map((requirement) => {
       const margin = marginGrid(requirement, axis, state);
       return {
@@ -174,7 +170,12 @@
       if (series && !series.show) {
         return;
       }
-      context.drawImage(layer.image, left, top, width, height);
+      // the grid's own extent: the view may be wider (autoscaled to the current point)
+      const x0 = u.valToPos(grid.x[0], "x", true);
+      const x1 = u.valToPos(grid.x[1], "x", true);
+      const y0 = u.valToPos(grid.y[1], "y", true);
+      const y1 = u.valToPos(grid.y[0], "y", true);
+      context.drawImage(layer.image, x0, y0, x1 - x0, y1 - y0);
     });
     const toPixels = ([f1, f2]) => [
       u.valToPos(Math.pow(10, grid.lo1 + f1 * grid.step1), "x", true),
@@ -197,10 +198,27 @@
       context.stroke();
     });
     context.restore();
+    if (window.PidobRegions) {
+      window.PidobRegions.draw(u, mapAxisIndex);
+    }
   }
 
+  /** The grid's extent, widened by half a decade beyond any shown point outside it. */
+  function viewRange(range, values) {
+    let [low, high] = range;
+    for (const value of values) {
+      if (value > 0 && Number.isFinite(value)) {
+        low = Math.min(low, value / 3.16);
+        high = Math.max(high, value * 3.16);
+      }
+    }
+    return [low, high];
+  }
+
+  const view = { x: null, y: null };
+
   function createMap(element, setEffectiveGains) {
-    const requirements = data.requirements.filter((item) => item.metric && grid.metrics[item.metric]);
+    const requirements = data.requirements.filter((item) => item.grid_metric && grid.metrics[item.grid_metric]);
     const series = [{}];
     for (const requirement of requirements) {
       series.push({
@@ -224,6 +242,7 @@
       lineSeries("ζ = 1", "#94a3b8", { width: 1, dash: [4, 4] }),
       lineSeries("ρ-path", "#0f172a", { width: 1.2, dash: [2, 3] }),
       markerSeries("design", "#ffffff", "#0f172a", 5),
+      markerSeries("pinned", "#ffffff", "#0f172a", 4.5),
       markerSeries("current", "#2563eb", "#ffffff", 6),
     );
     const options = Object.assign(sizeOf(element), {
@@ -232,8 +251,8 @@
       cursor: { drag: { x: false, y: false, setScale: false }, points: { show: false } },
       legend: { live: false },
       scales: {
-        x: { time: false, distr: 3, log: 10, range: () => grid.x },
-        y: { distr: 3, log: 10, range: () => grid.y },
+        x: { time: false, distr: 3, log: 10, range: () => view.x || grid.x },
+        y: { distr: 3, log: 10, range: () => view.y || grid.y },
       },
       axes: [
         axisOptions("k1  (1/s)", { splits: decadeSplits, values: logTickValues }),
@@ -274,7 +293,14 @@
     seriesData.push([path.map((p) => p[0]), path.map((p) => p[1])]);
     seriesData.push([[data.gains.k1[axis]], [data.gains.k2[axis]]]);
     const current = state.analysis[axis];
+    const pinned = window.PidobCandidates ? window.PidobCandidates.list() : [];
+    seriesData.push([pinned.map((item) => item.k1[axis]), pinned.map((item) => item.k2[axis])]);
     seriesData.push([[current.k1], [current.k2]]);
+    view.x = viewRange(grid.x, [current.k1, ...pinned.map((item) => item.k1[axis])]);
+    view.y = viewRange(grid.y, [current.k2, ...pinned.map((item) => item.k2[axis])]);
+    if (window.PidobRegions) {
+      window.PidobRegions.request(axis);
+    }
     setColor(u, u.series.length - 1, "fill", AXIS_COLORS[axisName]);
     u.setData(seriesData);
     u.root.dataset.currentK1 = String(current.k1);

@@ -1,9 +1,9 @@
 /*
  * pidob explorer: closed-form analysis of one axis of the PI disturbance observer.
  *
- * Per axis the observer error obeys s^2 + k1 s + k2 (BRIEF section 3.1), with the transfer
+ * Per axis the observer error obeys s^2 + k1 s + k2 (docs/theory.md §3), with the transfer
  * functions d -> d_hat = k2/(s^2+k1 s+k2), zeta -> e = (s+k1)/(s^2+k1 s+k2) and
- * n -> d_hat = k2 s/(s^2+k1 s+k2) (BRIEF section 3.2). Every function here is a closed form
+ * n -> d_hat = k2 s/(s^2+k1 s+k2) (docs/theory.md §4). Every function here is a closed form
  * of those polynomials; the browser tests compare each one with `pidob analyze --json`.
  * Units: k1 in 1/s, k2 in 1/s^2, frequencies in rad/s, times in s.
  */
@@ -86,12 +86,12 @@
     return Math.sqrt(positiveRoot(b / a, c / a));
   }
 
-  /** Steady estimation error per unit ramp slope, k1/k2 in s (BRIEF section 3.3). */
+  /** Steady estimation error per unit ramp slope, k1/k2 in s (docs/theory.md §5). */
   function rampError(k1, k2) {
     return k1 / k2;
   }
 
-  /** Peak gain of n -> d_hat, k2/k1 in 1/s, reached at w = sqrt(k2) (BRIEF section 3.2). */
+  /** Peak gain of n -> d_hat, k2/k1 in 1/s, reached at w = sqrt(k2) (docs/theory.md §4). */
   function noisePeakGain(k1, k2) {
     return k2 / k1;
   }
@@ -102,7 +102,7 @@
 
   /**
    * ||h||_1 of zeta -> e = (s + k1)/(s^2 + k1 s + k2), in s: the exact peak-to-peak gain, so
-   * |e| <= b_zeta ||h||_1 (BRIEF section 3.5). For zeta >= 1 the impulse response is positive
+   * |e| <= b_zeta ||h||_1 (docs/theory.md §7). For zeta >= 1 the impulse response is positive
    * and ||h||_1 is the DC gain k1/k2. Below zeta = 1, h = (wn/wd) e^(-s t) cos(wd t - phi),
    * phi = atan2(s, wd), s = k1/2; the step response y = integral of h has extrema
    * y(t_n) - k1/k2 = (-r)^n e^(-s t0)/wn at the zeros t_n = t0 + n pi/wd of h, with
@@ -351,7 +351,39 @@
     return result;
   }
 
+  /**
+   * The toolbox's one pass/fail rule (pidob_design.design.requirements.judge), for a value the
+   * page computes: "not evaluated" when there is none (null, NaN), else "pass" or "fail" by the
+   * requirement's direction from the payload ("max": value <= limit, "min": value >= limit,
+   * "interval": limit[0] <= value <= limit[1]).
+   */
+  function judge(value, limit, direction) {
+    if (value === null || value === undefined || Number.isNaN(value)) {
+      return "not evaluated";
+    }
+    let passed;
+    if (direction === "interval") {
+      passed = value >= limit[0] && value <= limit[1];
+    } else if (direction === "min") {
+      passed = value >= limit;
+    } else {
+      passed = value <= limit;
+    }
+    return passed ? "pass" : "fail";
+  }
+
+  /**
+   * Signed log-margin of a positive value against a one-sided limit: log(value/limit) for
+   * "min", log(limit/value) for "max"; >= 0 exactly where judge() passes (NaN: no value).
+   */
+  function logMargin(value, limit, direction) {
+    const g = Math.log(value / limit);
+    return direction === "max" ? -g : g;
+  }
+
   root.PidobMath = Object.freeze({
+    judge: judge,
+    logMargin: logMargin,
     DB_DROP: DB_DROP,
     observerPoles: observerPoles,
     naturalFrequency: naturalFrequency,

@@ -11,9 +11,10 @@ Each section lives in its own module of this package and exposes ``SECTION``, a
 - ``render(results, context) -> SectionContext``: turn the numbers *read back from
   results.json* into blocks.
 
-A section module imports its capability at module level, so a capability that is not installed
-(or not written yet) makes the import fail and :func:`available_sections` leaves the section
-out; :func:`missing_sections` says why. No section is ever a placeholder.
+A section module imports its capability at module level, so a capability whose third-party
+dependency is not installed makes the import fail and :func:`available_sections` leaves the
+section out; :func:`missing_sections` says why. A broken import inside the package is raised,
+never hidden. No section is ever a placeholder.
 """
 
 from __future__ import annotations
@@ -22,9 +23,11 @@ import importlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from datetime import datetime
+from types import MappingProxyType
 from typing import Any
 
 from pidob_design.design import Design
+from pidob_design.design.schema import REPORT_SECTIONS
 from pidob_design.report.blocks import SectionContext
 from pidob_design.report.context import RenderContext
 from pidob_design.report.figures import Figure
@@ -38,22 +41,33 @@ __all__ = [
     "SectionOutcome",
     "available_companions",
     "available_sections",
+    "design_sections",
     "missing_sections",
+    "omitted_sections",
     "section_usable",
 ]
 
 SECTION_MODULES: tuple[str, ...] = (
+    "decision",
     "summary",
     "model",
     "derivation",
     "observer",
     "scaling",
     "bounds",
+    "loop",
     "verification",
+    "independent_plant",
     "audit",
     "provenance",
 )
 """Section modules in reading order (the report numbers the ones present consecutively)."""
+
+OPTIONAL_SECTION_MODULES: Mapping[str, str] = MappingProxyType(
+    {"audit": "audit", "scaling": "scaling"}
+)
+"""Optional sections (keys of the design's ``[report] sections``) that are whole modules; the
+third, ``typos``, is a part of the model section."""
 
 COMPANION_MODULES: tuple[str, ...] = ("explorer",)
 """Modules of companion pages written next to the report and linked from it."""
@@ -116,6 +130,11 @@ class Section:
         ``attachments(results, artifacts) -> dict[str, bytes]`` of extra files.
     compute_last : bool
         Computed after every other section (the summary reads their verdicts).
+    compute_rank : int
+        Among the sections computed last, and among the others, the higher rank comes later,
+        reading order deciding ties: the bounds section (rank 1) reads the verification
+        section's nominal run, the audit (rank 1, after it) the bounds, and the decision
+        summary the summary's verdicts.
     stage : str
         Name of the compute stage in progress lines and timings.
     findings : callable or None
@@ -129,6 +148,7 @@ class Section:
     figures: Callable[[Mapping[str, Any], Any], list[Figure]] | None = None
     attachments: Callable[[Mapping[str, Any], Any], dict[str, bytes]] | None = None
     compute_last: bool = False
+    compute_rank: int = 0
     stage: str = ""
     findings: Callable[[Mapping[str, Any]], list[Any]] | None = None
 
@@ -156,9 +176,18 @@ class Companion:
 
 
 def _load(name: str, attribute: str = "SECTION") -> Any:
+    """The section or companion of module ``name``, or the error of its missing dependency.
+
+    Only a third-party distribution that is not installed leaves the section out. Any other
+    failure (a broken import inside the package, a syntax error, a missing attribute) is a bug
+    and propagates: a report never loses a section silently.
+    """
     try:
         module = importlib.import_module(f"{__name__}.{name}")
-    except ImportError as error:
+    except ModuleNotFoundError as error:
+        missing = (error.name or "").split(".")[0]
+        if not missing or missing == __name__.split(".")[0]:
+            raise
         return error
     return getattr(module, attribute)
 
@@ -173,6 +202,26 @@ def available_sections() -> tuple[Section, ...]:
     """The sections whose capability imports, in reading order."""
     loaded = (_load(name) for name in SECTION_MODULES)
     return tuple(item for item in loaded if isinstance(item, Section))
+
+
+def design_sections(design: Design) -> tuple[Section, ...]:
+    """The available sections that ``design``'s report contains, in reading order.
+
+    The optional sections (:data:`~pidob_design.design.schema.REPORT_SECTIONS`) are present
+    only when the design lists them under ``[report] sections``, as the ``paper`` preset does.
+    """
+    wanted = set(design.report.sections)
+    left_out = {module for key, module in OPTIONAL_SECTION_MODULES.items() if key not in wanted}
+    return tuple(item for item in available_sections() if item.key not in left_out)
+
+
+def omitted_sections(design: Design) -> list[dict[str, str]]:
+    """The optional sections ``design`` does not ask for: ``[{"key", "label"}]``."""
+    return [
+        {"key": key, "label": label}
+        for key, label in REPORT_SECTIONS.items()
+        if key not in design.report.sections
+    ]
 
 
 def missing_sections() -> dict[str, str]:

@@ -10,53 +10,53 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
 from markupsafe import Markup
 
+from pidob_design.design import Design
+from pidob_design.display import format_quantity
+from pidob_design.lti.bounds import compute_bounds
 from pidob_design.report.blocks import Callout, Cell, Detail, SectionContext, Status, Subsection
 from pidob_design.report.context import RenderContext
-from pidob_design.report.formatting import format_quantity
+from pidob_design.report.figures import AXIS_NAMES
 from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
-from pidob_design.symbolic.audit import audit_paper
+from pidob_design.symbolic.summary import design_audit
 
-__all__ = ["SECTION", "audit_error_bound"]
+__all__ = ["SECTION", "audit_error_bounds"]
 
 _TONES = {"holds": "pass", "fails": "fail", "ambiguous": "warn"}
 
 
-def audit_error_bound(outcomes: Mapping[str, SectionOutcome]) -> tuple[float, str]:
-    """b_e for the switching-law item: the bounds section's guaranteed bound, else 0.
+def audit_error_bounds(
+    design: Design, outcomes: Mapping[str, SectionOutcome]
+) -> tuple[list[float], list[float]]:
+    """b_e (rad/s²) and t_e (s) per axis for the audit, NaN where none exists.
 
-    Returns the value in rad/s² and where it came from.
+    Both come from :func:`pidob_design.lti.bounds.compute_bounds`, the one source the bounds
+    section, ``pidob bounds`` and ``pidob audit`` share; the bounds section's results are
+    reused when present.
     """
     bounds = outcomes.get("bounds")
-    if bounds is not None:
-        value = bounds.results.get("switching_error_bound")
-        if value is not None:
-            return float(value), "the largest guaranteed |e| bound of the bounds section"
-    return 0.0, "the case most favourable to the paper"
+    if bounds is not None and "error_bounds" in bounds.results:
+        axes = bounds.results["axes"]
+        error = [_nan_for_none(value) for value in bounds.results["error_bounds"]]
+        settling = [_nan_for_none(axes[axis]["t_e"]) for axis in AXIS_NAMES]
+        return error, settling
+    report = compute_bounds(design)
+    return list(report.error_bounds), [item.observer.settling_time for item in report.axes]
+
+
+def _nan_for_none(value: float | None) -> float:
+    return float("nan") if value is None else float(value)
 
 
 def compute(inputs: SectionInputs) -> SectionOutcome:
-    """Audit the paper at this design's gains and initial state."""
+    """Audit the paper at this design's gains, initial state and bounds."""
     design = inputs.design
-    error_bound, basis = audit_error_bound(inputs.outcomes)
-    options: dict[str, Any] = {}
-    rotor = design.vehicle.rotor
-    if rotor is not None:
-        options["rotor"] = (rotor.thrust_coefficient, rotor.radius, rotor.air_density)
-    report = audit_paper(
-        design.observer.k1,
-        design.observer.k2,
-        beta=design.controller.beta,
-        error_bound=error_bound,
-        initial_attitude=design.simulation.initial_attitude,
-        initial_rates=design.simulation.initial_rates,
-        target=design.simulation.target,
-        **options,
-    )
+    error_bounds, settling_times = audit_error_bounds(design, inputs.outcomes)
+    report = design_audit(design, error_bound=error_bounds, settling_time=settling_times)
     data = report.to_dict()
-    data["error_bound"] = error_bound
-    data["error_bound_basis"] = basis
+    data["error_bounds"] = [None if np.isnan(value) else value for value in error_bounds]
     return SectionOutcome(data)
 
 
@@ -96,14 +96,16 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
         Markup(
             "Of {} claims, <strong>{} hold</strong>, <strong>{} fail</strong> and {} are "
             "ambiguous. Verdicts and evidence are computed at this design's gains; the "
-            "switching-law item uses b_e = {}, {}."
+            "switching-law items use the bounds section's b_e per axis ({})."
         ).format(
             len(audit["items"]),
             counts["holds"],
             counts["fails"],
             counts["ambiguous"],
-            format_quantity(audit["error_bound"], "rad/s²"),
-            audit["error_bound_basis"],
+            ", ".join(
+                f"{axis} {format_quantity(value, 'rad/s²')}"
+                for axis, value in zip(AXIS_NAMES, audit["error_bounds"], strict=True)
+            ),
         ),
         "warning" if counts["fails"] else "finding",
         "Audit result",
@@ -141,4 +143,5 @@ SECTION = Section(
     render=render,
     stage="paper audit",
     findings=findings,
+    compute_rank=1,
 )

@@ -3,7 +3,10 @@ error, and the switching law's margin and region of attraction.
 
 Every number comes from :func:`pidob_design.lti.bounds.compute_bounds`; its verdicts become
 the section's checks (switching-law checks are informational when the design uses the
-constant law).
+constant law). The section is computed after the verification section, so that the
+assumptions its nominal run was seen to break (a rotor at its limit, the state leaving the bζ
+envelope) enter the bounds themselves: ``results.json`` and the rendered report carry the same
+``guaranteed`` flags and broken assumptions.
 """
 
 from __future__ import annotations
@@ -15,6 +18,14 @@ from typing import Any
 import numpy as np
 from markupsafe import Markup
 
+from pidob_design.design.requirements import (
+    REQUIREMENTS,
+    Judgement,
+    Verdict,
+    combine_verdicts,
+    requirements_of_basis,
+)
+from pidob_design.display import format_number, format_quantity
 from pidob_design.lti.bounds import compute_bounds
 from pidob_design.report.blocks import (
     BulletList,
@@ -28,10 +39,10 @@ from pidob_design.report.blocks import (
 from pidob_design.report.checks import check_item, requirement_checks
 from pidob_design.report.context import RenderContext
 from pidob_design.report.figures import AXIS_COLOURS, AXIS_NAMES, Figure, finish, new_figure
-from pidob_design.report.formatting import format_number, format_quantity
 from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
+from pidob_design.serialisation import finite_or_none
 
-__all__ = ["SECTION", "group_verdicts"]
+__all__ = ["SECTION", "group_verdicts", "observed_assumptions"]
 
 _METHODS: tuple[tuple[str, str], ...] = (
     ("exact", "Exact worst case b_ζ‖h‖₁"),
@@ -41,11 +52,42 @@ _METHODS: tuple[tuple[str, str], ...] = (
 _AXIS_PREFIX = re.compile(r"^(roll|pitch|yaw): ")
 
 
-def group_verdicts(verdicts: list[dict[str, Any]], switching_active: bool) -> list[dict[str, Any]]:
-    """Merge the per-axis verdicts of compute_bounds into one check per kind.
+def _simulated(results: Mapping[str, Any], axis: str, key: str) -> float | None:
+    """A figure of the nominal run's closed-loop bound check, if the report simulated it."""
+    verification = results.get("verification") or {}
+    scenario = (verification.get("bound_validation") or {}).get("scenario") or {}
+    return ((scenario.get("axes") or {}).get(axis) or {}).get(key)
 
-    A kind passes when it passes on every axis; the detail lists each axis. Checks of the
-    switching law are informational (``passed`` None) when the design does not use it.
+
+def observed_assumptions(verification: Mapping[str, Any]) -> tuple[str, ...]:
+    """Assumptions of the bounds the verification section's nominal run was seen to break.
+
+    The closed-loop bound check of that run records them
+    (:attr:`~pidob_design.sim.bound_check_results.ScenarioBoundCheck.observed_assumptions`:
+    a rotor at its speed limit, the state leaving the bζ envelope); empty without the run.
+    """
+    scenario = (verification.get("bound_validation") or {}).get("scenario") or {}
+    return tuple(scenario.get("observed_assumptions") or ())
+
+
+def _status_cell(axis: Mapping[str, Any], kind: str) -> Cell:
+    """``guaranteed`` or ``estimate`` for the bounds of one axis (estimation or attitude)."""
+    if axis["guaranteed"][kind]:
+        return Cell(Status("guaranteed", "pass"))
+    return Cell(Status("estimate", "warn"))
+
+
+def _broken_text(bounds: Mapping[str, Any], kind: str) -> str:
+    """The assumptions broken for the estimation ("observer") or attitude ("cascade") bounds."""
+    return ", ".join(bounds["broken_assumptions"][kind])
+
+
+def group_verdicts(verdicts: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Merge the per-axis checks of compute_bounds into one check per kind.
+
+    The axes' verdicts combine by :func:`~pidob_design.design.requirements.combine_verdicts`
+    (a failure on one axis fails the kind; checks of a law the design does not use stay *not
+    applicable*); the note gives each axis' verdict and reason.
     """
     groups: dict[str, list[tuple[str, dict[str, Any]]]] = {}
     for verdict in verdicts:
@@ -57,58 +99,91 @@ def group_verdicts(verdicts: list[dict[str, Any]], switching_active: bool) -> li
     for kind, items in groups.items():
         if "max_estimation_error_bound" in kind or "max_attitude_error_bound" in kind:
             continue  # the design's requirements are checked by requirement_check
-        informational = "switching" in kind and not switching_active
-        passed = None if informational else all(item["passed"] for _, item in items)
-        parts = []
-        for axis, item in items:
-            text = "pass" if item["passed"] else "fail"
-            if item["value"] is not None and item["limit"] is not None:
-                text = (
-                    f"{format_number(item['value'])} vs {format_number(item['limit'])}"
-                    f"{' ' + item['unit'] if item['unit'] not in ('', 'ratio') else ''}: {text}"
-                )
-            parts.append(f"{axis} {text}" if axis else text)
-        note = "; ".join(parts)
-        if informational:
-            note = "paper's switching law, not used by this design; " + note
+        verdict = combine_verdicts(Verdict(item["verdict"]) for _, item in items)
+        parts = [
+            f"{axis + ' ' if axis else ''}{item['verdict']}"
+            + (f" ({item['reason']})" if item["reason"] else "")
+            for axis, item in items
+        ]
         identifier = "bounds-" + re.sub(r"[^a-z0-9]+", "-", kind.lower()).strip("-")
+        deciding = [(axis, item) for axis, item in items if item["verdict"] == verdict.value]
+        reasons = {item["reason"].split("; for reference")[0] for _, item in deciding}
+        where = ", ".join(axis for axis, _ in deciding if axis)
+        summary = reasons.pop() if len(reasons) == 1 else f"{verdict.value} on {where}"
         checks.append(
             check_item(
                 identifier,
                 kind[:1].upper() + kind[1:],
-                None,
-                None,
-                None,
-                passed=passed,
+                Judgement(verdict, summary),
                 source="bounds",
                 basis="bound",
-                note=note,
+                note="; ".join(parts),
             )
         )
     return checks
 
 
 def compute(inputs: SectionInputs) -> SectionOutcome:
-    """Compute the bounds chain and turn its verdicts into checks."""
+    """Compute the bounds chain, with what the verification's nominal run broke, and turn its
+    verdicts into checks."""
     design = inputs.design
-    report = compute_bounds(design)
+    verification = inputs.outcomes.get("verification")
+    observed = observed_assumptions(verification.results) if verification else ()
+    report = compute_bounds(design, observed=observed)
     data = report.to_dict()
+    data["observed_assumptions"] = list(observed)
     axes = data["axes"]
     switching_active = design.controller.law == "switching"
-    checks = group_verdicts(data["verdicts"], switching_active)
-    values = {
-        name: [axes[axis][key] for axis in AXIS_NAMES]
-        for name, key in (
-            ("max_estimation_error_bound", "exact"),
-            ("max_attitude_error_bound", "attitude_bound"),
-        )
+    checks = group_verdicts(data["verdicts"])
+    guaranteed = {
+        "estimation_error_bound": [axes[a]["guaranteed"]["estimation"] for a in AXIS_NAMES],
+        "attitude_error_bound": [axes[a]["guaranteed"]["attitude"] for a in AXIS_NAMES],
     }
-    checks += requirement_checks(values, design.requirements.active(), AXIS_NAMES, source="bounds")
+    metrics = {
+        "estimation_error_bound": [axes[a]["exact"] for a in AXIS_NAMES],
+        "attitude_error_bound": [axes[a]["attitude_bound"] for a in AXIS_NAMES],
+    }
+    values = {
+        item.key: [
+            value if sure else None
+            for value, sure in zip(metrics[item.metric], guaranteed[item.metric], strict=True)
+        ]
+        for item in requirements_of_basis("bound")
+    }
+    no_rate = [axis for axis in AXIS_NAMES if axes[axis]["rate_bound"] is None]
+    broken = list(
+        dict.fromkeys(
+            name
+            for axis in AXIS_NAMES
+            for names in axes[axis]["broken_assumptions"].values()
+            for name in names
+        )
+    )
+    if no_rate:
+        reason = f"no a-priori bound on ζ = ḋ on {', '.join(no_rate)}: no guaranteed bound exists"
+    elif broken:
+        reason = (
+            f"no guarantee (broken assumptions: {', '.join(broken)}); the figures of this "
+            "section are estimates"
+        )
+    else:
+        reason = "no guaranteed bound on that axis"
+    requirement_items = requirement_checks(
+        values,
+        design.requirements.active(),
+        AXIS_NAMES,
+        source="bounds",
+        reasons=dict.fromkeys(values, reason),
+    )
+    for item in requirement_items:  # a guaranteed bound only where every axis' flag says so
+        requirement = REQUIREMENTS[item["id"]]
+        item["label"] = requirement.label_for(all(guaranteed[requirement.metric]))
+    checks += requirement_items
     data["requirement_values"] = values
-    exact = [axes[axis]["exact"] for axis in AXIS_NAMES]
     data["checks"] = checks
     data["switching_active"] = switching_active
-    data["switching_error_bound"] = None if any(value is None for value in exact) else max(exact)
+    # b_e per axis, the one source for the switching-law region here and in the audit
+    data["error_bounds"] = [finite_or_none(value) for value in report.error_bounds]
     return SectionOutcome(data)
 
 
@@ -132,7 +207,8 @@ def figures(results: Mapping[str, Any], artifacts: Any) -> list[Figure]:
     plot.set_yscale("log")
     plot.set_xticks(positions, ["exact", "ellipsoid", "Lyapunov"])
     plot.set_ylabel("bound on |e|  [rad/s²]")
-    plot.set_title("Guaranteed bounds on |e|")
+    guaranteed = all(axes[axis]["guaranteed"]["estimation"] for axis in shown) and shown
+    plot.set_title("Guaranteed bounds on |e|" if guaranteed else "Bounds on |e| (estimates)")
     if shown:
         plot.legend(loc="upper left")
     else:
@@ -160,7 +236,8 @@ def figures(results: Mapping[str, Any], artifacts: Any) -> list[Figure]:
         finish(
             figure,
             "bounds-comparison",
-            "Left: the three guaranteed bounds on the estimation error per axis (log scale). "
+            f"Left: the three {'guaranteed ' if guaranteed else ''}bounds on the estimation "
+            f"error per axis (log scale{'' if guaranteed else '; estimates on this design'}). "
             "Right: ultimate attitude-error bound of the switching law smoothed by sat(z₂/w) "
             "or tanh(z₂/w), against the layer width w (inside its region of attraction).",
             "bar chart of error bounds and attitude bound against boundary-layer width",
@@ -168,7 +245,7 @@ def figures(results: Mapping[str, Any], artifacts: Any) -> list[Figure]:
     ]
 
 
-def _observer_table(bounds: Mapping[str, Any], context: RenderContext):
+def _observer_table(bounds: Mapping[str, Any], simulated: list[Any] | None, context: RenderContext):
     axes = bounds["axes"]
     rows = [
         (
@@ -209,8 +286,28 @@ def _observer_table(bounds: Mapping[str, Any], context: RenderContext):
             *(Cell(format_number(axes[a]["t_e"]), numeric=True) for a in AXIS_NAMES),
         )
     )
+    rows.append(
+        (
+            Cell("The bounds are"),
+            Cell(""),
+            *(_status_cell(axes[a], "estimation") for a in AXIS_NAMES),
+        )
+    )
+    if simulated is not None:
+        rows.append(
+            (
+                Cell("Simulated late |e|, nominal run"),
+                Cell("rad/s²"),
+                *(Cell(format_number(value), numeric=True) for value in simulated),
+            )
+        )
+    guaranteed = all(axes[a]["guaranteed"]["estimation"] for a in AXIS_NAMES)
+    broken = _broken_text(bounds, "observer")
     return context.table(
-        "Guaranteed bounds on the estimation error |e| = |d − d̂| per axis.",
+        "Guaranteed bounds on the estimation error |e| = |d − d̂| per axis."
+        if guaranteed
+        else "Bounds on the estimation error |e| = |d − d̂| per axis: estimates"
+        + (f" (not guaranteed: {broken})." if broken else "."),
         ("Bound", "Unit", "Roll", "Pitch", "Yaw"),
         rows,
         widths=("37%", "9%", "18%", "18%", "18%"),
@@ -220,8 +317,9 @@ def _observer_table(bounds: Mapping[str, Any], context: RenderContext):
     )
 
 
-def _cascade_table(bounds: Mapping[str, Any], context: RenderContext):
+def _cascade_table(bounds: Mapping[str, Any], simulated: list[Any] | None, context: RenderContext):
     axes = bounds["axes"]
+    guaranteed = all(axes[a]["guaranteed"]["attitude"] for a in AXIS_NAMES)
     rows = [
         (
             Cell("b_e (exact observer bound)"),
@@ -257,7 +355,7 @@ def _cascade_table(bounds: Mapping[str, Any], context: RenderContext):
     )
     rows.append(
         (
-            Cell("Guaranteed attitude-error bound"),
+            Cell("Guaranteed attitude-error bound" if guaranteed else "Attitude-error estimate"),
             Cell("rad"),
             *(
                 Cell(format_number(axes[a]["attitude_bound"]), numeric=True, highlight=True)
@@ -265,8 +363,25 @@ def _cascade_table(bounds: Mapping[str, Any], context: RenderContext):
             ),
         )
     )
+    rows.append(
+        (Cell("The bound is"), Cell(""), *(_status_cell(axes[a], "attitude") for a in AXIS_NAMES))
+    )
+    if simulated is not None:
+        rows.append(
+            (
+                Cell("Simulated late attitude error, nominal run"),
+                Cell("rad"),
+                *(Cell(format_number(value), numeric=True) for value in simulated),
+            )
+        )
+    broken = _broken_text(bounds, "cascade")
     return context.table(
-        "Cascade b_ζ → b_e → attitude error (constant backstepping law).",
+        "Cascade b_ζ → b_e → attitude error (constant backstepping law)"
+        + (
+            "."
+            if guaranteed
+            else ": estimates" + (f" (not guaranteed: {broken})." if broken else ".")
+        ),
         ("Quantity", "Unit", "Roll", "Pitch", "Yaw"),
         rows,
         widths=("37%", "9%", "18%", "18%", "18%"),
@@ -303,29 +418,77 @@ def _switching_table(bounds: Mapping[str, Any], context: RenderContext):
     )
 
 
+def _estimates_callout(
+    bounds: Mapping[str, Any],
+    simulated_error: list[Any] | None,
+    simulated_attitude: list[Any] | None,
+) -> Callout | None:
+    """When an assumption is broken: which, and each estimate beside its simulated figure."""
+    broken = bounds["broken_assumptions"]["cascade"]
+    if not broken:
+        return None
+    axes = bounds["axes"]
+    parts = []
+    for axis in AXIS_NAMES:
+        text = Markup("{}: |e| estimate {}, attitude estimate {}").format(
+            axis,
+            format_quantity(axes[axis]["exact"], "rad/s²"),
+            format_quantity(axes[axis]["attitude_bound"], "rad"),
+        )
+        if simulated_error is not None and simulated_attitude is not None:
+            index = AXIS_NAMES.index(axis)
+            text += Markup(" against {} and {} simulated").format(
+                format_quantity(simulated_error[index], "rad/s²"),
+                format_quantity(simulated_attitude[index], "rad"),
+            )
+        parts.append(text)
+    return Callout(
+        Markup(
+            "This design{} breaks assumptions of the bounds ({}): they hold for the "
+            "continuous-time loop of paper eqs. 1–4 with Ĵ = J only, so every figure of this "
+            "section is an estimate, not a guarantee. {}{}."
+        ).format(
+            " (or its nominal run)" if bounds.get("observed_assumptions") else "",
+            ", ".join(broken),
+            Markup("; ").join(parts),
+            "" if simulated_error is not None else " (no simulation in this report)",
+        ),
+        "warning",
+        "Estimates, not guarantees",
+    )
+
+
 def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext:
     """Observer bounds, the cascade, the switching law and the assumptions."""
     bounds = results["bounds"]
     roll = bounds["axes"]["roll"]
     comparison = context.figure("bounds-comparison")
-    observer_table = _observer_table(bounds, context)
+    simulated_error = simulated_attitude = None
+    if _simulated(results, "roll", "simulated_late_error") is not None:
+        simulated_error = [_simulated(results, a, "simulated_late_error") for a in AXIS_NAMES]
+        simulated_attitude = [
+            _simulated(results, a, "simulated_late_attitude_error") for a in AXIS_NAMES
+        ]
+    observer_table = _observer_table(bounds, simulated_error, context)
+    estimates = _estimates_callout(bounds, simulated_error, simulated_attitude)
     if roll["exact"] is None:
         intro = Callout(
             "On roll no bound on |e| exists: the observer error dynamics are not stable, or the "
             "disturbance rate has no bound (see the assumptions below).",
             "warning",
-            "No guaranteed bound",
+            "No bound on |e|",
         )
     else:
         intro = Paragraph(
             Markup(
-                "For |ζ| ≤ b_ζ on roll (b_ζ = {}, {}), the exact worst case is |e| ≤ {}. The "
+                "For |ζ| ≤ b_ζ on roll (b_ζ = {}, {}), the exact worst case is |e| ≤ {}{}. The "
                 "invariant-ellipsoid bound, {}, is within a factor {} of it; the textbook "
                 "quadratic Lyapunov bound, {}, is {} times too conservative (Figure {})."
             ).format(
                 format_quantity(roll["rate_bound"], "rad/s³"),
                 roll["rate_bound_source"],
                 format_quantity(roll["exact"], "rad/s²"),
+                "" if roll["guaranteed"]["estimation"] else " (an estimate on this design)",
                 format_quantity(roll["ellipsoid"], "rad/s²"),
                 format_number(roll["conservativeness"]["ellipsoid"], 3),
                 format_quantity(roll["lyapunov"], "rad/s²"),
@@ -337,14 +500,18 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
         Markup(
             "The estimation error drives the attitude through e → z₁, whose impulse response "
             "keeps one sign, so the exact cascade bound is |z₁| ≤ b_e·‖e → z₁‖₁ = {} on roll "
-            "({})."
-        ).format(format_quantity(roll["attitude_bound"], "rad"), roll["attitude_bound_method"])
+            "({}){}."
+        ).format(
+            format_quantity(roll["attitude_bound"], "rad"),
+            roll["attitude_bound_method"],
+            "" if roll["guaranteed"]["attitude"] else "; on this design an estimate",
+        )
         if roll["attitude_bound"] is not None
         else Markup("No attitude-error bound follows on roll ({}).").format(
             roll["attitude_bound_method"]
         )
     )
-    cascade = _cascade_table(bounds, context)
+    cascade = _cascade_table(bounds, simulated_attitude, context)
     switching = roll["switching"]
     warning = Callout(
         Markup(
@@ -368,8 +535,14 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
         key="bounds",
         title="Bounds",
         lead="How large can the estimation error, and then the attitude error, become, and is "
-        "the switching gain large enough? Guaranteed answers, and how conservative they are.",
+        "the switching gain large enough? "
+        + (
+            "Guaranteed answers, and how conservative they are."
+            if bounds["guaranteed"]
+            else "On this design the answers are estimates: it breaks assumptions of the bounds."
+        ),
         blocks=(
+            *((estimates,) if estimates is not None else ()),
             Subsection(
                 "Estimation error: textbook, ellipsoid and exact",
                 (intro, observer_table, comparison),
@@ -394,18 +567,25 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
 
 def findings(results: Mapping[str, Any]) -> list[Markup]:
     """Bounds headlines for the summary."""
-    roll = results["bounds"]["axes"]["roll"]
+    bounds = results["bounds"]
+    roll = bounds["axes"]["roll"]
     if roll["exact"] is None:
-        return [Markup("No guaranteed bound on the estimation error exists on roll.")]
+        return [Markup("No bound on the estimation error exists on roll.")]
+    guaranteed = roll["guaranteed"]["estimation"]
     return [
         Markup(
-            "Guaranteed |e| ≤ {} on roll (exact); the ellipsoid bound is {}× and the textbook "
-            "Lyapunov bound {}× the exact one. Cascade attitude bound {}."
+            "{} |e| ≤ {} on roll (exact); the ellipsoid bound is {}× and the textbook "
+            "Lyapunov bound {}× the exact one. Cascade attitude {} {}{}."
         ).format(
+            "Guaranteed" if guaranteed else "Estimated",
             format_quantity(roll["exact"], "rad/s²"),
             format_number(roll["conservativeness"]["ellipsoid"], 3),
             format_number(roll["conservativeness"]["lyapunov"], 3),
+            "bound" if roll["guaranteed"]["attitude"] else "estimate",
             format_quantity(roll["attitude_bound"], "rad"),
+            ""
+            if roll["guaranteed"]["attitude"]
+            else Markup(" (not guaranteed: {})").format(_broken_text(bounds, "cascade")),
         )
     ]
 
@@ -418,4 +598,5 @@ SECTION = Section(
     figures=figures,
     stage="bounds",
     findings=findings,
+    compute_rank=1,
 )

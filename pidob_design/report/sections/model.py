@@ -12,9 +12,9 @@ from typing import Any
 
 from markupsafe import Markup
 
+from pidob_design.display import format_number, format_quantity, format_vector
 from pidob_design.report.blocks import BulletList, Cell, Paragraph, SectionContext, Subsection
 from pidob_design.report.context import RenderContext
-from pidob_design.report.formatting import format_number, format_quantity, format_vector
 from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
 
 __all__ = ["SECTION"]
@@ -110,6 +110,31 @@ def _units_table(parameters: Mapping[str, Any], context: RenderContext):
             "U({}, {})".format(*(format_number(v) for v in parameters["mismatch"]["interval"])),
         ),
     ]
+    rotor = vehicle.get("rotor") or {}
+    simulation = parameters["simulation"]
+    rate = simulation.get("sample_rate")
+    rows += [
+        (
+            "T_m",
+            "motor time constant (first-order lag on the torque)",
+            "s",
+            format_number(rotor["motor_time_constant"])
+            if rotor.get("motor_time_constant")
+            else "none (torque acts at once)",
+        ),
+        (
+            "f_s",
+            "controller and observer rate (zero-order hold)",
+            "Hz",
+            format_number(rate) if rate else "continuous",
+        ),
+        (
+            "σ_gyro",
+            "gyro noise, standard deviation per sample",
+            "rad/s",
+            format_number(simulation["noise"]["gyro"]) if simulation["noise"]["gyro"] else "none",
+        ),
+    ]
     return context.table(
         "Symbols, units and this design's values.",
         ("Symbol", "Quantity", "Unit", "This design"),
@@ -166,14 +191,27 @@ def _interpretations(
         ),
     ]
     return context.table(
-        "The paper's typos and ambiguities (BRIEF §3.8), and how this report reads them.",
+        "The paper's typos and ambiguities, and how this report reads them.",
         ("The paper says", "Reading used here", "In this design"),
         rows,
         widths=("32%", "42%", "26%"),
     )
 
 
-def _actuator_text(model: Mapping[str, Any]) -> str:
+def _actuator_text(model: Mapping[str, Any], parameters: Mapping[str, Any]) -> str:
+    lag = (parameters["vehicle"].get("rotor") or {}).get("motor_time_constant")
+    if lag:
+        lag_text = (
+            f" The motors lag the commanded torque with a first-order time constant of "
+            f"{format_quantity(lag, 's')}, which the observer does not model (it is told the "
+            "commanded torque)."
+        )
+    else:
+        lag_text = " No motor lag: the commanded torque acts at once."
+    return _mixer_text(model) + lag_text
+
+
+def _mixer_text(model: Mapping[str, Any]) -> str:
     if not model["actuator_model"]:
         return "No actuator model: the torques act directly."
     if not model["mass_given"]:
@@ -229,7 +267,7 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
         noise_text,
         disturbance_text,
         *extras,
-        _actuator_text(model),
+        _actuator_text(model, parameters),
     ]
     equations = [
         Paragraph("Plant (rigid-body rotation with disturbance), paper eq. 1:"),
@@ -252,8 +290,8 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
     return SectionContext(
         key="model",
         title="Model and assumptions",
-        lead="The equations this toolbox analyses and simulates, their units, and how the "
-        "paper's typos are read.",
+        lead="The equations this toolbox analyses and simulates, their units and the "
+        "assumptions of the model.",
         blocks=(
             Subsection("Equations", tuple(equations), anchor="sec-model-equations"),
             Subsection(
@@ -265,10 +303,16 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
                 ),
                 anchor="sec-model-units",
             ),
-            Subsection(
-                "Interpretation of the paper's typos",
-                (_interpretations(results, parameters, context),),
-                anchor="sec-model-typos",
+            *(
+                [
+                    Subsection(
+                        "Interpretation of the paper's typos",
+                        (_interpretations(results, parameters, context),),
+                        anchor="sec-model-typos",
+                    )
+                ]
+                if "typos" in parameters.get("report", {}).get("sections", ())
+                else []
             ),
         ),
     )

@@ -14,6 +14,8 @@ import control
 import numpy as np
 from markupsafe import Markup
 
+from pidob_design.design.requirements import judge_condition, requirements_of_basis
+from pidob_design.display import format_number, format_pole_pair, format_quantity
 from pidob_design.lti.observer_analysis import ObserverAnalysis, analyze_observer
 from pidob_design.report.blocks import Cell, Paragraph, SectionContext, Status, Subsection
 from pidob_design.report.checks import check_item, requirement_checks
@@ -23,10 +25,10 @@ from pidob_design.report.figures import (
     AXIS_NAMES,
     Figure,
     finish,
+    legend_outside,
     new_figure,
     plot_pole_map,
 )
-from pidob_design.report.formatting import format_number, format_pole_pair, format_quantity
 from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
 from pidob_design.symbolic import bridge
 
@@ -39,14 +41,6 @@ BODE_RESPONSES: tuple[tuple[str, str], ...] = (
 )
 
 _LOOP_COLOURS = ("#7a4fa3", "#e09f1f", "#2a9d6f")
-_REQUIREMENT_KEYS = {
-    "min_observer_bandwidth": "bandwidth",
-    "max_ramp_error": "ramp_error",
-    "max_noise_peak_gain": "noise_peak_gain",
-    "min_damping_ratio": "zeta",
-    "max_observer_settling_time": "settling_time",
-    "min_separation_ratio": "separation_ratio",
-}
 
 
 @dataclass(frozen=True)
@@ -86,6 +80,11 @@ def frequency_responses(
     return responses
 
 
+def _finite(value: float | None) -> float | None:
+    """A metric as a requirement reads it: None when it does not exist (NaN)."""
+    return None if value is None or not np.isfinite(value) else float(value)
+
+
 def compute(inputs: SectionInputs) -> SectionOutcome:
     """Analyse the observer; check it at the controller rate (or the integration step)."""
     design = inputs.design
@@ -94,32 +93,47 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
     analysis = analyze_observer(design, sample_period=period)
     data = analysis.to_dict()
     axes = data["axes"]
+    unstable = [axis.axis for axis in analysis.axes if not axis.stable]
     checks = [
         check_item(
             "observer_stable",
             "Observer error dynamics stable on every axis",
-            None,
-            None,
-            None,
-            passed=analysis.stable,
+            judge_condition(
+                analysis.stable,
+                "k1 > 0 and k2 > 0 on every axis"
+                if analysis.stable
+                else f"unstable on {', '.join(unstable)}",
+            ),
             source="observer",
         )
     ]
     values = {
-        name: [axes[axis][key] for axis in AXIS_NAMES] for name, key in _REQUIREMENT_KEYS.items()
+        requirement.key: [_finite(getattr(axis, requirement.metric)) for axis in analysis.axes]
+        for requirement in requirements_of_basis("analysis")
     }
     checks += requirement_checks(
-        values, design.requirements.active(), AXIS_NAMES, source="observer"
+        values,
+        design.requirements.active(),
+        AXIS_NAMES,
+        source="observer",
+        reasons=dict.fromkeys(
+            values,
+            f"no finite value: the observer is unstable on {', '.join(unstable)}"
+            if unstable
+            else "no finite value on that axis",
+        ),
     )
-    discrete_ok = all(axes[axis]["discrete"]["euler"]["stable"] for axis in AXIS_NAMES)
+    euler_unstable = [a for a in AXIS_NAMES if not axes[a]["discrete"]["euler"]["stable"]]
     checks.append(
         check_item(
             "observer_discrete_euler",
             "Forward-Euler observer stable at Ts",
-            None,
-            None,
-            None,
-            passed=discrete_ok,
+            judge_condition(
+                not euler_unstable,
+                f"|1 + Ts·λ| < 1 at Ts = {period:.4g} s"
+                if not euler_unstable
+                else f"|1 + Ts·λ| ≥ 1 at Ts = {period:.4g} s on {', '.join(euler_unstable)}",
+            ),
             source="observer",
         )
     )
@@ -171,7 +185,6 @@ def figures(results: Mapping[str, Any], artifacts: ObserverArtifacts) -> list[Fi
     ]
     plot_pole_map(grid[0, 0], observer_series)
     grid[0, 0].set_title("Observer poles")
-    grid[0, 0].legend(loc="upper left")
     loop_sets: dict[tuple, list[str]] = {}
     for axis in AXIS_NAMES:
         poles = tuple(results["observer"]["loop_poles"][axis])
@@ -185,7 +198,7 @@ def figures(results: Mapping[str, Any], artifacts: ObserverArtifacts) -> list[Fi
         line.set_marker("o")
         line.set_markerfacecolor("none")
     grid[0, 1].set_title("With the backstepping loop (○)")
-    grid[0, 1].legend(loc="upper left", fontsize=6.5)
+    legend_outside(figure, grid)
     pole_map = finish(
         figure,
         "observer-poles",
@@ -210,7 +223,7 @@ def figures(results: Mapping[str, Any], artifacts: ObserverArtifacts) -> list[Fi
         plot.set_title(title)
         plot.set_xlabel("ω  [rad/s]")
     grid[0, 0].set_ylabel("magnitude")
-    grid[0, 0].legend(loc="lower left")
+    legend_outside(figure, grid)
     bode = finish(
         figure,
         "observer-bode",

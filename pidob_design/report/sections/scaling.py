@@ -16,11 +16,18 @@ import numpy as np
 from markupsafe import Markup
 
 from pidob_design.design.schema import SCALING_LAWS
+from pidob_design.display import format_number, format_quantity
 from pidob_design.lti.sweep import DesignSweep, design_base_gains, rho_values, sweep_design
 from pidob_design.report.blocks import Callout, Cell, SectionContext, Subsection
 from pidob_design.report.context import RenderContext
-from pidob_design.report.figures import LAW_COLOURS, Figure, finish, new_figure
-from pidob_design.report.formatting import format_number, format_quantity
+from pidob_design.report.figures import (
+    LAW_COLOURS,
+    Figure,
+    finish,
+    legend_outside,
+    new_figure,
+    symlog_decade_ticks,
+)
 from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
 
 __all__ = ["RHO_RANGE", "SECTION", "TABLE_RHO", "ScalingArtifacts"]
@@ -150,14 +157,20 @@ def figures(results: Mapping[str, Any], artifacts: ScalingArtifacts) -> list[Fig
         plot.axvline(0.0, color="#4a4f57", linewidth=0.7)
         plot.set_title(_LAW_NAMES[law])
         plot.set_xlabel("Re s  [rad/s]")
-    grid[0, 0].set_ylabel("Im s  [rad/s]")
-    handles: dict[str, Any] = {}
-    for plot in grid.flat:
-        for handle, label in zip(*plot.get_legend_handles_labels(), strict=True):
-            handles.setdefault(label, handle)
-    figure.legend(
-        list(handles.values()), list(handles), loc="outside lower center", ncol=len(handles)
+        left = 2.0 * min(float(np.min(poles.real)), -1.0)
+        plot.set_xlim(left, 1.0)
+        symlog_decade_ticks(plot, "x", left, 1.0, max_labels=2)
+    reach = 2.0 * max(
+        1.0,
+        *(
+            float(np.max(np.abs(artifacts.sweeps[law].axes[0].metrics.poles.imag)))
+            for law in SCALING_LAWS
+        ),
     )
+    grid[0, 0].set_ylim(-reach, reach)
+    symlog_decade_ticks(grid[0, 0], "y", -reach, reach, max_labels=3)
+    grid[0, 0].set_ylabel("Im s  [rad/s]")
+    legend_outside(figure, grid)
     loci = finish(
         figure,
         "scaling-root-loci",
@@ -193,7 +206,7 @@ def figures(results: Mapping[str, Any], artifacts: ScalingArtifacts) -> list[Fig
         plot.set_ylabel(unit)
     for plot in grid[1]:
         plot.set_xlabel("ρ")
-    grid[0, 0].legend(loc="upper left", fontsize=6.5)
+    legend_outside(figure, grid)
     metrics = finish(
         figure,
         "scaling-metrics",

@@ -1,7 +1,8 @@
 """Section 1, summary: the design's parameters, the verdict table and the headline findings.
 
-The verdicts are gathered from the other sections' ``checks``; a requirement of the design file
-that no present capability evaluates is listed as "not evaluated", never as passed.
+The verdicts are gathered from the other sections' ``checks``; each is one of the four verdicts
+of :class:`pidob_design.design.requirements.Verdict` with its reason. A requirement of the design
+file that no present capability evaluates is listed as "not evaluated", never as passed.
 """
 
 from __future__ import annotations
@@ -11,6 +12,13 @@ from typing import Any
 
 from markupsafe import Markup
 
+from pidob_design.design.requirements import REQUIREMENTS, Verdict, limit_text
+from pidob_design.display import (
+    format_number,
+    format_percent,
+    format_quantity,
+    format_vector,
+)
 from pidob_design.report.blocks import (
     BulletList,
     Callout,
@@ -20,14 +28,7 @@ from pidob_design.report.blocks import (
     Subsection,
     Text,
 )
-from pidob_design.report.checks import REQUIREMENTS
 from pidob_design.report.context import RenderContext
-from pidob_design.report.formatting import (
-    format_number,
-    format_percent,
-    format_quantity,
-    format_vector,
-)
 from pidob_design.report.sections import (
     Section,
     SectionInputs,
@@ -36,7 +37,7 @@ from pidob_design.report.sections import (
     section_usable,
 )
 
-__all__ = ["SECTION", "overall_verdict", "parameter_rows", "verdict_status"]
+__all__ = ["SECTION", "limiting_factor", "overall_verdict", "parameter_rows", "verdict_status"]
 
 
 def compute(inputs: SectionInputs) -> SectionOutcome:
@@ -50,45 +51,61 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
     by_id = {item["id"]: item for item in checks}
     requirements = []
     for name, limit in inputs.design.requirements.active().items():
-        info = REQUIREMENTS[name]
+        requirement = REQUIREMENTS[name]
         item = by_id.get(name)
+        found = item is not None
         requirements.append(
             {
                 "id": name,
-                "label": info.label,
-                "unit": info.unit,
-                "direction": info.direction,
+                "label": item["label"] if found else requirement.label,
+                "unit": requirement.unit,
+                "direction": requirement.direction,
+                "basis": requirement.basis,
                 "limit": limit,
-                "evaluated": item is not None,
-                "value": None if item is None else item["value"],
-                "axis": None if item is None else item["axis"],
-                "passed": None if item is None else item["passed"],
-                "margin": None if item is None else item["margin"],
-                "source": None if item is None else item["source"],
+                "verdict": item["verdict"] if found else Verdict.NOT_EVALUATED.value,
+                "reason": item["reason"]
+                if found
+                else f"no section of this report computes it ({requirement.basis})",
+                "evaluated": found and item["passed"] is not None,
+                "value": item["value"] if found else None,
+                "axis": item["axis"] if found else None,
+                "run": item["run"] if found else None,
+                "passed": item["passed"] if found else None,
+                "margin": item["margin"] if found else None,
+                "source": item["source"] if found else None,
             }
         )
     others = [item for item in checks if item["id"] not in REQUIREMENTS]
-    evaluated = [item for item in requirements if item["evaluated"]]
+
+    def count(items: list[dict[str, Any]], verdict: Verdict) -> int:
+        return sum(1 for item in items if item["verdict"] == verdict.value)
+
     return SectionOutcome(
         {
             "requirements": requirements,
             "checks": [],
             "other_checks": others,
-            "requirements_passed": sum(1 for item in evaluated if item["passed"]),
-            "requirements_failed": sum(1 for item in evaluated if not item["passed"]),
-            "requirements_not_evaluated": len(requirements) - len(evaluated),
-            "checks_failed": sum(1 for item in others if item["passed"] is False),
+            "requirements_passed": count(requirements, Verdict.PASS),
+            "requirements_failed": count(requirements, Verdict.FAIL),
+            "requirements_not_evaluated": count(requirements, Verdict.NOT_EVALUATED),
+            "requirements_not_applicable": count(requirements, Verdict.NOT_APPLICABLE),
+            "checks_failed": count(others, Verdict.FAIL),
+            "checks_not_evaluated": count(others, Verdict.NOT_EVALUATED),
         }
     )
 
 
-def verdict_status(passed: bool | None, evaluated: bool = True) -> Status:
-    """Badge of one verdict."""
-    if not evaluated:
-        return Status("not evaluated", "neutral")
-    if passed is None:
-        return Status("info", "info")
-    return Status("pass", "pass") if passed else Status("fail", "fail")
+_STATUS = {
+    Verdict.PASS.value: Status("pass", "pass"),
+    Verdict.FAIL.value: Status("fail", "fail"),
+    Verdict.NOT_EVALUATED.value: Status("not evaluated", "neutral"),
+    Verdict.NOT_APPLICABLE.value: Status("not applicable", "info"),
+}
+
+
+def verdict_status(verdict: str) -> Status:
+    """Badge of one verdict (its word: "pass", "fail", "not evaluated", "not applicable")."""
+    return _STATUS[verdict]
 
 
 def parameter_rows(parameters: Mapping[str, Any]) -> list[tuple[str, str, str]]:
@@ -172,6 +189,20 @@ def parameter_rows(parameters: Mapping[str, Any]) -> list[tuple[str, str, str]]:
             else "continuous",
         ),
         (
+            "Vehicle",
+            "Motor time constant (lag on the torque)",
+            format_quantity((vehicle.get("rotor") or {}).get("motor_time_constant"), "s")
+            if (vehicle.get("rotor") or {}).get("motor_time_constant")
+            else "none",
+        ),
+        (
+            "Simulation",
+            "Gyro noise σ per sample",
+            format_quantity(simulation["noise"]["gyro"], "rad/s")
+            if simulation["noise"]["gyro"]
+            else "none",
+        ),
+        (
             "Monte Carlo",
             "Samples, seed",
             f"{montecarlo['samples']}, seed {montecarlo['seed']}",
@@ -184,21 +215,29 @@ def _verdict_table(summary: Mapping[str, Any], context: RenderContext):
     rows = []
     for item in summary["requirements"]:
         unit = item["unit"]
-        value = format_quantity(item["value"], unit) if item["evaluated"] else "—"
-        if item["evaluated"] and item["axis"]:
-            value += f" ({item['axis']})"
-        bound = "≥" if item["direction"] == "min" else "≤"
+        if isinstance(item["value"], list):  # a measured interval (low, high); None is ∞
+            low, high = item["value"]
+            value = f"({format_number(low)}, {'∞' if high is None else format_number(high)})"
+        else:
+            value = format_quantity(item["value"], unit) if item["value"] is not None else "—"
+        where = ", ".join(part for part in (item["run"], item["axis"]) if part)
+        if item["value"] is not None and where:
+            value += f" ({where})"
+        label = item["label"]
+        if item["verdict"] == Verdict.NOT_EVALUATED.value and item["reason"]:
+            label = f"{label}: {item['reason']}"
         rows.append(
             (
-                Cell(item["label"]),
+                Cell(label),
                 Cell(value, numeric=True),
-                Cell(f"{bound} {format_quantity(item['limit'], unit)}", numeric=True),
-                Cell(verdict_status(item["passed"], item["evaluated"])),
+                Cell(limit_text(item["limit"], item["direction"], unit), numeric=True),
+                Cell(verdict_status(item["verdict"])),
                 Cell(format_percent(item["margin"]), numeric=True),
             )
         )
     return context.table(
-        "Requirements of the design file: value (worst axis), limit, verdict and margin.",
+        "Requirements of the design file: value (the worst axis of every run the design "
+        "defines), limit, verdict and margin.",
         ("Requirement", "Value", "Limit", "Verdict", "Margin"),
         rows,
         widths=("36%", "20%", "17%", "13%", "14%"),
@@ -213,12 +252,13 @@ def _checks_table(summary: Mapping[str, Any], context: RenderContext):
         detail = ""
         if item["value"] is not None:
             detail = format_quantity(item["value"], item["unit"])
-            if item["limit"] is not None:
-                bound = "≥" if item["direction"] == "min" else "≤"
-                detail += f" (limit {bound} {format_quantity(item['limit'], item['unit'])})"
+            if item["limit"] is not None and item["direction"] is not None:
+                detail += f" (limit {limit_text(item['limit'], item['direction'], item['unit'])})"
         if item["note"]:
             detail = f"{detail}; {item['note']}" if detail else item["note"]
-        rows.append((Cell(item["label"]), Cell(verdict_status(item["passed"])), Cell(detail)))
+        if item["reason"] and item["reason"] not in detail:
+            detail = f"{item['reason']}; {detail}" if detail else item["reason"]
+        rows.append((Cell(item["label"]), Cell(verdict_status(item["verdict"])), Cell(detail)))
     return context.table(
         "Further checks computed by the toolbox.",
         ("Check", "Verdict", "Detail"),
@@ -229,9 +269,10 @@ def _checks_table(summary: Mapping[str, Any], context: RenderContext):
 
 
 def overall_verdict(summary: Mapping[str, Any]) -> Callout:
+    """The headline: how many requirements pass, and why each failing one fails."""
     failed, passed = summary["requirements_failed"], summary["requirements_passed"]
     missing = summary["requirements_not_evaluated"]
-    total = failed + passed + missing
+    total = len(summary["requirements"])
     if total == 0:
         return Callout("The design file states no requirements.", "note", "No requirements")
     parts = [f"{passed} of {total} requirements pass"]
@@ -240,8 +281,16 @@ def overall_verdict(summary: Mapping[str, Any]) -> Callout:
     if missing:
         parts.append(f"{missing} not evaluated")
     text = ", ".join(parts) + "."
+    for item in summary["requirements"]:
+        if item["verdict"] == Verdict.FAIL.value:
+            text += f" {item['label']} fails: {item['reason']}."
+    for item in summary["requirements"]:
+        if item["verdict"] == Verdict.NOT_EVALUATED.value:
+            text += f" {item['label']} is not evaluated: {item['reason']}."
     if summary["checks_failed"]:
         text += f" {summary['checks_failed']} further check(s) fail."
+    if summary["checks_not_evaluated"]:
+        text += f" {summary['checks_not_evaluated']} further check(s) had nothing to compare."
     if failed or summary["checks_failed"]:
         return Callout(text, "warning", "Verdict: not acceptable as it stands")
     if missing:
@@ -249,8 +298,29 @@ def overall_verdict(summary: Mapping[str, Any]) -> Callout:
     return Callout(text, "finding", "Verdict: all requirements met")
 
 
+def limiting_factor(results: Mapping[str, Any]) -> Callout | None:
+    """The loop's limiting factor, one paragraph, with the torque saturation when it is active.
+
+    From the loop section (:func:`~pidob_design.lti.loop.analyze_loop`): the factor (inertia
+    model, motor lag or sample period) with the least headroom before instability. None when
+    the report has no loop analysis.
+    """
+    if not section_usable(results, "loop"):
+        return None
+    loop = results["loop"]
+    text = Markup("{}.").format(loop["limiting_text"][:1].upper() + loop["limiting_text"][1:])
+    demand = loop.get("torque_demand") or {}
+    saturated = [*demand.get("saturated_at_set_point", ()), *demand.get("saturated_initially", ())]
+    if saturated:
+        text = Markup("{} The loop analysis is linear about the set-point, and vehicle.max_torque "
+                      "clips the torque on {}: see the loop section's notes.").format(
+            text, ", ".join(dict.fromkeys(saturated))
+        )  # fmt: skip
+    return Callout(text, "note", "Loop limiting factor")
+
+
 def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext:
-    """Verdict, parameters, verdict table, further checks and findings."""
+    """Verdict, loop limiting factor, parameters, verdict table, further checks, findings."""
     summary = results["summary"]
     parameters = results["design"]["parameters"]
     findings: list[Text] = []
@@ -258,6 +328,9 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
         if section_usable(results, section.key) and section.findings is not None:
             findings.extend(section.findings(results))
     blocks: list[Any] = [overall_verdict(summary)]
+    limiting = limiting_factor(results)
+    if limiting is not None:
+        blocks.append(limiting)
     verdicts: list[Any] = []
     if summary["requirements"]:
         verdicts.append(_verdict_table(summary, context))

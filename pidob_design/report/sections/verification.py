@@ -9,13 +9,23 @@ Every run is made by :mod:`pidob_design.sim` (``simulate``, ``paper_figures``,
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 from markupsafe import Markup
 
 from pidob_design.design import Design
+from pidob_design.design.requirements import (
+    Verdict,
+    combine_verdicts,
+    judge,
+    judge_condition,
+    not_applicable,
+    not_evaluated,
+    requirements_of_basis,
+)
+from pidob_design.display import format_number, format_quantity
 from pidob_design.report.blocks import (
     BulletList,
     Callout,
@@ -28,33 +38,15 @@ from pidob_design.report.blocks import (
 from pidob_design.report.checks import check_item, requirement_checks
 from pidob_design.report.context import RenderContext
 from pidob_design.report.figures import AXIS_NAMES
-from pidob_design.report.formatting import format_number, format_quantity
 from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
-from pidob_design.report.verification_figures import verification_figures
+from pidob_design.report.verification_figures import VerificationArtifacts, verification_figures
 from pidob_design.sim.bound_check import validate_bounds
-from pidob_design.sim.engine import simulate
-from pidob_design.sim.montecarlo import MonteCarloResult, run_montecarlo
-from pidob_design.sim.paper import PaperFigureData, paper_figures
+from pidob_design.sim.engine import mismatch_epsilon, simulate
+from pidob_design.sim.montecarlo import divergence_summary, run_montecarlo
+from pidob_design.sim.paper import paper_figures
 from pidob_design.sim.results import SimulationResult
 
-__all__ = ["SECTION", "VerificationArtifacts", "switching_variant"]
-
-_SIM_REQUIREMENTS = {
-    "max_attitude_error": "max_error_after_transient",
-    "max_settling_time": "settling_time",
-    "max_peak_torque": "peak_torque",
-}
-
-
-@dataclass(frozen=True)
-class VerificationArtifacts:
-    """The runs, for the figures and the trace files."""
-
-    nominal: SimulationResult
-    paper: PaperFigureData
-    montecarlo: MonteCarloResult
-    envelope: MonteCarloResult
-    switching: SimulationResult | None
+__all__ = ["SECTION", "switching_variant"]
 
 
 def switching_variant(design: Design) -> Design:
@@ -78,62 +70,123 @@ def _validation_rows(scenario: Mapping[str, Any]) -> list[dict[str, Any]]:
     return rows + [item for item in scenario["envelope"] if item["kind"] in _SHOWN_KINDS]
 
 
+def _run_label(name: str, epsilon: Any) -> str:
+    """How a verdict names a simulated run: ``"nominal run (Ĵ = J)"``, ``"mismatch run (ε = …)"``.
+
+    ``name`` is ``"nominal"`` or ``"mismatch"``; ``epsilon`` the run's ε (eq. 16).
+    """
+    if name == "nominal":
+        return "nominal run (Ĵ = J)"
+    return "mismatch run (ε = [{}])".format(", ".join(format_number(v, 3) for v in epsilon))
+
+
+def _divergence_check(runs: Mapping[str, SimulationResult]) -> dict[str, Any]:
+    diverged = {
+        name: f"{name} run diverged at t = {result.diverged_at:.3g} s"
+        for name, result in runs.items()
+        if result.diverged
+    }
+    return check_item(
+        "simulation_no_divergence",
+        "Closed loop stays bounded on every run the design defines",
+        judge_condition(
+            not diverged,
+            "; ".join(diverged.values()) or f"{' and '.join(runs)} runs stay bounded",
+        ),
+        source="verification",
+        basis="simulation",
+    )
+
+
+def _simulation_requirements(
+    design: Design, runs: Mapping[str, dict[str, Any]]
+) -> tuple[dict[str, dict[str, list[float | None]]], list[dict[str, Any]]]:
+    """Per simulation requirement, the per-axis values of every run, and their verdicts."""
+    values = {
+        requirement.key: {
+            label: [data["axes"][axis][requirement.metric] for axis in AXIS_NAMES]
+            for label, data in runs.items()
+        }
+        for requirement in requirements_of_basis("simulation")
+    }
+    diverged = [label for label, data in runs.items() if data["diverged"]]
+    reason = f"no finite value: {', '.join(diverged)} diverged" if diverged else "no finite value"
+    checks = requirement_checks(
+        values,
+        design.requirements.active(),
+        AXIS_NAMES,
+        source="verification",
+        reasons=dict.fromkeys(values, reason),
+    )
+    return values, checks
+
+
 def compute(inputs: SectionInputs) -> SectionOutcome:
-    """Run the nominal scenario, the paper's figures, two Monte Carlo campaigns, and the
-    proof's switching law from the same initial state."""
+    """Run the nominal scenario, the design's mismatch run, the paper's figures, two Monte
+    Carlo campaigns, and the proof's switching law from the same initial state."""
     design = inputs.design
     nominal = simulate(design)
-    paper = paper_figures(design)
+    epsilon = mismatch_epsilon(design)
+    mismatch = None
+    if np.any(epsilon != 0.0):
+        mismatch = simulate(design, epsilon=epsilon, baseline=False)
+    paper = paper_figures(design, epsilon=epsilon)
     montecarlo = run_montecarlo(design)
     envelope = run_montecarlo(design, epsilon_interval=design.mismatch.envelope_interval)
     switching = None
     if design.controller.law == "constant":
         switching = simulate(switching_variant(design), baseline=False)
     nominal_data = nominal.to_dict()
+    mismatch_data = None if mismatch is None else mismatch.to_dict()
+    runs = {"nominal": nominal}
+    run_data = {_run_label("nominal", nominal.epsilon): nominal_data}
+    if mismatch is not None and mismatch_data is not None:
+        runs["mismatch"] = mismatch
+        run_data[_run_label("mismatch", epsilon)] = mismatch_data
     checks = [
-        check_item(
-            "simulation_no_divergence",
-            "Nominal closed loop stays bounded",
-            None,
-            None,
-            None,
-            passed=not nominal.diverged,
-            source="verification",
-            basis="simulation",
-            note="" if not nominal.diverged else f"diverged at t = {nominal.diverged_at:.3g} s",
-        ),
+        _divergence_check(runs),
         check_item(
             "montecarlo_no_divergence",
-            f"Monte Carlo: no divergence in {montecarlo.samples.count} samples",
-            None,
-            None,
-            None,
-            passed=not bool(montecarlo.diverged.any()),
+            f"Monte Carlo: no divergence in the design interval ({montecarlo.samples.count} "
+            "samples)",
+            judge_condition(
+                not bool(montecarlo.diverged.any()),
+                divergence_summary(montecarlo.to_dict())
+                + "".join(
+                    f"; sample {entry['sample']} {entry['cause']} at t = {entry['at']:.3g} s"
+                    for entry in montecarlo.divergences()[:_LISTED_DIVERGENCES]
+                ),
+            ),
             source="verification",
-            basis="simulation",
-            note=f"{int(montecarlo.diverged.sum())} diverged",
+            basis="monte carlo",
         ),
     ]
     requirements = design.requirements.active()
-    values = {
-        name: [nominal_data[axis][key] for axis in AXIS_NAMES]
-        for name, key in _SIM_REQUIREMENTS.items()
-    }
-    checks += requirement_checks(values, requirements, AXIS_NAMES, source="verification")
+    values, requirement_items = _simulation_requirements(design, run_data)
+    checks += requirement_items
     montecarlo_data = montecarlo.to_dict()
     if "max_attitude_error" in requirements:
-        p95 = [montecarlo_data[axis]["max_error_after_transient"]["p95"] for axis in AXIS_NAMES]
-        worst = max((value for value in p95 if value is not None), default=None)
+        p95 = {
+            axis: montecarlo_data["axes"][axis]["max_error_after_transient"]["p95"]
+            for axis in AXIS_NAMES
+        }
+        finite = {axis: value for axis, value in p95.items() if value is not None}
+        worst_axis = max(finite, key=lambda axis: finite[axis]) if finite else None
+        judgement = (
+            judge(finite[worst_axis], requirements["max_attitude_error"], "max", unit="rad")
+            if worst_axis is not None
+            else not_evaluated("no finite 95th percentile")
+        )
         checks.append(
             check_item(
                 "montecarlo_attitude_error_p95",
                 "Monte Carlo 95th percentile of the late attitude error ≤ max_attitude_error",
-                worst,
-                requirements["max_attitude_error"],
-                "max",
+                judgement,
+                direction="max",
                 unit="rad",
+                axis=worst_axis,
                 source="verification",
-                basis="simulation",
+                basis="monte carlo",
                 note="ε ~ U({}, {})".format(
                     *(format_number(value) for value in montecarlo.samples.epsilon_interval)
                 ),
@@ -142,19 +195,29 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
     validation = validate_bounds(design, nominal=nominal)
     scenario = validation.scenarios[0].to_dict(include_bounds=False)
     shown = _validation_rows(scenario)
-    failed = [item["name"] for item in shown if not item["passed"]]
+    failed = [item["name"] for item in shown if item["verdict"] == Verdict.FAIL.value]
+    if not shown:
+        within = not_evaluated(
+            f"nothing to compare: {scenario['a_priori_statement']}"
+            if scenario["a_priori_statement"]
+            else "nothing to compare: no a-priori bound applies"
+        )
+    else:
+        verdict = combine_verdicts(Verdict(item["verdict"]) for item in shown)
+        passed = len(shown) - len(failed)
+        within = judge_condition(
+            None if verdict is Verdict.NOT_EVALUATED else verdict is Verdict.PASS,
+            f"{passed} of {len(shown)} comparisons within their bound"
+            + (f"; exceeded: {', '.join(failed)}" if failed else ""),
+        )
     checks.append(
         check_item(
             "simulation_within_bounds",
-            "Simulated peaks within every guaranteed bound (closed-loop check)",
-            None,
-            None,
-            None,
-            passed=not failed,
+            "Simulated peaks within every a-priori bound (closed-loop check)",
+            within,
             source="verification",
             basis="simulation",
-            note="nominal run (Ĵ = J), transient tails included"
-            + (f"; exceeded: {', '.join(failed)}" if failed else ""),
+            note="nominal run (Ĵ = J), transient tails included",
         )
     )
     switching_data = None
@@ -170,22 +233,19 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
             check_item(
                 "switching_law_simulation",
                 "Proof's switching law α₂ = β/|z₂| from the same initial state",
-                None,
-                None,
-                None,
-                passed=None,
+                not_applicable("not used by this design (constant law)"),
                 source="verification",
                 basis="simulation",
                 note=(
                     f"diverges ({switching.diverged_axis}) at t = {switching.diverged_at:.3g} s"
                     if switching.diverged
                     else "does not reach the divergence limit within the run"
-                )
-                + "; not used by this design",
+                ),
             )
         )
     results = {
         "nominal": nominal_data,
+        "mismatch": mismatch_data,
         "paper_figures": paper.to_dict(),
         "montecarlo": montecarlo_data,
         "montecarlo_envelope": envelope.to_dict(),
@@ -194,7 +254,7 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
         "requirement_values": values,
         "checks": checks,
     }
-    artifacts = VerificationArtifacts(nominal, paper, montecarlo, envelope, switching)
+    artifacts = VerificationArtifacts(nominal, mismatch, paper, montecarlo, envelope, switching)
     return SectionOutcome(results, artifacts)
 
 
@@ -208,6 +268,9 @@ def attachments(results: Mapping[str, Any], artifacts: VerificationArtifacts) ->
     """Traces of the runs behind the figures, as CSV."""
     names, table = artifacts.nominal.trace_table()
     files = {"traces/nominal.csv": _csv(names, table)}
+    if artifacts.mismatch is not None:
+        names, table = artifacts.mismatch.trace_table()
+        files["traces/mismatch.csv"] = _csv(names, table)
     paper = artifacts.paper
     columns = ["time"]
     blocks = [paper.time[:, None]]
@@ -241,7 +304,8 @@ def attachments(results: Mapping[str, Any], artifacts: VerificationArtifacts) ->
 
 
 def _metrics_table(data: Mapping[str, Any], context: RenderContext):
-    nominal = data["nominal"]
+    nominal = data["nominal"]["axes"]
+    settings = data["nominal"]
     late = data["paper_figures"]["late_error"]
     rows = [
         (
@@ -265,14 +329,16 @@ def _metrics_table(data: Mapping[str, Any], context: RenderContext):
         ("RMS attitude error", "rad", [nominal[a]["rms_error"] for a in AXIS_NAMES]),
         ("Peak torque", "N·m", [nominal[a]["peak_torque"] for a in AXIS_NAMES]),
         (
-            "Max |d − d̂| after t_e",
+            "Max |d − d̂| after t = {}".format(
+                format_quantity(settings["estimation_settling_time"], "s")
+            ),
             "rad/s²",
             [nominal[a]["max_estimation_error_after_te"] for a in AXIS_NAMES],
         ),
     ]
     return context.table(
         Markup("Simulated metrics per axis (late = after t = {}).").format(
-            format_quantity(nominal["transient"], "s")
+            format_quantity(settings["transient"], "s")
         ),
         ("Metric", "Unit", "Roll", "Pitch", "Yaw"),
         [
@@ -284,36 +350,57 @@ def _metrics_table(data: Mapping[str, Any], context: RenderContext):
     )
 
 
+_LISTED_DIVERGENCES = 5
+"""Diverged Monte Carlo samples named in the report text (all are in results.json)."""
+
+
 def _montecarlo_table(data: Mapping[str, Any], context: RenderContext):
     rows = []
     for key, label in (("montecarlo", "design interval"), ("montecarlo_envelope", "envelope")):
         campaign = data[key]
         interval = "U({}, {})".format(*(format_number(v) for v in campaign["epsilon_interval"]))
         for axis in AXIS_NAMES:
-            late = campaign[axis]["max_error_after_transient"]
+            late = campaign["axes"][axis]["max_error_after_transient"]
             rows.append(
                 (
                     Cell(f"{interval}, {label}"),
                     Cell(axis),
+                    Cell(f"{campaign['diverged_count']} of {campaign['samples']}", numeric=True),
                     *(
                         Cell(format_number(late[p]), numeric=True)
                         for p in ("p5", "p50", "p95", "p100")
                     ),
                 )
             )
+    design, wide = data["montecarlo"], data["montecarlo_envelope"]
     return context.table(
-        "Monte Carlo: late attitude error over the samples (rad), by mismatch interval and axis.",
-        ("ε interval", "Axis", "5 %", "Median", "95 %", "Worst"),
+        "Monte Carlo: late attitude error (rad) over the samples that did not diverge, by "
+        "mismatch interval and axis, beside the count of diverged samples.",
+        ("ε interval", "Axis", "Diverged", "5 %", "Median", "95 %", "Worst survivor"),
         rows,
-        widths=("32%", "12%", "14%", "14%", "14%", "14%"),
+        widths=("27%", "9%", "12%", "13%", "13%", "13%", "13%"),
         compact=True,
-        notes=Markup("{} samples per campaign, seed {}; {} and {} samples diverged.").format(
-            data["montecarlo"]["samples"],
-            data["montecarlo"]["seed"],
-            data["montecarlo"]["diverged_count"],
-            data["montecarlo_envelope"]["diverged_count"],
+        notes=Markup(
+            "{} samples per campaign, seed {}. Design interval: {}; envelope interval: {}. "
+            "Percentiles and the worst case are over the survivors only; a run diverges when "
+            "|φ| or |θ| leaves {} rad, the torque exceeds what the vehicle can deliver, the "
+            "late error grows exponentially, or a state becomes non-finite."
+        ).format(
+            design["samples"],
+            design["seed"],
+            divergence_summary(design),
+            divergence_summary(wide),
+            format_number(design["divergence_rule"]["attitude_limit"], 4),
         ),
     )
+
+
+_COMPARISON_STATUS = {
+    Verdict.PASS.value: Status("within", "pass"),
+    Verdict.FAIL.value: Status("exceeds", "fail"),
+    Verdict.NOT_EVALUATED.value: Status("not evaluated", "neutral"),
+    Verdict.NOT_APPLICABLE.value: Status("not applicable", "info"),
+}
 
 
 def _bounds_table(data: Mapping[str, Any], context: RenderContext):
@@ -324,12 +411,12 @@ def _bounds_table(data: Mapping[str, Any], context: RenderContext):
             Cell(item["kind"]),
             Cell(format_quantity(item["simulated"], item["unit"]), numeric=True),
             Cell(format_quantity(item["bound"], item["unit"]), numeric=True),
-            Cell(Status("within", "pass") if item["passed"] else Status("exceeds", "fail")),
+            Cell(_COMPARISON_STATUS[item["verdict"]]),
         )
         for item in _validation_rows(scenario)
     ]
     return context.table(
-        "Closed-loop check: simulated peaks of the nominal run against the guaranteed bounds "
+        "Closed-loop check: simulated peaks of the nominal run against the a-priori bounds "
         "(sim.bound_check).",
         ("Comparison", "Kind", "Simulated", "Bound", "Verdict"),
         rows,
@@ -394,8 +481,8 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
         mc_blocks.append(
             Paragraph(
                 Markup(
-                    "Worst case of the design interval: sample {} (noise seed {}), ε = ({}), "
-                    "late {} error {}."
+                    "Worst surviving sample of the design interval: sample {} (noise seed {}), "
+                    "ε = ({}), late {} error {}."
                 ).format(
                     worst["sample"],
                     worst["noise_seed"],
@@ -403,6 +490,24 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
                     worst["axis"],
                     format_quantity(worst["max_error_after_transient"], "rad"),
                 )
+            )
+        )
+    diverged = data["montecarlo"]["divergence"]
+    if diverged:
+        shown = diverged[:_LISTED_DIVERGENCES]
+        mc_blocks.append(
+            Callout(
+                Markup("{} of the design interval: {}{}").format(
+                    divergence_summary(data["montecarlo"]).capitalize(),
+                    "; ".join(
+                        "sample {} at t = {} ({})".format(
+                            entry["sample"], format_quantity(entry["at"], "s"), entry["reason"]
+                        )
+                        for entry in shown
+                    ),
+                    "" if len(diverged) == len(shown) else "; … (all in results.json)",
+                ),
+                "warning",
             )
         )
     blocks.append(
@@ -413,10 +518,20 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
         )
     )
     if data["bound_validation"] is not None:
+        scenario = data["bound_validation"]["scenario"]
+        content: Any = (
+            _bounds_table(data, context)
+            if _validation_rows(scenario)
+            else Paragraph(
+                Markup("Not evaluated, nothing to compare: {}.").format(
+                    scenario["a_priori_statement"] or "no a-priori bound applies"
+                )
+            )
+        )
         blocks.append(
             Subsection(
-                "Simulated peaks against the guaranteed bounds",
-                (_bounds_table(data, context),),
+                "Simulated peaks against the a-priori bounds",
+                (content,),
                 anchor="sec-verification-bounds",
             )
         )
@@ -461,12 +576,17 @@ def findings(results: Mapping[str, Any]) -> list[Markup]:
     items = [
         Markup(
             "Simulated late roll error: {} without compensation, {} with the observer (Ĵ = J), "
-            "{} with the paper's mismatch; Monte Carlo 95th percentile {}."
+            "{} with the paper's mismatch; Monte Carlo 95th percentile {} over the {} "
+            "samples that did not diverge ({})."
         ).format(
             format_quantity(late["no_compensation"]["roll"], "rad"),
             format_quantity(late["nominal"]["roll"], "rad"),
             format_quantity(late["mismatch"]["roll"], "rad"),
-            format_quantity(data["montecarlo"]["roll"]["max_error_after_transient"]["p95"], "rad"),
+            format_quantity(
+                data["montecarlo"]["axes"]["roll"]["max_error_after_transient"]["p95"], "rad"
+            ),
+            data["montecarlo"]["survivor_count"],
+            divergence_summary(data["montecarlo"]),
         )
     ]
     demo = data["switching_demo"]

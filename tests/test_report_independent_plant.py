@@ -1,0 +1,66 @@
+"""The report's "Independent plant" section: the rotorpy flight, or the command that adds it."""
+
+from __future__ import annotations
+
+import re
+import sys
+
+import pytest
+
+from pidob_design.design import load_design
+from pidob_design.display import format_number
+from pidob_design.report.builder import (
+    Stopwatch,
+    compute_report,
+    draw_figures,
+    render_sections,
+)
+from pidob_design.report.context import RenderContext
+from pidob_design.report.sections import SECTION_MODULES
+from pidob_design.report.sections.independent_plant import SECTION
+from pidob_design.sim.rotorpy_vehicle import INSTALL_COMMAND
+
+SHORT = ("simulation.duration=2.0", "simulation.transient=1.0")
+
+
+def test_section_is_registered_after_the_verification() -> None:
+    assert SECTION_MODULES.index("independent_plant") == SECTION_MODULES.index("verification") + 1
+    assert SECTION.title == "Independent plant"
+
+
+def test_without_rotorpy_the_section_names_the_install_command(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setitem(sys.modules, "rotorpy", None)
+    computed = compute_report(load_design("paper", SHORT), Stopwatch("t", None), sections=[SECTION])
+    reason = computed.results["independent_plant"]["unavailable"]
+    assert INSTALL_COMMAND in reason
+    (rendered,) = render_sections(computed.sections, computed.results, RenderContext({}))
+    assert rendered.title == "Independent plant"
+    assert INSTALL_COMMAND in rendered.blocks[0].html
+
+
+@pytest.mark.slow
+def test_section_shows_the_numbers_of_results_json() -> None:
+    pytest.importorskip("rotorpy")
+    computed = compute_report(load_design("paper", SHORT), Stopwatch("t", None), sections=[SECTION])
+    data = computed.results["independent_plant"]
+    figures = draw_figures(computed, Stopwatch("t", None))
+    assert list(figures) == ["independent-plant-attitude"]
+    (rendered,) = render_sections(computed.sections, computed.results, RenderContext(figures))
+    (subsection,) = rendered.subsections()
+    intro, figure, table = subsection.blocks[:3]
+    assert "rotorpy 3." in str(intro.html) and f"Figure {figure.number}" in str(intro.html)
+    assert table.rows[0][0].content == "Late attitude error"
+    late = table.rows[:3]
+    for row, axis in zip(late, ("roll", "pitch", "yaw"), strict=True):
+        key = "max_error_after_transient"
+        assert row[3].content == format_number(data["flight"]["axes"][axis][key])
+        assert row[4].content == format_number(data["toolbox"]["axes"][axis][key])
+        assert row[5].content == format_number(data["ratio"][axis][key], 3)
+    attachment = SECTION.attachments(
+        computed.results, computed.outcomes["independent_plant"].artifacts
+    )
+    text = attachment["traces/independent-plant-flight.csv"].decode("utf-8")
+    assert re.match(r"time,attitude_roll,", text)
+    assert len(text.splitlines()) == 1 + 501

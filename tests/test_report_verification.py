@@ -1,0 +1,92 @@
+"""The report's Monte Carlo tables and envelope figure on a design whose samples diverge."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pidob_design.design import load_design
+from pidob_design.report import results as results_io
+from pidob_design.report.context import RenderContext
+from pidob_design.report.render import Document, render_html
+from pidob_design.report.sections import SectionInputs, verification
+from pidob_design.report.verification_figures import _survivor_limits, verification_figures
+
+SMALL_QUADROTOR = Path(__file__).resolve().parent / "fixtures" / "small_quadrotor.toml"
+# the stiff observer on the negative half of the mismatch interval: few samples, some diverge
+DIVERGING = [
+    "observer.k1=128",
+    "observer.k2=6400",
+    "montecarlo.samples=10",
+    "mismatch.interval=[-0.2, -0.1]",
+]
+
+
+@pytest.fixture(scope="module")
+def section():
+    outcome = verification.compute(SectionInputs(load_design(SMALL_QUADROTOR, DIVERGING)))
+    results = results_io.loads(results_io.dumps({"verification": outcome.results}))
+    figures = {figure.key: figure for figure in verification_figures(results, outcome.artifacts)}
+    rendered = verification.render(results, RenderContext(figures))
+    html = render_html(Document("t", "t", "", [rendered])).replace("\u00a0", " ")
+    return results["verification"], outcome.artifacts, figures, html
+
+
+@pytest.mark.slow
+def test_divergence_in_the_design_interval_is_a_failing_check(section):
+    data, artifacts, _, _ = section
+    montecarlo = data["montecarlo"]
+    assert montecarlo["diverged_count"] > 0
+    check = next(item for item in data["checks"] if item["id"] == "montecarlo_no_divergence")
+    assert check["verdict"] == "fail"
+    for entry in montecarlo["divergence"]:
+        assert f"sample {entry['sample']} {entry['cause']}" in check["reason"]
+    # the 95th-percentile requirement is judged over the survivors only
+    late = np.asarray(artifacts.montecarlo.metrics.max_error_after_transient)
+    survivors = late[~artifacts.montecarlo.diverged]
+    np.testing.assert_allclose(
+        max(
+            montecarlo["axes"][axis]["max_error_after_transient"]["p95"]
+            for axis in ("roll", "pitch")
+        ),
+        np.percentile(survivors, 95, axis=0)[:2].max(),
+        rtol=1e-15,
+    )
+
+
+@pytest.mark.slow
+def test_the_table_and_the_text_put_the_divergence_beside_the_statistics(section):
+    data, _, _, html = section
+    design, wide = data["montecarlo"], data["montecarlo_envelope"]
+    assert re.search(r"<th[^>]*>Diverged</th>", html)
+    cells = re.findall(r"<td[^>]*>(\d+) of 10</td>", html)
+    assert cells == [str(design["diverged_count"])] * 3 + [str(wide["diverged_count"])] * 3
+    assert "over the samples that did not diverge" in html
+    for entry in design["divergence"]:
+        assert f"sample {entry['sample']} at t = " in html
+
+
+@pytest.mark.slow
+def test_the_envelope_figure_counts_diverged_runs_and_is_scaled_by_the_survivors(section):
+    data, artifacts, figures, _ = section
+    caption = figures["verification-montecarlo"].caption
+    count = data["montecarlo"]["diverged_count"]
+    assert f"design interval: {count} of 10 diverged" in caption
+    envelopes = (artifacts.montecarlo.attitude_envelope, artifacts.envelope.attitude_envelope)
+    low, high = _survivor_limits(*envelopes)
+    finite = np.concatenate([item[np.isfinite(item)] for item in envelopes])
+    # 5 % margins around the survivors' extremes, inside the ±90° envelope the rest left
+    np.testing.assert_allclose(
+        (low, high),
+        (finite.min() - 0.05 * np.ptp(finite), finite.max() + 0.05 * np.ptp(finite)),
+        rtol=1e-12,
+    )
+    assert -np.pi / 2 < finite.min() and finite.max() < np.pi / 2
+
+
+def test_survivor_limits_of_no_survivor_are_none():
+    assert _survivor_limits(np.full((5, 4, 3), np.nan)) is None
+    assert _survivor_limits(np.array([[1.0, np.nan]])) == (0.95, 1.05)
