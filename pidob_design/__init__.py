@@ -42,7 +42,6 @@ def _launched_as_command() -> bool:
 if _launched_as_command() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
     signal.signal(signal.SIGINT, exit_while_starting)
 
-from importlib.metadata import PackageNotFoundError, version  # noqa: E402
 from typing import TYPE_CHECKING  # noqa: E402 - after the handler: Ctrl-C here is one line
 
 from pidob_design.lazy import lazy_exports  # noqa: E402
@@ -51,12 +50,8 @@ if TYPE_CHECKING:
     from pidob_design.design import Design as Design
     from pidob_design.design import load_design as load_design
 
-try:
-    __version__ = version("pidob-design")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0.0.0+source"
-
 _EXPORTS = {
+    "__version__": "pidob_design.version:VERSION",
     "Design": "pidob_design.design.schema:Design",
     "load_design": "pidob_design.design.loader:load_design",
     "analyze": "pidob_design.lti.observer_analysis:analyze_observer",
@@ -70,5 +65,5 @@ _EXPORTS = {
     "report": "pidob_design.report",
     "compare": "pidob_design.report.comparison:build_comparison",
 }
-__all__ = ["__version__", *sorted(_EXPORTS)]
+__all__ = sorted(_EXPORTS)
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

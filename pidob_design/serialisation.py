@@ -16,7 +16,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-__all__ = ["Serialisable", "data_frame", "finite_or_none", "to_jsonable"]
+__all__ = ["Serialisable", "csv_text", "data_frame", "finite_or_none", "to_jsonable"]
 
 
 def finite_or_none(value: Any) -> float | None:
@@ -144,6 +144,24 @@ class Serialisable:
                 value = {getattr(item, self.json_keyed[name]): item for item in value}
             data[self.json_keys.get(name, name)] = to_jsonable(value, convert)
         return data
+
+
+def csv_text(names: Iterable[str], table: Any) -> str:
+    """A numeric table as CSV text: a header of ``names``, then one line per row.
+
+    Values are written with 12 significant digits (``nan`` and ``inf`` as Python spells
+    them), so a trace read back matches the run to about 1e-12 relative.
+
+    Examples
+    --------
+    >>> print(csv_text(["time", "roll"], [[0.0, 0.1], [0.004, 0.0999]]), end="")
+    time,roll
+    0,0.1
+    0.004,0.0999
+    """
+    lines = [",".join(names)]
+    lines += [",".join(f"{value:.12g}" for value in row) for row in np.asarray(table, dtype=float)]
+    return "\n".join(lines) + "\n"
 
 
 def data_frame(columns: Iterable[tuple[str, Any]], index: str | None = None) -> Any:

@@ -12,7 +12,7 @@ TINY_CAMPAIGN = """\
 name = "{name}"
 description = "tiny test campaign"
 design = "paper"
-overrides = ["simulation.duration=0.6", "simulation.transient=0.3", "simulation.step=0.002"]
+overrides = ["simulation.duration=0.6", "simulation.transient=0.3", "simulation.step={step}"]
 
 [[axes]]
 key = "observer.k1"
@@ -53,8 +53,10 @@ def write_tiny_campaign(
     limit: float = 0.355,
     extra_random: str = "",
     filename: str = "tiny.toml",
+    step: float = 0.002,
 ) -> Path:
-    """Write the tiny campaign into ``folder`` and return its path."""
+    """Write the tiny campaign into ``folder`` and return its path (``step``: the runs'
+    integration step in s; smaller makes each chunk proportionally longer)."""
     path = folder / filename
     path.write_text(
         TINY_CAMPAIGN.format(
@@ -64,6 +66,7 @@ def write_tiny_campaign(
             streams=streams,
             limit=limit,
             extra_random=extra_random,
+            step=repr(step),
         ),
         encoding="utf-8",
     )

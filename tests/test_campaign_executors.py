@@ -95,7 +95,12 @@ def test_dask_gives_the_same_results_as_local(cluster, campaign_file, reference,
 
 
 @pytest.mark.slow
-def test_a_worker_killed_mid_campaign_changes_nothing(cluster, campaign_file, reference, tmp_path):
+def test_a_worker_killed_mid_campaign_changes_nothing(cluster, tmp_path_factory, tmp_path):
+    # chunks long enough (60,000 steps each) that a worker is still busy when one completes
+    campaign_file = write_tiny_campaign(
+        tmp_path_factory.mktemp("slow"), samples=4, chunk_size=1, step=1e-5
+    )
+    reference = run_campaign(load_campaign(campaign_file), tmp_path_factory.mktemp("reference"))
     distributed = importlib.import_module("distributed")
     killed: dict[str, int] = {}
     with distributed.Client(cluster) as client, DaskExecutor(client=client) as executor:

@@ -117,8 +117,19 @@ SMALL_QUADROTOR = [
     "--set=vehicle.rotor.motor_time_constant=0.03",
     "--set=simulation.sample_rate=250",
     "--set=simulation.noise.gyro=0.002",
+    "--set=requirements.max_attitude_error_bound=0.01",
+    "--set=requirements.max_estimation_error_bound=0.5",
 ]
 UNNEGATED_GUARANTEE = re.compile(r"(?i)(?<!not )(?<!no )(?<!not a )(?<!an a-priori )guarantee")
+
+
+def _strings(data: object) -> list[str]:
+    """Every string value of a JSON document (keys left out: ``guaranteed`` is a key)."""
+    if isinstance(data, dict):
+        return [text for value in data.values() for text in _strings(value)]
+    if isinstance(data, list):
+        return [text for value in data for text in _strings(value)]
+    return [data] if isinstance(data, str) else []
 
 
 def test_small_quadrotor_prints_estimates_not_guarantees(
@@ -130,8 +141,14 @@ def test_small_quadrotor_prints_estimates_not_guarantees(
     assert "ESTIMATES, not guarantees" in text
     assert "unmodelled actuator lag, sampling, sensor noise" in text
     assert UNNEGATED_GUARANTEE.findall(text) == []
+    # the requirements on the bounds limit estimates: not evaluated, the estimate's outcome kept
+    requirement_lines = [line for line in text.splitlines() if "_error_bound:" in line]
+    assert len(requirement_lines) == 6
+    assert all("NOT EVALUATED" in line and "no guarantee" in line for line in requirement_lines)
     assert main(["bounds", *SMALL_QUADROTOR, "--json"]) == 0
-    data = json.loads(capsys.readouterr().out)
+    output = capsys.readouterr().out
+    data = json.loads(output)
+    assert UNNEGATED_GUARANTEE.findall(" ".join(_strings(data))) == []
     for axis in ("roll", "pitch", "yaw"):
         block = data["axes"][axis]
         assert block["guaranteed"] == {"estimation": False, "attitude": False, "switching": False}

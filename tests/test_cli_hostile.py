@@ -263,6 +263,11 @@ ARGUMENT_CASES = [
     ),
     ("montecarlo-samples-zero", ["montecarlo", "--samples", "0"], ["--samples", "at least 1"]),
     (
+        "montecarlo-samples-times-steps",
+        ["montecarlo", "--samples", "20000", "--set", "simulation.duration=200"],
+        ["--samples", "20,000 samples × 200,000 steps", "sample-steps"],
+    ),
+    (
         "scheduler-not-an-address",
         ["campaign", "c.toml", "--scheduler", "notanaddress"],
         ["--scheduler", "'notanaddress' is not a scheduler address", "HOST:PORT"],

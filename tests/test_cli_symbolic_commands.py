@@ -24,11 +24,26 @@ def test_derive_json_holds_the_required_keys_and_values():
     assert poles[1] == pytest.approx([-5.0, 75**0.5], rel=1e-12)
 
 
-def test_derive_text_prints_denominator_in_paper_order():
+def test_derive_text_prints_formulas_not_sympy_strings():
     result = run_cli("derive")
     assert result.returncode == 0, result.stderr
-    assert "(1) / (s**2 + k_1*s + k_2)" not in result.stdout
-    assert "zeta_to_e      (s + k_1) / (s**2 + k_1*s + k_2)" in result.stdout
+    assert "**" not in result.stdout and "k_1" not in result.stdout and "sqrt(" not in result.stdout
+    # paper eq. 4: A = [[−k1, 1], [−k2, 0]], det(sI − A) = s² + k1 s + k2, and the transfer
+    # functions with the denominator in descending powers of s
+    assert "A = [[−k₁, 1], [−k₂, 0]]   B = [[0], [1]]" in result.stdout
+    assert "characteristic polynomial: s² + k₁ s + k₂" in result.stdout
+    assert "zeta_to_e      (s + k₁) / (s² + k₁ s + k₂)" in result.stdout
+    assert "(1) / (s² + k₁ s + k₂)" not in result.stdout
+    # docs/theory.md §3: k1 = 10, k2 = 100 give −5 ± √75 j = −5 ± 8.66025j
+    assert "roll   poles −5 ± 8.66025j" in result.stdout
+
+
+def test_derive_text_poles_follow_the_design_gains():
+    # s² + 40 s + 100 has the real roots −20 ± √300 (quadratic formula)
+    result = run_cli("derive", "paper", "--set", "observer.k1=40")
+    assert result.returncode == 0, result.stderr
+    low, high = -20 - 300**0.5, -20 + 300**0.5
+    assert f"roll   poles {low:.6g}, {high:.6g}".replace("-", "−") in result.stdout
 
 
 def test_derive_latex():
@@ -48,6 +63,18 @@ def test_audit_json_items():
     verdicts = {item["id"]: item["verdict"] for item in items}
     assert "fails" in verdicts.values()
     assert "holds" in verdicts.values()
+    # every item carries its formulas as LaTeX for typesetting
+    assert all(item["claimed_latex"] or item["derived_latex"] for item in items)
+
+
+def test_audit_text_prints_formulas_not_sympy_strings():
+    result = run_cli("audit", "paper")
+    assert result.returncode == 0, result.stderr
+    assert "**" not in result.stdout and "k_1" not in result.stdout and "Abs(" not in result.stdout
+    # the paper's eigenvalues after eq. 4 and the derived polynomial, as a reader writes them
+    assert "claim:    the eigenvalues of A are −k₁ and −k₁ k₂/(k₂ + 1)" in result.stdout
+    assert "det(sI − A) = s² + k₁ s + k₂" in result.stdout
+    assert result.stdout.rstrip().endswith("19 claims: 4 holds, 11 fails, 4 ambiguous")
 
 
 def test_derive_and_audit_refuse_bad_designs():

@@ -194,6 +194,28 @@ BAD_FILES = [
         '"square"',
         3,
     ),
+    (
+        "gyro-disagrees-with-density",
+        BASE + "[simulation]\nsample_rate = 250.0\n[simulation.noise]\ngyro_density = 8.7e-5\n"
+        "gyro = 0.002\n",
+        "simulation.noise.gyro",
+        "disagrees with simulation.noise.gyro_density",
+        6,
+    ),
+    (
+        "report-section-misspelt",
+        BASE + '[report]\nsections = ["audti"]\n',
+        "report.sections",
+        "unknown section \"audti\"; did you mean 'audit'? (choose from audit, typos, scaling)",
+        3,
+    ),
+    (
+        "report-sections-not-a-list",
+        BASE + '[report]\nsections = "audit"\n',
+        "report.sections",
+        'expected a list of section names, got "audit"',
+        3,
+    ),
 ]
 
 

@@ -289,8 +289,8 @@ def test_the_explorer_rule_is_the_same_rule() -> None:
 
 
 def test_explorer_payload_carries_the_catalogue(small_quad: Design) -> None:
-    from pidob_design.explorer.page import _READOUTS
     from pidob_design.explorer.payload import explorer_payload
+    from pidob_design.explorer.readouts import LOOP_READOUTS, OBSERVER_READOUTS
 
     payload = explorer_payload(small_quad)
     by_key = {item["key"]: item for item in payload["requirements"]}
@@ -305,7 +305,7 @@ def test_explorer_payload_carries_the_catalogue(small_quad: Design) -> None:
         )
     assert not by_key["max_attitude_error"]["evaluable"]  # simulation: the report decides
     assert by_key["min_damping_ratio"]["quantity"] == "zeta"
-    for _, metric, *_ in _READOUTS:
+    for _, metric, *_ in (*OBSERVER_READOUTS, *LOOP_READOUTS):
         assert metric in METRIC_UNITS
 
 

@@ -80,6 +80,15 @@ BAD_REPLACEMENTS = [
         "requirements.epsilon_interval_stable",
         "non-positive",
     ),
+    ("report", "sections", ("audti",), "report.sections", "did you mean 'audit'?"),
+    ("report", "sections", "audit", "report.sections", "expected a list of section names"),
+    (
+        "simulation",
+        "noise",
+        Noise(gyro=0.002, gyro_density=8.7e-5),
+        "simulation.noise.gyro",
+        "disagrees with simulation.noise.gyro_density",
+    ),
 ]
 
 
@@ -171,3 +180,22 @@ def test_defaults_are_valid():
         assert kind() == kind()
     assert Vehicle(inertia=(0.0123, 0.0123, 0.0224)).configuration == "+"
     assert Controller(alpha=(5.0, 8.0, 5.0, 8.0, 4.0, 6.0)).law == "constant"
+
+
+def test_schema_gathers_the_tables_defined_by_concept():
+    from pidob_design.design import (
+        disturbance,
+        gains,
+        report_options,
+        requirement_table,
+        schema,
+        simulation,
+        vehicle,
+    )
+
+    modules = (vehicle, gains, disturbance, simulation, requirement_table, report_options)
+    for module in modules:
+        for name in module.__all__:
+            assert getattr(schema, name) is getattr(module, name), name
+            assert name in schema.__all__, name
+    assert schema.SCALING_LAWS == ("linear", "high-gain", "bandwidth")

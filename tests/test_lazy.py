@@ -46,7 +46,6 @@ def test_import_pidob_design_loads_no_numerics() -> None:
         ["analyze", "paper"],
         ["analyze", "paper", "--json"],
         ["bounds", "paper"],
-        ["design", "paper", "--wn", "20", "--zeta", "0.7"],
     ],
     ids=lambda arguments: "-".join(arguments).replace("--", ""),
 )
@@ -57,6 +56,44 @@ def test_fast_commands_load_no_heavy_library(arguments: list[str]) -> None:
         f"    assert main({arguments!r}) == 0"
     )
     assert _loaded_after(setup) == dict.fromkeys(HEAVY, False)
+
+
+@pytest.mark.parametrize(
+    "arguments",
+    [["validate", "paper"], ["analyze", "paper"], ["bounds", "paper"]],
+    ids=lambda arguments: arguments[0],
+)
+def test_fast_commands_compute_without_scipy_optimize_or_special(arguments: list[str]) -> None:
+    # the bounds' scalar searches are pidob_design.lti.scalar_search, not scipy.optimize
+    setup = (
+        "from pidob_design.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        f"    assert main({arguments!r}) == 0"
+    )
+    names = ("scipy.optimize", "scipy.special")
+    assert _loaded_after(setup, names) == dict.fromkeys(names, False)
+
+
+def test_import_pidob_design_defers_the_version_lookup() -> None:
+    names = ("importlib.metadata",)
+    assert _loaded_after("import pidob_design", names) == {"importlib.metadata": False}
+    asked = "import pidob_design\nassert pidob_design.__version__"
+    assert _loaded_after(asked, names) == {"importlib.metadata": True}
+
+
+def test_design_loads_python_control_only_for_its_loop_checks() -> None:
+    # `pidob design DESIGN` prints the loop margins of DESIGN with the new gains, which are
+    # python-control's stability margins; nothing else heavy may come with them
+    setup = (
+        "from pidob_design.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    assert main(['design', 'paper', '--wn', '20', '--zeta', '0.7']) == 0"
+    )
+    loaded = _loaded_after(setup)
+    assert loaded["control"]
+    assert {name: loaded[name] for name in ("sympy", "jinja2", "weasyprint", "pandas")} == (
+        dict.fromkeys(("sympy", "jinja2", "weasyprint", "pandas"), False)
+    )
 
 
 def test_library_analysis_loads_no_heavy_library_until_asked() -> None:

@@ -14,6 +14,7 @@ import itertools
 import mpmath
 import numpy as np
 import pytest
+import scipy.linalg
 from scipy.integrate import quad
 
 from pidob_design.lti.peak_gain import (
@@ -21,6 +22,8 @@ from pidob_design.lti.peak_gain import (
     backstepping_z2_l1_norm,
     damped_sinusoid_l1_norm,
     euclidean_peak_gain_2d,
+    exponential_2d,
+    free_response_peak,
     zeta_to_error_l1_norm,
     zeta_to_rate_error_l1_norm,
 )
@@ -264,3 +267,65 @@ def test_euclidean_peak_gain_is_the_maximum_over_directions(gains: tuple[float, 
     # it dominates the component norms (c = e_η, e_e)
     assert value >= float(zeta_to_error_l1_norm(*gains)) * (1 - 1e-12)
     assert value >= float(zeta_to_rate_error_l1_norm(*gains)) * (1 - 1e-12)
+
+
+def _random_stable_matrices(seed: int) -> dict[str, np.ndarray]:
+    """Observer matrices at seeded random ωn, ζ (ζ = 1 and ζ = 0.01 included) and two others."""
+    rng = np.random.default_rng(seed)
+    matrices = {}
+    for natural, damping in zip(
+        10.0 ** rng.uniform(-0.5, 2.5, 8), rng.uniform(0.02, 3.0, 8), strict=True
+    ):
+        matrices[f"wn={natural:.3g}-zeta={damping:.3g}"] = bridge.observer_error_matrices(
+            2.0 * damping * natural, natural**2
+        )[0]
+    matrices["critical"] = bridge.observer_error_matrices(20.0, 100.0)[0]
+    matrices["zeta-0.01"] = bridge.observer_error_matrices(0.2, 100.0)[0]
+    matrices["backstepping-repeated"] = np.array([[-3.0, 1.0], [0.0, -3.0]])
+    matrices["stiff"] = np.array([[-1.0, 1.0], [0.0, -2000.0]])
+    return matrices
+
+
+STABLE_MATRICES = _random_stable_matrices(seed=5)
+
+
+@pytest.mark.parametrize("A", STABLE_MATRICES.values(), ids=STABLE_MATRICES.keys())
+def test_exponential_2d_matches_scipy_expm(A: np.ndarray) -> None:
+    slowest = -np.max(np.linalg.eigvals(A).real)
+    times = np.concatenate([[0.0, 1e-9], np.geomspace(1e-4, 40.0, 60) / slowest])
+    ours = exponential_2d(A, times)
+    for time, value in zip(times, ours, strict=True):
+        reference = scipy.linalg.expm(A * time)
+        np.testing.assert_allclose(
+            value, reference, rtol=0.0, atol=1e-12 * max(1.0, np.abs(reference).max())
+        )
+
+
+def test_exponential_2d_is_continuous_through_the_repeated_root() -> None:
+    # ν² = k1²/4 − k2 crosses zero at ζ = 1; the coefficients are even in ν, so no jump.
+    times = np.linspace(0.0, 2.0, 41)
+    at_critical = exponential_2d(bridge.observer_error_matrices(20.0, 100.0)[0], times)
+    for k2 in (100.0 * (1.0 - 1e-12), 100.0 * (1.0 + 1e-12)):
+        nearby = exponential_2d(bridge.observer_error_matrices(20.0, k2)[0], times)
+        np.testing.assert_allclose(nearby, at_critical, rtol=0.0, atol=1e-10)
+
+
+@pytest.mark.parametrize("A", STABLE_MATRICES.values(), ids=STABLE_MATRICES.keys())
+def test_two_state_free_response_peak_matches_the_generic_path(A: np.ndarray) -> None:
+    # The same response through a 3-state block-diagonal system takes the scipy.linalg.expm
+    # path; a dense brute-force sampling with scipy.linalg.expm never exceeds the peak.
+    initial, row = np.array([0.3, -1.2]), np.array([0.0, 1.0])
+    peak = free_response_peak(A, initial, row)
+    embedded = np.zeros((3, 3))
+    embedded[:2, :2] = A
+    embedded[2, 2] = -1.0
+    generic = free_response_peak(embedded, [*initial, 0.0], [*row, 0.0])
+    assert peak == pytest.approx(generic, rel=1e-12, abs=0.0)
+    slowest = -np.max(np.linalg.eigvals(A).real)
+    transition = scipy.linalg.expm(A * 3.0 / slowest / 20_000)
+    state, brute = initial.copy(), abs(row @ initial)
+    for _ in range(20_000):
+        state = transition @ state
+        brute = max(brute, abs(row @ state))
+    assert brute <= peak * (1.0 + 1e-12)
+    assert peak <= brute * (1.0 + 2e-3)

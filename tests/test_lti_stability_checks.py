@@ -20,6 +20,7 @@ from pidob_design.lti.loop import axis_loops
 from pidob_design.lti.stability_checks import stability_warnings
 from pidob_design.sim.engine import simulate
 from tests.conftest import REPOSITORY
+from tests.test_lazy import HEAVY, _loaded_after
 from tests.test_lti_loop import independent_loop
 
 SMALL_QUADROTOR = REPOSITORY / "tests" / "fixtures" / "small_quadrotor.toml"
@@ -120,3 +121,13 @@ def test_closed_loop_warning_matches_python_control_poles(reference, overrides, 
         if measure > 0.0:
             expected.add(axis)
     assert warned == expected
+
+
+def test_warnings_of_a_sampled_lagged_design_load_no_python_control():
+    setup = (
+        "from pidob_design.design import load_design\n"
+        "from pidob_design.lti.stability_checks import stability_warnings\n"
+        f"design = load_design({str(SMALL_QUADROTOR)!r}, [{_alpha_times(15)!r}])\n"
+        "assert len(stability_warnings(design)) == 3"
+    )
+    assert _loaded_after(setup) == dict.fromkeys(HEAVY, False)

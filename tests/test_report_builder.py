@@ -266,7 +266,10 @@ def test_browser_every_image_and_equation_renders(browser_page: tuple) -> None:
 @pytest.mark.browser
 def test_browser_every_section_heading_and_anchor(browser_page: tuple, report: BuiltReport) -> None:
     page, _, _ = browser_page
-    headings = page.eval_on_selector_all("main h2", "items => items.map(h => h.textContent)")
+    # the decision page is printed first, before the contents; the other sections are in <main>
+    headings = page.eval_on_selector_all(
+        "section.report-section > h2", "items => items.map(h => h.textContent)"
+    )
     titles = {section.key: section.title for section in available_sections()}
     expected = [
         f"{number} {titles[key]}" for number, key in enumerate(report.results["sections"], start=1)

@@ -59,7 +59,7 @@ def _report(design, keys: tuple[str, ...] | None = None):
 
 def test_bounds_and_audit_agree_and_say_estimate():
     design = load_design("paper", (*SMALL_QUADROTOR, *BOUND_REQUIREMENTS))
-    computed, html = _report(design, ("bounds", "audit"))
+    computed, html = _report(design, ("bounds", "audit", "summary"))
     bounds, audit = computed.results["bounds"], computed.results["audit"]
     items = {item["id"]: item for item in audit["items"]}
     for index, axis in enumerate(("roll", "pitch", "yaw")):
@@ -77,7 +77,7 @@ def test_bounds_and_audit_agree_and_say_estimate():
         assert item["verdict"] == "not evaluated" and "no guarantee" in item["reason"]
     assert "Attitude-error bound (an estimate on this design)" in html
     # the same report for the paper's design states its guarantees
-    _, paper_html = _report(load_design("paper", BOUND_REQUIREMENTS), ("bounds",))
+    _, paper_html = _report(load_design("paper", BOUND_REQUIREMENTS), ("bounds", "summary"))
     assert "Guaranteed attitude-error bound" in paper_html
     assert "Guaranteed bound on |e|" in paper_html.replace("&#124;", "|")
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import re
 from pathlib import Path
 
@@ -25,14 +26,25 @@ DIVERGING = [
 ]
 
 
-@pytest.fixture(scope="module")
-def section():
-    outcome = verification.compute(SectionInputs(load_design(SMALL_QUADROTOR, DIVERGING)))
-    results = results_io.loads(results_io.dumps({"verification": outcome.results}))
-    figures = {figure.key: figure for figure in verification_figures(results, outcome.artifacts)}
+def _rendered(results, artifacts):
+    figures = {figure.key: figure for figure in verification_figures(results, artifacts)}
     rendered = verification.render(results, RenderContext(figures))
-    html = render_html(Document("t", "t", "", [rendered])).replace("\u00a0", " ")
-    return results["verification"], outcome.artifacts, figures, html
+    return figures, render_html(Document("t", "t", "", [rendered])).replace("\u00a0", " ")
+
+
+@pytest.fixture(scope="module")
+def computed():
+    design = load_design(SMALL_QUADROTOR, DIVERGING)
+    outcome = verification.compute(SectionInputs(design))
+    document = {"design": {"parameters": design.to_dict()}, "verification": outcome.results}
+    return results_io.loads(results_io.dumps(document)), outcome.artifacts
+
+
+@pytest.fixture(scope="module")
+def section(computed):
+    results, artifacts = computed
+    figures, html = _rendered(results, artifacts)
+    return results["verification"], artifacts, figures, html
 
 
 @pytest.mark.slow
@@ -85,6 +97,32 @@ def test_the_envelope_figure_counts_diverged_runs_and_is_scaled_by_the_survivors
         rtol=1e-12,
     )
     assert -np.pi / 2 < finite.min() and finite.max() < np.pi / 2
+
+
+@pytest.mark.slow
+def test_a_design_of_ones_own_does_not_name_the_paper_figures(computed, section):
+    # the small quadrotor asks for no paper section ([report] sections = [])
+    results, _ = computed
+    assert results["design"]["parameters"]["report"]["sections"] == []
+    _, _, figures, html = section
+    for key in ("verification-fig3", "verification-fig4"):
+        assert "paper" not in figures[key].caption, key
+        assert "Fig." not in figures[key].caption, key
+    assert "Fig. 3" not in html and "Fig. 4" not in html
+    assert "This design&#39;s scenario" in html and "section IV.C" not in html
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sections", [["audit", "typos", "scaling"], ["typos"]], ids=str)
+def test_a_design_with_the_paper_sections_names_the_paper_figures(computed, sections):
+    results, artifacts = computed
+    paper_facing = copy.deepcopy(results)
+    paper_facing["design"]["parameters"]["report"]["sections"] = sections
+    figures, html = _rendered(paper_facing, artifacts)
+    assert figures["verification-fig3"].caption.count("(as the paper's Fig. 3)") == 1
+    assert figures["verification-fig4"].caption.count("(as the paper's Fig. 4)") == 1
+    assert "Disturbance estimation (the paper&#39;s Fig. 3)" in html
+    assert "The paper&#39;s section IV.C scenario" in html
 
 
 def test_survivor_limits_of_no_survivor_are_none():

@@ -181,7 +181,7 @@ def test_expression_disturbances_stay_on_the_numpy_path() -> None:
 
 
 def test_channels_cover_the_kernel_signals() -> None:
-    from pidob_design.sim import kernel
+    from pidob_design.sim import kernel_model as kernel
 
     assert set(kernel.CHANNEL_ORDER) == set(CHANNELS)
     assert sum(CHANNELS[name] for name in kernel.CHANNEL_ORDER) == kernel.SIGNAL_WIDTH

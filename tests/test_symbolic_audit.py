@@ -8,6 +8,7 @@ region (β − b_e)/α1 = 0.2 against z2(0) = −3), §12 (typos).
 from __future__ import annotations
 
 import json
+import re
 import time
 
 import numpy as np
@@ -244,7 +245,7 @@ def test_per_axis_error_bounds_reach_the_region_and_the_reading_of_b_e():
     # (β − b_e)/α1 with β = 1, α1 = 5, 5, 4; no bound on yaw: no region
     assert [axes[0]["radius"], axes[1]["radius"]] == pytest.approx([0.1, 0.15], rel=1e-14)
     assert np.isnan(axes[2]["radius"]) and not axes[2]["inside"]
-    assert "yaw b_e = – rad/s², t_e = – s" in report["undefined-bound-symbol"].evidence
+    assert "yaw bₑ = – rad/s², tₑ = – s" in report["undefined-bound-symbol"].evidence
     with pytest.raises(UsageError, match="settling_time"):
         audit_paper(settling_time=float("inf"))
 
@@ -294,3 +295,50 @@ def test_audit_is_fast():
     start = time.perf_counter()
     audit_paper(k1=12.0, k2=90.0)
     assert time.perf_counter() - start < 5.0
+
+
+SYMPY_SYNTAX = re.compile(r"\*\*|[\w)]\*[\w(]|[A-Za-z]_\d|\b(Abs|sqrt|sign|Matrix)\(|\boo\b")
+"""What sympy's str form leaves in text: powers, products, k_1, Abs(…), oo."""
+
+
+@pytest.mark.parametrize("claims", ["paper", "corrected"], ids=["paper", "corrected"])
+def test_claims_and_evidence_read_as_formulas_not_sympy_strings(claims):
+    fabricated = PAPER_CLAIMS
+    if claims == "corrected":
+        for changes in CORRECTED.values():
+            fabricated = fabricated.with_changes(**changes)
+    for item in audit_paper(claims=fabricated, error_bound=0.3).items:
+        for field in ("claim", "derived", "evidence"):
+            text = getattr(item, field)
+            assert not SYMPY_SYNTAX.search(text), (item.id, field, text)
+
+
+def test_every_item_typesets_its_formulas_from_the_claims(report):
+    for item in report.items:
+        assert item.claimed_latex or item.derived_latex, item.id
+        for latex in (item.claimed_latex, item.derived_latex):
+            assert "**" not in latex and "*" not in latex.replace(r"\ast", ""), item.id
+    assert report["observer-eigenvalues"].claimed_latex == (
+        r"\lambda_{1,2} = - k_{1},\ - \frac{k_{1} k_{2}}{k_{2} + 1}"
+    )
+    assert report["constant-gain-condition"].claimed_latex == r"\alpha_{1} > 0,\ \alpha_{2} > 0"
+    assert r"\text{stable} \iff \alpha_{2} > \alpha_{1}" in (
+        report["constant-gain-condition"].derived_latex
+    )
+    # a corrected claim prints the corrected formula: the LaTeX is not typed in
+    corrected = audit_paper(
+        claims=PAPER_CLAIMS.with_changes(**CORRECTED["constant-gain-condition"])
+    )["constant-gain-condition"]
+    assert corrected.claimed_latex == r"\alpha_{1} > 0,\ \alpha_{2} > \alpha_{1}"
+    unit = audit_paper(claims=PAPER_CLAIMS.with_changes(**CORRECTED["inertia-unit"]))
+    assert unit["inertia-unit"].claimed_latex.endswith(r"\text{kg}\,\text{m}^{2}")
+
+
+def test_json_keeps_its_keys_and_adds_the_latex(report):
+    item = report.to_dict()["items"][1]
+    assert {"id", "location", "claim", "derived", "verdict", "evidence", "values"} <= set(item)
+    assert item["claimed_latex"].startswith(r"\lambda_{1,2}")
+    assert item["derived_latex"].startswith(r"\begin{gathered}\det(sI - A) = s^{2}")
+    # the machine-readable values keep sympy's str, which sympify reads back
+    difference = sp.sympify(item["values"]["polynomial_difference"])
+    assert sp.simplify(difference - sp.sympify("k_2*(k_1**2 + k_1*s - k_2 - 1)/(k_2 + 1)")) == 0

@@ -15,7 +15,6 @@ import sys
 from collections.abc import Sequence
 
 import pidob_design
-from pidob_design import __version__
 from pidob_design.cli.outputs import check_arguments
 from pidob_design.errors import PidobError
 
@@ -52,6 +51,17 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"error: {self.prog}: {message}\n")
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: the installed version is looked up only when it is asked for."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str, **keywords: object) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **keywords)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:  # type: ignore[override]
+        sys.stdout.write(f"pidob {pidob_design.__version__}\n")
+        parser.exit()
+
+
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """Return the ``pidob`` parser.
 
@@ -65,7 +75,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         prog="pidob",
         description="Design, verify and defend PI disturbance-observer attitude controllers.",
     )
-    parser.add_argument("--version", action="version", version=f"pidob {__version__}")
+    parser.add_argument("--version", action=_VersionAction, help="show the version and exit")
     parser.add_argument(
         "--debug", action="store_true", help="show tracebacks instead of one-line errors"
     )

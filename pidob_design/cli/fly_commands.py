@@ -7,8 +7,6 @@ import json
 import math
 from pathlib import Path
 
-import numpy as np
-
 from pidob_design.atomic import atomic_directory, atomic_write_text
 from pidob_design.cli.common import (
     add_design_argument,
@@ -20,7 +18,7 @@ from pidob_design.cli.outputs import output_folder
 from pidob_design.design.schema import AXES
 from pidob_design.display import format_number
 from pidob_design.errors import UsageError
-from pidob_design.serialisation import to_jsonable
+from pidob_design.serialisation import csv_text, to_jsonable
 from pidob_design.sim.rotorpy_flight import (
     DEFAULT_FLIGHT_RATE,
     FLIGHT_CONTROLLERS,
@@ -41,16 +39,10 @@ _ROWS = (
 )
 
 
-def _csv(names: list[str], table: np.ndarray) -> str:
-    lines = [",".join(names)]
-    lines += [",".join(f"{value:.12g}" for value in row) for row in table]
-    return "\n".join(lines) + "\n"
-
-
 def _write(comparison: FlightComparison, folder: Path) -> None:
     with atomic_directory(folder) as staging:
-        atomic_write_text(staging / "flight.csv", _csv(*comparison.flight.trace_table()))
-        atomic_write_text(staging / "toolbox.csv", _csv(*comparison.toolbox.trace_table()))
+        atomic_write_text(staging / "flight.csv", csv_text(*comparison.flight.trace_table()))
+        atomic_write_text(staging / "toolbox.csv", csv_text(*comparison.toolbox.trace_table()))
         text = json.dumps(to_jsonable(comparison.to_dict()), indent=2, allow_nan=False)
         atomic_write_text(staging / "comparison.json", text + "\n")
 

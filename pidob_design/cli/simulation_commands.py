@@ -17,10 +17,10 @@ from pidob_design.cli.common import (
     print_json,
 )
 from pidob_design.cli.outputs import count, output_folder
-from pidob_design.design.limits import MAX_SAMPLES
+from pidob_design.design.limits import MAX_SAMPLES, check_run_size
 from pidob_design.design.schema import AXES
 from pidob_design.display import format_number
-from pidob_design.errors import UsageError
+from pidob_design.errors import DesignError, UsageError
 from pidob_design.serialisation import to_jsonable
 from pidob_design.sim.controllers import COMPENSATIONS
 from pidob_design.sim.disturbances import DisturbanceParameters
@@ -224,6 +224,14 @@ def montecarlo_command(arguments: argparse.Namespace) -> int:
     scale = _interval(arguments.disturbance_scale, "--disturbance-scale")
     bias = _interval(arguments.disturbance_bias, "--disturbance-bias")
     design = load_design_from_args(arguments)
+    if arguments.samples is not None:
+        simulation = design.simulation
+        try:
+            check_run_size(
+                simulation.duration, simulation.step, simulation.sample_rate, arguments.samples
+            )
+        except DesignError as error:
+            raise UsageError(f"--samples: {error.message}") from None
     if arguments.envelope:
         interval = design.mismatch.envelope_interval
     result = run_montecarlo(

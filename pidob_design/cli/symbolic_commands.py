@@ -10,30 +10,17 @@ from pidob_design.cli.common import (
     load_design_from_args,
     print_json,
 )
+from pidob_design.display import format_pole_pair
 from pidob_design.lti.bounds import compute_bounds
 from pidob_design.symbolic.latex import derivation_latex
+from pidob_design.symbolic.observer import observer_error_dynamics
+from pidob_design.symbolic.scaling import SCALING_LAWS, scaling_law
 from pidob_design.symbolic.summary import design_audit, design_derivation_summary
+from pidob_design.symbolic.text import formula_text
 
 __all__ = ["register"]
 
 _AXES = ("roll", "pitch", "yaw")
-
-
-def _polynomial(coefficients: list[str]) -> str:
-    """Write coefficients (descending powers of s) as ``s**2 + k_1*s + k_2``."""
-    degree = len(coefficients) - 1
-    terms = []
-    for power, coefficient in zip(range(degree, -1, -1), coefficients, strict=True):
-        if coefficient == "0":
-            continue
-        monomial = {0: "", 1: "s"}.get(power, f"s**{power}")
-        if not monomial:
-            terms.append(coefficient)
-        elif coefficient == "1":
-            terms.append(monomial)
-        else:
-            terms.append(f"{coefficient}*{monomial}")
-    return " + ".join(terms) or "0"
 
 
 def derive(arguments: argparse.Namespace) -> int:
@@ -47,25 +34,27 @@ def derive(arguments: argparse.Namespace) -> int:
     if arguments.json:
         print_json({"design": design.name, **summary})
         return 0
+    observer = observer_error_dynamics()
     print(f"symbolic derivation (design {design.name!r})\n")
     print("per-axis error dynamics  ẋ = A x + B ζ,  x = (η, e)  (paper eq. 4)")
-    print(f"  A = {summary['A_axis']}   B = {summary['B_axis']}")
-    print(f"  characteristic polynomial: {summary['char_poly']}")
-    print(f"  eigenvalues: {',  '.join(summary['eigenvalues'])}")
-    print(f"  ωn = {summary['natural_frequency']},  ζ = {summary['damping_ratio']}\n")
+    print(f"  A = {formula_text(observer.A_axis)}   B = {formula_text(observer.B_axis)}")
+    print(f"  characteristic polynomial: {formula_text(observer.characteristic_polynomial)}")
+    print(f"  eigenvalues: {',  '.join(formula_text(v) for v in observer.eigenvalues)}")
+    print(
+        f"  ωn = {formula_text(observer.natural_frequency)},  "
+        f"ζ = {formula_text(observer.damping_ratio)}\n"
+    )
     print("transfer functions")
-    for name, entry in summary["transfer_functions"].items():
-        numerator = _polynomial(entry["numerator"])
-        denominator = _polynomial(entry["denominator"])
+    for name, function in observer.transfer_functions.items():
+        numerator = formula_text(function.numerator)
+        denominator = formula_text(function.denominator)
         print(f"  {name:<14} ({numerator}) / ({denominator})")
-    print("\nlimits as ρ → ∞")
-    for law, entry in summary["rho_limits"].items():
-        limits = entry.get("eigenvalue_limits", entry.get("limits", ""))
-        print(f"  {law:<10} {limits}")
+    print("\nlimits of the eigenvalues as ρ → ∞")
+    for law in SCALING_LAWS:
+        print(f"  {law:<10} {formula_text(scaling_law(law).limits)}")
     print("\nvalues at the design's gains")
     for axis in _AXES:
-        values = summary["values"][axis]
-        poles = ", ".join(f"{re:.6g}{im:+.6g}j" for re, im in values["eigenvalues"])
+        poles = format_pole_pair(summary["values"][axis]["eigenvalues"], digits=6)
         print(f"  {axis:<6} poles {poles}")
     return 0
 

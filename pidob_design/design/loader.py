@@ -18,7 +18,6 @@ from pidob_design.design.expression import ExpressionError, parse_expression
 from pidob_design.design.laws import scaled_gains
 from pidob_design.design.schema import (
     AXES,
-    REPORT_SECTIONS,
     Controller,
     Design,
     DesignSource,
@@ -36,7 +35,6 @@ from pidob_design.design.schema import (
     Simulation,
     Vehicle,
     check_design_name,
-    gyro_density_conflict,
     gyro_std_from_density,
     noise_period,
 )
@@ -54,6 +52,15 @@ __all__ = ["apply_override", "available_presets", "design_from_dict", "load_desi
 
 _PRESETS = "pidob_design.design.presets"
 
+_ABSENT: Any = object()
+"""The default of an entry a file may leave out: the dataclass's own default then applies."""
+
+
+def _build(table_class: type[Any], /, **values: Any) -> Any:
+    """``table_class(**values)`` without the values the file left out, so that each default is
+    stated once, in the schema."""
+    return table_class(**{name: value for name, value in values.items() if value is not _ABSENT})
+
 
 def available_presets() -> tuple[str, ...]:
     """Names of the bundled presets, for example ``("paper",)``."""
@@ -65,23 +72,25 @@ def _vehicle(table: TableReader) -> Vehicle:
     rotor = None
     if table.has("rotor"):
         data = table.table("rotor")
-        rotor = RotorData(
+        rotor = _build(
+            RotorData,
             thrust_coefficient=data.number("thrust_coefficient", required=True),
             torque_coefficient=data.number("torque_coefficient", required=True),
             radius=data.number("radius", required=True),
-            air_density=data.number("air_density", 1.225),
-            speed_min=data.number("speed_min", 0.0),
-            speed_max=data.number("speed_max", None),
-            motor_time_constant=data.number("motor_time_constant", 0.0),
+            air_density=data.number("air_density", _ABSENT),
+            speed_min=data.number("speed_min", _ABSENT),
+            speed_max=data.number("speed_max", _ABSENT),
+            motor_time_constant=data.number("motor_time_constant", _ABSENT),
         )
         data.finish()
-    vehicle = Vehicle(
+    vehicle = _build(
+        Vehicle,
         inertia=table.vector("inertia", required=True),
-        arm_length=table.number("arm_length", None),
-        configuration=table.raw("configuration", "+"),
-        mass=table.number("mass", None),
+        arm_length=table.number("arm_length", _ABSENT),
+        configuration=table.raw("configuration", _ABSENT),
+        mass=table.number("mass", _ABSENT),
         rotor=rotor,
-        max_torque=table.vector("max_torque", None),
+        max_torque=table.vector("max_torque", _ABSENT),
     )
     table.finish()
     return vehicle
@@ -113,12 +122,13 @@ def _observer(table: TableReader) -> Observer:
 
 
 def _controller(table: TableReader) -> Controller:
-    controller = Controller(
+    controller = _build(
+        Controller,
         alpha=table.vector("alpha", required=True, length=6),
-        law=table.raw("law", "constant"),
-        beta=table.vector("beta", (1.0, 1.0, 1.0)),
-        switching=table.raw("switching", "sign"),
-        boundary_layer=table.number("boundary_layer", 0.0),
+        law=table.raw("law", _ABSENT),
+        beta=table.vector("beta", _ABSENT),
+        switching=table.raw("switching", _ABSENT),
+        boundary_layer=table.number("boundary_layer", _ABSENT),
     )
     table.finish()
     return controller
@@ -134,12 +144,12 @@ def _disturbance(table: TableReader) -> Disturbance:
         kind = data.raw("kind", "constant")
         fields = {
             "value": data.vector("value", required=True),
-            "start": data.number("start", 0.0),
-            "frequency": data.vector("frequency", (0.0, 0.0, 0.0)),
-            "phase": data.vector("phase", (0.0, 0.0, 0.0)),
+            "start": data.number("start", _ABSENT),
+            "frequency": data.vector("frequency", _ABSENT),
+            "phase": data.vector("phase", _ABSENT),
         }
         try:
-            terms.append(DisturbanceTerm(kind=kind, **fields))
+            terms.append(_build(DisturbanceTerm, kind=kind, **fields))
         except DesignError as error:  # named by the term's index in the file
             key = data.path + error.key.removeprefix(DisturbanceTerm.PATH)
             raise DesignError(key, error.message) from None
@@ -157,23 +167,25 @@ def _disturbance(table: TableReader) -> Disturbance:
                 raise DesignError(key, str(error)) from None
         data.finish()
         expression = tuple(compiled)
-    disturbance = Disturbance(
-        model=table.raw("model", "none"),
+    disturbance = _build(
+        Disturbance,
+        model=table.raw("model", _ABSENT),
         terms=tuple(terms),
         expression=expression,
-        rate_bound=table.vector("rate_bound", None),
-        envelope_attitude=table.number("envelope_attitude", 0.6),
-        envelope_rate=table.number("envelope_rate", 1.0),
+        rate_bound=table.vector("rate_bound", _ABSENT),
+        envelope_attitude=table.number("envelope_attitude", _ABSENT),
+        envelope_rate=table.number("envelope_rate", _ABSENT),
     )
     table.finish()
     return disturbance
 
 
 def _mismatch(table: TableReader) -> Mismatch:
-    mismatch = Mismatch(
-        epsilon=table.vector("epsilon", None),
-        interval=table.interval("interval", (-0.2, 0.2)),
-        envelope_interval=table.interval("envelope_interval", (-0.5, 0.5)),
+    mismatch = _build(
+        Mismatch,
+        epsilon=table.vector("epsilon", _ABSENT),
+        interval=table.interval("interval", _ABSENT),
+        envelope_interval=table.interval("envelope_interval", _ABSENT),
     )
     table.finish()
     return mismatch
@@ -183,40 +195,39 @@ def _simulation(table: TableReader) -> Simulation:
     noise_table = table.table("noise")
     gyro = noise_table.number("gyro", None)
     density = noise_table.number("gyro_density", None)
-    period = noise_period(table.number("sample_rate", None), table.number("step", 1e-3))
+    period = noise_period(
+        table.number("sample_rate", Simulation.sample_rate), table.number("step", Simulation.step)
+    )
     if gyro is None:
         # a negative density or period is refused below under its own key
         derivable = density is not None and density >= 0.0 and period > 0.0
         gyro = gyro_std_from_density(density, period) if derivable else 0.0
-    noise = Noise(
-        gyro=gyro,
-        attitude=noise_table.number("attitude", 0.0),
-        gyro_density=density,
+    # a σ that disagrees with the density is refused by Simulation, under simulation.noise.gyro
+    noise = _build(
+        Noise, gyro=gyro, attitude=noise_table.number("attitude", _ABSENT), gyro_density=density
     )
-    conflict = gyro_density_conflict(noise, period) if period > 0.0 else None
-    if conflict is not None:
-        raise DesignError(noise_table.key("gyro"), conflict)
     noise_table.finish()
     divergence_table = table.table("divergence")
-    divergence = Divergence(
-        attitude_limit=divergence_table.number("attitude_limit", Divergence.attitude_limit),
-        torque_limit=divergence_table.vector("torque_limit", None),
+    divergence = _build(
+        Divergence,
+        attitude_limit=divergence_table.number("attitude_limit", _ABSENT),
+        torque_limit=divergence_table.vector("torque_limit", _ABSENT),
     )
     divergence_table.finish()
-    zero = (0.0, 0.0, 0.0)
-    simulation = Simulation(
-        duration=table.number("duration", 10.0),
-        step=table.number("step", 1e-3),
-        kinematics=table.raw("kinematics", "paper"),
-        initial_attitude=table.vector("initial_attitude", zero),
-        initial_rates=table.vector("initial_rates", zero),
-        initial_rate_estimate=table.vector("initial_rate_estimate", zero),
-        initial_disturbance_estimate=table.vector("initial_disturbance_estimate", zero),
-        target=table.vector("target", zero),
-        sample_rate=table.number("sample_rate", None),
+    simulation = _build(
+        Simulation,
+        duration=table.number("duration", _ABSENT),
+        step=table.number("step", _ABSENT),
+        kinematics=table.raw("kinematics", _ABSENT),
+        initial_attitude=table.vector("initial_attitude", _ABSENT),
+        initial_rates=table.vector("initial_rates", _ABSENT),
+        initial_rate_estimate=table.vector("initial_rate_estimate", _ABSENT),
+        initial_disturbance_estimate=table.vector("initial_disturbance_estimate", _ABSENT),
+        target=table.vector("target", _ABSENT),
+        sample_rate=table.number("sample_rate", _ABSENT),
         noise=noise,
-        transient=table.number("transient", 5.0),
-        seed=table.raw("seed", 0),
+        transient=table.number("transient", _ABSENT),
+        seed=table.raw("seed", _ABSENT),
         divergence=divergence,
     )
     table.finish()
@@ -238,21 +249,11 @@ def _requirements(table: TableReader) -> Requirements:
 
 
 def _report(table: TableReader) -> ReportOptions:
-    sections = table.raw("sections", [])
-    if not isinstance(sections, list) or not all(isinstance(item, str) for item in sections):
-        raise DesignError(
-            table.key("sections"), f"expected a list of section names, got {sections!r}"
-        )
-    for item in sections:
-        if item not in REPORT_SECTIONS:
-            raise DesignError(
-                table.key("sections"),
-                f"unknown section {item!r}"
-                + did_you_mean(item, REPORT_SECTIONS)
-                + f" (choose from {', '.join(REPORT_SECTIONS)})",
-            )
+    sections = table.raw("sections", _ABSENT)
+    if isinstance(sections, list) and all(isinstance(item, str) for item in sections):
+        sections = tuple(dict.fromkeys(sections))  # a name listed twice is included once
     table.finish()
-    return ReportOptions(sections=tuple(dict.fromkeys(sections)))
+    return _build(ReportOptions, sections=sections)
 
 
 def design_from_dict(data: dict[str, Any], source: DesignSource | None = None) -> Design:
@@ -301,11 +302,12 @@ def design_from_dict(data: dict[str, Any], source: DesignSource | None = None) -
 
 
 def _montecarlo(table: TableReader) -> MonteCarlo:
-    result = MonteCarlo(
-        samples=table.raw("samples", 200),
-        seed=table.raw("seed", 1),
-        disturbance_scale=table.interval("disturbance_scale", (1.0, 1.0)),
-        disturbance_bias=table.interval("disturbance_bias", (0.0, 0.0)),
+    result = _build(
+        MonteCarlo,
+        samples=table.raw("samples", _ABSENT),
+        seed=table.raw("seed", _ABSENT),
+        disturbance_scale=table.interval("disturbance_scale", _ABSENT),
+        disturbance_bias=table.interval("disturbance_bias", _ABSENT),
     )
     table.finish()
     return result

@@ -41,6 +41,7 @@ from pidob_design.design.verdicts import (
     DIRECTIONS,
     Direction,
     Judgement,
+    JudgeOptions,
     Verdict,
     combine_verdicts,
     judge,
@@ -60,6 +61,7 @@ __all__ = [
     "REQUIREMENTS",
     "Basis",
     "Direction",
+    "JudgeOptions",
     "Judgement",
     "Requirement",
     "Verdict",
@@ -96,6 +98,7 @@ METRIC_UNITS: Mapping[str, str] = MappingProxyType(
         "noise_peak_gain": "1/s",
         "noise_peak_frequency": "rad/s",
         "noise_variance": "1/s³",
+        "estimate_noise_rms": "rad/s²",
         "peak_gain_zeta_to_e": "s",
         "settling_time": "s",
         "dhat_peaking": "1/s",
@@ -111,10 +114,14 @@ METRIC_UNITS: Mapping[str, str] = MappingProxyType(
         "max_error_after_transient": "rad",
         "peak_torque": "N·m",
         # loop analysis, per axis (loop broken at the torque input)
+        "loop_stable": "",
         "phase_margin": "deg",
         "gain_margin": "",
+        "crossover_frequency": "rad/s",
         "delay_margin": "s",
         "sensitivity_peak": "",
+        "complementary_peak": "",
+        "disturbance_peak_gain": "s²",
         "epsilon_stable": "",
     }
 )

@@ -5,22 +5,21 @@ Shared by the design loader and the campaign loader.
 
 from __future__ import annotations
 
-import difflib
 import os
 import re
 import tomllib
-from collections.abc import Iterable
 from typing import Any
 
 from pidob_design.design.limits import MAX_FILE_BYTES, MAX_NESTING
-from pidob_design.design.schema import Vector3
 from pidob_design.design.validation import (
     check_choice,
     check_integer,
     check_interval,
     check_number,
     describe_value,
+    did_you_mean,
 )
+from pidob_design.design.vehicle import Vector3
 from pidob_design.errors import DesignError, MultipleDesignError
 
 __all__ = [
@@ -61,6 +60,15 @@ class TableReader:
     def table(self, name: str) -> TableReader:
         return TableReader(self.raw(name, {}), self.key(name))
 
+    def _given(self, name: str, required: bool = False) -> bool:
+        """Whether the table gives ``name``; refuse it as missing when ``required``."""
+        self.read.add(name)  # known to this table, for did-you-mean
+        if name in self.data:
+            return True
+        if required:
+            raise DesignError(self.key(name), "required but missing")
+        return False
+
     def number(
         self,
         name: str,
@@ -70,10 +78,7 @@ class TableReader:
         nonnegative: bool = False,
         required: bool = False,
     ) -> float | None:
-        self.read.add(name)  # known to this table, for did-you-mean
-        if name not in self.data:
-            if required:
-                raise DesignError(self.key(name), "required but missing")
+        if not self._given(name, required):
             return default
         return check_number(self.raw(name), self.key(name), positive, nonnegative)
 
@@ -92,10 +97,7 @@ class TableReader:
         length: int = 3,
         required: bool = False,
     ) -> Any:
-        self.read.add(name)  # known to this table, for did-you-mean
-        if name not in self.data:
-            if required:
-                raise DesignError(self.key(name), "required but missing")
+        if not self._given(name, required):
             return default
         value = self.raw(name)
         key = self.key(name)
@@ -124,8 +126,7 @@ class TableReader:
         return value
 
     def interval(self, name: str, default: tuple[float, float]) -> tuple[float, float]:
-        self.read.add(name)  # known to this table, for did-you-mean
-        if name not in self.data:
+        if not self._given(name):
             return default
         low, high = self.vector(name, length=2)
         return check_interval(low, high, self.key(name))
@@ -140,12 +141,6 @@ class TableReader:
             raise errors[0]
         if errors:
             raise MultipleDesignError(errors)
-
-
-def did_you_mean(name: object, known: Iterable[str]) -> str:
-    """``"; did you mean 'k1'?"`` for the closest of ``known`` to a misspelt ``name``, or ""."""
-    close = difflib.get_close_matches(str(name), sorted(known), n=1, cutoff=0.6)
-    return f"; did you mean {close[0]!r}?" if close else ""
 
 
 def key_lines(text: str) -> dict[str, int]:

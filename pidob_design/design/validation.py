@@ -2,15 +2,19 @@
 
 The loader reads TOML through :class:`~pidob_design.design.tables.TableReader`, which calls the
 functions here to turn an entry into a float, a vector or a choice; every frozen dataclass of
-:mod:`pidob_design.design.schema` calls them again from ``__post_init__`` through a
-:class:`FieldChecker`, so a design built in Python or changed with :func:`dataclasses.replace`
-is held to the same rules. Each refusal is a :class:`~pidob_design.errors.DesignError` naming
-the dotted key (``observer.k1``, ``vehicle.inertia[1]``); the loader adds the file and line.
+the schema (:mod:`pidob_design.design.schema` and the per-table modules it gathers) calls them
+again from ``__post_init__`` through a :class:`FieldChecker`, so a design built in Python or
+changed with :func:`dataclasses.replace` is held to the same rules. Checks that relate an
+entry to others (a gyro σ to its density, a report section to the known ones) live in the
+dataclass alone. Each refusal is a :class:`~pidob_design.errors.DesignError` naming the dotted
+key (``observer.k1``, ``vehicle.inertia[1]``); the loader adds the file and line.
 """
 
 from __future__ import annotations
 
+import difflib
 import math
+from collections.abc import Iterable
 from numbers import Integral, Real
 from typing import Any, NoReturn
 
@@ -25,6 +29,7 @@ __all__ = [
     "check_interval",
     "check_number",
     "describe_value",
+    "did_you_mean",
 ]
 
 EPSILON_FLOOR_MESSAGE = "ε ≤ −1 makes the observer inertia non-positive"
@@ -44,6 +49,12 @@ def describe_value(value: Any) -> str:
     if isinstance(value, int):
         return describe_integer(value)
     return repr(value)
+
+
+def did_you_mean(name: object, known: Iterable[str]) -> str:
+    """``"; did you mean 'k1'?"`` for the closest of ``known`` to a misspelt ``name``, or ""."""
+    close = difflib.get_close_matches(str(name), sorted(known), n=1, cutoff=0.6)
+    return f"; did you mean {close[0]!r}?" if close else ""
 
 
 def check_number(value: Any, key: str, positive: bool = False, nonnegative: bool = False) -> float:
@@ -133,6 +144,10 @@ class FieldChecker:
         """Refuse field ``name`` with ``message``."""
         raise DesignError(self.key(name), message)
 
+    def _left_out(self, name: str, optional: bool) -> bool:
+        """Whether field ``name`` is ``None`` where ``None`` is allowed (nothing to check)."""
+        return optional and getattr(self.instance, name) is None
+
     def number(
         self,
         name: str,
@@ -142,10 +157,9 @@ class FieldChecker:
         optional: bool = False,
     ) -> None:
         """A finite number (``None`` allowed when ``optional``)."""
-        value = getattr(self.instance, name)
-        if value is None and optional:
+        if self._left_out(name, optional):
             return
-        check_number(value, self.key(name), positive, nonnegative)
+        check_number(getattr(self.instance, name), self.key(name), positive, nonnegative)
 
     def vector(
         self,
@@ -157,9 +171,9 @@ class FieldChecker:
         optional: bool = False,
     ) -> None:
         """``length`` finite numbers (``None`` allowed when ``optional``)."""
-        value = getattr(self.instance, name)
-        if value is None and optional:
+        if self._left_out(name, optional):
             return
+        value = getattr(self.instance, name)
         key = self.key(name)
         if not isinstance(value, tuple | list) or len(value) != length:
             shown = f"{len(value)}: " if isinstance(value, tuple | list) else ""
@@ -172,7 +186,7 @@ class FieldChecker:
 
     def interval(self, name: str, *, optional: bool = False) -> None:
         """(low, high) with low ≤ high (``None`` allowed when ``optional``)."""
-        if getattr(self.instance, name) is None and optional:
+        if self._left_out(name, optional):
             return
         self.vector(name, length=2)
         low, high = getattr(self.instance, name)
@@ -194,8 +208,8 @@ class FieldChecker:
 
     def instance_of(self, name: str, kind: type, *, optional: bool = False) -> None:
         """An instance of ``kind`` (a nested table's dataclass)."""
-        value = getattr(self.instance, name)
-        if value is None and optional:
+        if self._left_out(name, optional):
             return
+        value = getattr(self.instance, name)
         if not isinstance(value, kind):
             self.fail(name, f"expected an instance of {kind.__name__}, got {type(value).__name__}")

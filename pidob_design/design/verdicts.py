@@ -26,7 +26,7 @@ import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import Any, Literal
+from typing import Any, Literal, TypedDict, Unpack
 
 import numpy as np
 
@@ -36,6 +36,7 @@ from pidob_design.serialisation import Serialisable
 __all__ = [
     "DIRECTIONS",
     "Direction",
+    "JudgeOptions",
     "Judgement",
     "Verdict",
     "combine_verdicts",
@@ -305,24 +306,40 @@ def _judge_interval(
     )
 
 
+class JudgeOptions(TypedDict, total=False):
+    """The keyword options of :func:`judge`, which :func:`judge_worst` passes on unchanged."""
+
+    unit: str
+    strict: bool
+    relative_tolerance: float
+    absolute_tolerance: float
+    reason: str
+
+
 def judge_worst(
     values: Mapping[str, float | None] | Iterable[tuple[str, float | None]],
     limit: float | tuple[float, float],
     direction: str,
-    *,
-    unit: str = "",
-    strict: bool = False,
-    relative_tolerance: float = 0.0,
-    absolute_tolerance: float = 0.0,
-    reason: str = "",
+    **options: Unpack[JudgeOptions],
 ) -> Judgement:
     """Judge several labelled values (axes, runs) against one limit: the worst decides.
 
     A failing value fails the check, the one farthest outside the limit being reported;
     otherwise a missing value (None or NaN) leaves it *not evaluated*, naming the label;
     otherwise it passes, reporting the value closest to the limit. With no values at all
-    the check is *not evaluated*. ``reason`` explains missing values. The other parameters
-    are those of :func:`judge`.
+    the check is *not evaluated*. ``reason`` explains missing values.
+
+    Parameters
+    ----------
+    values : mapping or iterable of (label, value)
+        The labelled values; a value is a float, (low, high) or None.
+    limit : float or (low, high)
+        The limit, as for :func:`judge`.
+    direction : {"max", "min", "interval"}
+        As for :func:`judge`.
+    **options
+        ``unit``, ``strict``, ``relative_tolerance``, ``absolute_tolerance`` and ``reason``,
+        passed to :func:`judge` (:class:`JudgeOptions`).
 
     Returns
     -------
@@ -331,14 +348,7 @@ def judge_worst(
     """
     pairs = list(values.items()) if isinstance(values, Mapping) else list(values)
     if not pairs:
-        return not_evaluated(reason or "nothing to compare", limit=limit)
-    options = {
-        "unit": unit,
-        "strict": strict,
-        "relative_tolerance": relative_tolerance,
-        "absolute_tolerance": absolute_tolerance,
-        "reason": reason,
-    }
+        return not_evaluated(options.get("reason") or "nothing to compare", limit=limit)
     judged = [(label, judge(value, limit, direction, **options)) for label, value in pairs]
 
     def tightness(item: tuple[str, Judgement]) -> float:

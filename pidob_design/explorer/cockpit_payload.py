@@ -21,6 +21,7 @@ import numpy as np
 import tomli_w
 
 from pidob_design.design.schema import AXES, Design
+from pidob_design.explorer.readouts import LOOP_READOUTS, readout_rows
 from pidob_design.sim.closedloop import ClosedLoopModel
 from pidob_design.sim.divergence import DivergenceRule
 from pidob_design.sim.engine import mismatch_epsilon
@@ -286,46 +287,6 @@ def cockpit_payload(design: Design) -> dict[str, Any]:
     }
 
 
-_LOOP_READOUTS: tuple[tuple[str, str, str, str, bool], ...] = (
-    ("loop_stable", "closed loop", "", "all closed-loop poles inside the stability region", False),
-    (
-        "loop_gain_margin",
-        "gain margin",
-        "",
-        "python-control's stability_margins (below 1: a gain-reduction margin)",
-        True,
-    ),
-    ("loop_phase_margin", "phase margin", "deg", "loop broken at the torque input", False),
-    ("loop_crossover_frequency", "crossover frequency", "rad/s", "|L(jω)| = 1", False),
-    ("loop_delay_margin", "delay margin", "s", "smallest delay that destabilises", False),
-    ("loop_sensitivity_peak", "sensitivity peak Ms", "", "max |1/(1 + L)|", False),
-    ("loop_complementary_peak", "complementary peak Mt", "", "max |L/(1 + L)|", False),
-    (
-        "loop_epsilon_stable",
-        "ε stable interval",
-        "",
-        "inertia-model errors Ĵ = J(1 + ε) with a stable loop",
-        True,
-    ),
-    (
-        "estimate_noise_rms",
-        "d̂ noise RMS",
-        "rad/s²",
-        "stationary RMS of d̂ from the design's gyro noise",
-        False,
-    ),
-    (
-        "late_error_nominal",
-        "late attitude error, nominal",
-        "rad",
-        "max |x1ᵈ − x1| after the transient",
-        True,
-    ),
-    ("late_error_mismatch", "late attitude error, with ε", "rad", "the run with ε", False),
-    ("settling_time_nominal", "2 % settling time, nominal", "s", "simulated attitude", False),
-    ("peak_torque_nominal", "peak torque, nominal", "N·m", "max |τ| applied", False),
-)
-
 COCKPIT_SCRIPTS: tuple[str, ...] = (
     "explorer_linalg.js",
     "explorer_divergence.js",
@@ -372,10 +333,7 @@ def cockpit_context(design: Design, cockpit: dict[str, Any]) -> dict[str, Any]:
         else f"drawn from mismatch.interval with simulation.seed = {design.simulation.seed}"
     )
     return {
-        "loop_readouts": [
-            {"key": key, "label": label, "unit": unit, "help": help_text, "group": group}
-            for key, label, unit, help_text, group in _LOOP_READOUTS
-        ],
+        "loop_readouts": readout_rows(LOOP_READOUTS),
         "loop_timing": timing,
         "actuator_note": actuator,
         "sim_notes": " ".join(

@@ -22,7 +22,6 @@ from markupsafe import Markup
 from pidob_design import __version__
 from pidob_design.atomic import atomic_write_text
 from pidob_design.design import Design, load_design
-from pidob_design.design.requirements import METRIC_UNITS
 from pidob_design.design.schema import AXES
 from pidob_design.explorer.cockpit_payload import (
     COCKPIT_SCRIPTS,
@@ -30,6 +29,7 @@ from pidob_design.explorer.cockpit_payload import (
     cockpit_payload,
 )
 from pidob_design.explorer.payload import ENGINE_NAME, explorer_payload, map_ranges
+from pidob_design.explorer.readouts import OBSERVER_READOUTS, readout_rows
 
 __all__ = ["UPLOT_VERSION", "ExplorerPage", "build_explorer_page", "explore"]
 
@@ -42,82 +42,6 @@ _LAWS: tuple[tuple[str, str], ...] = (
     ("linear", "linear  (paper eq. 5)"),
     ("high-gain", "high-gain"),
     ("bandwidth", "bandwidth  (ζ = 1)"),
-)
-
-# Readout rows: (data-quantity, metric, label, help, starts a group); the unit is the metric's
-# in the one table of units, pidob_design.design.requirements.METRIC_UNITS.
-_READOUTS: tuple[tuple[str, str, str, str, bool], ...] = (
-    ("gain_k1", "k1", "k1 used", "gain after the scaling law", False),
-    ("gain_k2", "k2", "k2 used", "gain after the scaling law", False),
-    ("poles", "poles", "poles", "roots of s² + k1 s + k2", True),
-    ("wn", "natural_frequency", "ωn", "natural frequency √k2", False),
-    ("zeta", "damping_ratio", "ζ", "damping ratio k1/(2√k2)", False),
-    (
-        "settling_time",
-        "settling_time",
-        "2 % settling time of e",
-        "last time |e| = 2 % after a step in d",
-        False,
-    ),
-    (
-        "bandwidth",
-        "bandwidth",
-        "d → d̂ bandwidth (−3 dB)",
-        "python-control's definition",
-        True,
-    ),
-    (
-        "rejection_bandwidth",
-        "rejection_bandwidth",
-        "rejection bandwidth |e/d|",
-        "|e/d| reaches −3 dB",
-        False,
-    ),
-    ("ramp_error", "ramp_error", "ramp error per unit slope", "k1/k2", False),
-    ("noise_peak_gain", "noise_peak_gain", "noise peak gain n → d̂", "k2/k1", False),
-    ("noise_peak_frequency", "noise_peak_frequency", "noise peak frequency", "√k2", False),
-    (
-        "peak_gain_zeta_to_e",
-        "peak_gain_zeta_to_e",
-        "‖h‖₁ of ζ → e",
-        "exact peak-to-peak gain",
-        True,
-    ),
-    (
-        "error_bound",
-        "estimation_error_bound",
-        "error bound bζ‖h‖₁",
-        "exact worst case of |e|",
-        False,
-    ),
-    (
-        "attitude_bound",
-        "attitude_error_bound",
-        "attitude bound (cascade)",
-        "bζ‖h‖₁ · ‖e → z1‖₁, constant law",
-        False,
-    ),
-    (
-        "separation_ratio",
-        "separation_ratio",
-        "separation ratio",
-        "observer over backstepping bandwidth",
-        True,
-    ),
-    (
-        "discrete_stable",
-        "euler_spectral_radius",
-        "Euler |z|max at Tₛ",
-        "stable when |1 + Tₛλ| < 1 for both poles",
-        False,
-    ),
-    (
-        "euler_max_period",
-        "euler_stability_limit",
-        "largest stable Tₛ (Euler)",
-        "min of −2 Re λ/|λ|²",
-        False,
-    ),
 )
 
 
@@ -259,16 +183,7 @@ def build_explorer_page(design: Design) -> ExplorerPage:
         gains=gains,
         laws=[{"key": key, "label": label} for key, label in _LAWS],
         linked=payload["linked"],
-        readouts=[
-            {
-                "key": key,
-                "label": label,
-                "unit": METRIC_UNITS[metric],
-                "help": help_text,
-                "group": group,
-            }
-            for key, metric, label, help_text, group in _READOUTS
-        ],
+        readouts=readout_rows(OBSERVER_READOUTS),
         requirements=[
             {
                 "key": item["key"],

@@ -25,7 +25,7 @@ from pidob_design.lazy import lazy_exports
 
 _EXPORTS = {
     "AxisAnalysis": "pidob_design.lti.observer_analysis",
-    "AxisBounds": "pidob_design.lti.bounds",
+    "AxisBounds": "pidob_design.lti.axis_bounds",
     "BandwidthNoiseFrontier": "pidob_design.lti.sweep",
     "BoundsReport": "pidob_design.lti.bounds",
     "DesignSweep": "pidob_design.lti.sweep",

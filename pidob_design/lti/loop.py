@@ -18,7 +18,6 @@ docs/theory.md §3 and §8: −α1, −(α2 − α1) and the roots of s² + k1 s
 
 from __future__ import annotations
 
-import html
 import math
 from dataclasses import dataclass, replace
 from typing import Any
@@ -27,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from pidob_design.design.schema import AXES, Design
+from pidob_design.display import format_plain, html_block, html_table
 from pidob_design.errors import UsageError
 from pidob_design.lti.loop_margins import (
     LoopMargins,
@@ -43,7 +43,7 @@ from pidob_design.lti.loop_robustness import (
     sample_period_interval,
 )
 from pidob_design.lti.torque_demand import TorqueDemand, torque_demand
-from pidob_design.serialisation import finite_or_none
+from pidob_design.serialisation import to_jsonable
 
 __all__ = ["FACTORS", "AxisLoopAnalysis", "LoopAnalysis", "analyze_loop", "axis_loops"]
 
@@ -55,10 +55,6 @@ FACTORS: dict[str, str] = {
 """Robustness factors by interval parameter, with the words the report uses."""
 
 _RESPONSE_POINTS = 200
-
-
-def _interval_pair(interval: StabilityInterval) -> list[float | None]:
-    return [finite_or_none(interval.low), finite_or_none(interval.high)]
 
 
 @dataclass(frozen=True)
@@ -123,51 +119,55 @@ class AxisLoopAnalysis:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data: the numbers under ``axes.<axis>`` (null for an unbounded end)."""
-        margins = self.margins
-        headroom = self.headroom()
-        return {
-            "gain_margin": finite_or_none(margins.gain_margin),
-            "phase_margin": finite_or_none(margins.phase_margin),
-            "phase_crossover_frequency": finite_or_none(margins.phase_crossover_frequency),
-            "crossover_frequency": finite_or_none(margins.crossover_frequency),
-            "delay_margin": finite_or_none(margins.delay_margin),
-            "sensitivity_peak": finite_or_none(margins.sensitivity_peak),
-            "sensitivity_peak_frequency": finite_or_none(margins.sensitivity_peak_frequency),
-            "complementary_peak": finite_or_none(margins.complementary_peak),
-            "complementary_peak_frequency": finite_or_none(margins.complementary_peak_frequency),
-            "stable": self.stable,
-            "pole_plane": self.pole_plane,
-            "poles": [[float(pole.real), float(pole.imag)] for pole in self.poles],
-            "disturbance_peak_gain": finite_or_none(self.disturbance_peak_gain),
-            "disturbance_peak_frequency": finite_or_none(self.disturbance_peak_frequency),
-            "disturbance_response": {
-                "frequency": [float(value) for value in self.response_frequencies],
-                "magnitude": [float(value) for value in self.disturbance_response],
-            },
-            "epsilon_stable": _interval_pair(self.intervals["epsilon"]),
-            "motor_time_constant_stable": _interval_pair(self.intervals["motor_time_constant"]),
-            "sample_period_stable": _interval_pair(self.intervals["sample_period"]),
-            "headroom": {key: finite_or_none(value) for key, value in headroom.items()},
-            "limiting_factor": self.limiting_factor,
-            "parameters": {
-                "inertia": self.loop.inertia,
-                "alpha": [self.loop.alpha_odd, self.loop.alpha_even],
-                "k1": self.loop.k1,
-                "k2": self.loop.k2,
-                "epsilon": self.loop.epsilon,
-                "motor_time_constant": self.loop.motor_time_constant,
-                "sample_period": self.loop.sample_period,
-                "computation_delay": self.loop.computation_delay,
-            },
-        }
+        margins, intervals = self.margins, self.intervals
+        margin_keys = (
+            "gain_margin",
+            "phase_margin",
+            "phase_crossover_frequency",
+            "crossover_frequency",
+            "delay_margin",
+            "sensitivity_peak",
+            "sensitivity_peak_frequency",
+            "complementary_peak",
+            "complementary_peak_frequency",
+        )
+        return to_jsonable(
+            {
+                **{key: getattr(margins, key) for key in margin_keys},
+                "stable": self.stable,
+                "pole_plane": self.pole_plane,
+                "poles": [complex(pole) for pole in self.poles],
+                "disturbance_peak_gain": self.disturbance_peak_gain,
+                "disturbance_peak_frequency": self.disturbance_peak_frequency,
+                "disturbance_response": {
+                    "frequency": self.response_frequencies,
+                    "magnitude": self.disturbance_response,
+                },
+                **{
+                    f"{key}_stable": (intervals[key].low, intervals[key].high)
+                    for key in ("epsilon", "motor_time_constant", "sample_period")
+                },
+                "headroom": self.headroom(),
+                "limiting_factor": self.limiting_factor,
+                "parameters": {
+                    "inertia": self.loop.inertia,
+                    "alpha": [self.loop.alpha_odd, self.loop.alpha_even],
+                    "k1": self.loop.k1,
+                    "k2": self.loop.k2,
+                    "epsilon": self.loop.epsilon,
+                    "motor_time_constant": self.loop.motor_time_constant,
+                    "sample_period": self.loop.sample_period,
+                    "computation_delay": self.loop.computation_delay,
+                },
+            }
+        )
 
 
 def describe_interval(interval: StabilityInterval) -> str:
     """``(−0.282, ∞)``: the open interval (its ends put a pole on the stability boundary)."""
     if math.isnan(interval.low):
         return "none (unstable at the design value)"
-    high = "∞" if math.isinf(interval.high) else f"{interval.high:.4g}"
-    return f"({interval.low:.4g}, {high})"
+    return f"({format_plain(interval.low)}, {format_plain(interval.high)})"
 
 
 @dataclass(frozen=True)
@@ -252,28 +252,25 @@ class LoopAnalysis:
     def to_dict(self) -> dict[str, Any]:
         """Plain data: settings, ``axes.<axis>`` numbers, limiting factor and notes."""
         limiting = self.limiting
-        return {
-            "design": self.design_name,
-            "sample_period": self.sample_period,
-            "computation_delay": self.computation_delay,
-            "stable": self.stable,
-            "axes": {item.axis: item.to_dict() for item in self.axes},
-            "limiting_factor": None
-            if limiting is None
-            else {"axis": limiting[0], "factor": limiting[1], "name": FACTORS[limiting[1]]},
-            "limiting_text": self.limiting_text(),
-            "torque_demand": None if self.torque_demand is None else self.torque_demand.to_dict(),
-            "notes": list(self.notes),
-        }
+        return to_jsonable(
+            {
+                "design": self.design_name,
+                "sample_period": self.sample_period,
+                "computation_delay": self.computation_delay,
+                "stable": self.stable,
+                "axes": {item.axis: item.to_dict() for item in self.axes},
+                "limiting_factor": None
+                if limiting is None
+                else {"axis": limiting[0], "factor": limiting[1], "name": FACTORS[limiting[1]]},
+                "limiting_text": self.limiting_text(),
+                "torque_demand": self.torque_demand,
+                "notes": self.notes,
+            }
+        )
 
     def table_rows(self) -> list[tuple[str, str, list[str]]]:
         """(label, unit, one cell per axis) rows for text and HTML tables."""
-
-        def number(value: float, digits: int = 4) -> str:
-            if value is None or not math.isfinite(value):
-                return "∞" if value is not None and math.isinf(value) else "—"
-            return f"{value:.{digits}g}"
-
+        number = format_plain
         rows = [
             ("gain margin", "", [number(item.margins.gain_margin) for item in self.axes]),
             ("phase margin", "deg", [number(item.margins.phase_margin) for item in self.axes]),
@@ -296,23 +293,20 @@ class LoopAnalysis:
         return rows
 
     def _repr_html_(self) -> str:
-        header = "".join(f"<th>{html.escape(item.axis)}</th>" for item in self.axes)
-        body = "".join(
-            f"<tr><td>{html.escape(label)}</td><td>{html.escape(unit)}</td>"
-            + "".join(f"<td>{html.escape(cell)}</td>" for cell in cells)
-            + "</tr>"
-            for label, unit, cells in self.table_rows()
-        )
         timing = (
             "continuous time"
             if self.sample_period is None
             else f"sampled at T = {self.sample_period:g} s"
         )
-        return (
-            f"<table><caption>Loop analysis of {html.escape(self.design_name)} ({timing}); "
-            f"limiting factor: {html.escape(self.limiting_text())}</caption>"
-            f"<tr><th>quantity</th><th>unit</th>{header}</tr>{body}</table>"
+        caption = (
+            f"Loop analysis of {self.design_name} ({timing}); "
+            f"limiting factor: {self.limiting_text()}"
         )
+        rows = [[label, unit, *cells] for label, unit, cells in self.table_rows()]
+        table = html_table(
+            ("quantity", "unit", *(item.axis for item in self.axes)), rows, caption=caption
+        )
+        return html_block("", table, notes=self.notes)
 
 
 def _per_axis(value: ArrayLike | None, default: tuple[float, ...], name: str) -> list[float]:

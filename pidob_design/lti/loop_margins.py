@@ -17,10 +17,10 @@ import math
 import warnings
 from dataclasses import dataclass
 
-import control
 import numpy as np
-import scipy.optimize
 from numpy.typing import NDArray
+
+from pidob_design.lazy import lazy_import
 
 __all__ = [
     "LoopMargins",
@@ -30,6 +30,9 @@ __all__ = [
     "peak_magnitude",
     "stability_margins",
 ]
+
+control = lazy_import("control")
+scipy_optimize = lazy_import("scipy.optimize")
 
 Array = NDArray[np.float64]
 
@@ -131,7 +134,7 @@ def peak_magnitude(
     def negative(log_frequency: float) -> float:
         return -float(np.abs(frequency_values(system, np.array([math.exp(log_frequency)]))[0]))
 
-    search = scipy.optimize.minimize_scalar(
+    search = scipy_optimize.minimize_scalar(
         negative,
         bounds=(math.log(low), math.log(high)),
         method="bounded",
@@ -162,7 +165,7 @@ def _refined_roots(function, grid: Array, values: Array, candidates: Array) -> l
             continue
         if not (np.isfinite(f_low) and np.isfinite(f_high)) or f_low * f_high > 0.0:
             continue
-        root = math.exp(scipy.optimize.brentq(function, low, high, xtol=1e-14, rtol=1e-13))
+        root = math.exp(scipy_optimize.brentq(function, low, high, xtol=1e-14, rtol=1e-13))
         if not any(math.isclose(root, known, rel_tol=1e-8) for known in roots):
             roots.append(root)
     return sorted(roots)

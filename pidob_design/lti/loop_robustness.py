@@ -25,9 +25,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize
 from numpy.polynomial import polynomial
 
+from pidob_design.lazy import lazy_import
 from pidob_design.lti.loop_model import AxisLoop
 
 __all__ = [
@@ -37,6 +37,8 @@ __all__ = [
     "motor_lag_interval",
     "sample_period_interval",
 ]
+
+scipy_optimize = lazy_import("scipy.optimize")
 
 _STEP_UP = 1.08
 _STEP_DOWN = 0.7
@@ -172,7 +174,7 @@ def _polish(measure: Callable[[float], float], guess: float, lower_limit: float)
             return low
         if f_low * f_high < 0.0:
             return float(
-                scipy.optimize.brentq(measure, low, high, rtol=_RELATIVE_TOLERANCE, xtol=1e-15)
+                scipy_optimize.brentq(measure, low, high, rtol=_RELATIVE_TOLERANCE, xtol=1e-15)
             )
     return guess
 
@@ -223,7 +225,7 @@ def _outward(
 def _bisect(measure: Callable[[float], float], stable: float, unstable: float) -> float:
     """The boundary between a stable and an unstable value (brentq on the measure)."""
     return float(
-        scipy.optimize.brentq(
+        scipy_optimize.brentq(
             measure, min(stable, unstable), max(stable, unstable), rtol=_RELATIVE_TOLERANCE
         )
     )

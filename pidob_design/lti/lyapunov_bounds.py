@@ -20,9 +20,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from pidob_design.lazy import lazy_import
-
-scipy_optimize = lazy_import("scipy.optimize")
+from pidob_design.lti.scalar_search import minimize_bounded
 
 __all__ = [
     "InvariantEllipsoid",
@@ -149,8 +147,64 @@ def quadratic_lyapunov_bound(
     )
 
 
+@dataclass(frozen=True)
+class _EllipsoidFamily:
+    """X(a) of (A + a/2 I)X + X(A + a/2 I)ᵀ + BBᵀ/a = 0 (docs/theory.md eq. 7.4), many a at once.
+
+    In the basis of symmetric matrices, with y = vech X (the n(n+1)/2 entries on and above
+    the diagonal), AX + XAᵀ is a matrix L times y and aX is a·y, so the equation reads
+    (L + aI) y = −vech(BBᵀ)/a: one small linear system per a (3 unknowns for two states),
+    solved for every a in one batched LU. L + aI is nonsingular for 0 < a < 2 min|Re λ(A)|
+    because its eigenvalues are λi + λj + a.
+    """
+
+    state_matrix: FloatArray
+    input_outer: FloatArray
+    operator: FloatArray
+    upper_rows: NDArray[np.intp]
+    upper_columns: NDArray[np.intp]
+
+    @classmethod
+    def of(cls, A: ArrayLike, B: ArrayLike) -> _EllipsoidFamily:
+        """Build L and vech(BBᵀ) for the pair (A, B)."""
+        A = np.asarray(A, dtype=float)
+        B = np.asarray(B, dtype=float).reshape(-1, 1)
+        size = A.shape[0]
+        rows, columns = np.triu_indices(size)
+        basis = np.zeros((rows.size, size, size))
+        basis[np.arange(rows.size), rows, columns] = 1.0
+        basis[np.arange(rows.size), columns, rows] = 1.0
+        images = A @ basis + basis @ A.T
+        operator = images[:, rows, columns].T
+        return cls(A, B @ B.T, operator, rows, columns)
+
+    def shapes(self, decays: ArrayLike) -> FloatArray:
+        """Return X(a) for each decay rate, shape (len(decays), n, n)."""
+        decays = np.atleast_1d(np.asarray(decays, dtype=float))
+        unknowns = self.operator.shape[0]
+        systems = self.operator + decays[:, None, None] * np.eye(unknowns)
+        right = -self.input_outer[self.upper_rows, self.upper_columns] / decays[:, None]
+        with np.errstate(all="ignore"):
+            upper = np.linalg.solve(systems, right[..., None])[..., 0]
+        size = self.state_matrix.shape[0]
+        shapes = np.empty((decays.size, size, size))
+        shapes[:, self.upper_rows, self.upper_columns] = upper
+        shapes[:, self.upper_columns, self.upper_rows] = upper
+        return shapes
+
+    def residual(self, shape: FloatArray, decay: float) -> float:
+        """‖(A + a/2)X + X(A + a/2)ᵀ + BBᵀ/a‖_F/‖BBᵀ/a‖_F at one decay rate."""
+        shifted = self.state_matrix + 0.5 * decay * np.eye(self.state_matrix.shape[0])
+        right = self.input_outer / decay
+        return float(
+            np.linalg.norm(shifted @ shape + shape @ shifted.T + right) / np.linalg.norm(right)
+        )
+
+
 def ellipsoid_shape(A: ArrayLike, B: ArrayLike, decay: float) -> tuple[FloatArray, float]:
     """Solve (A + a/2 I)X + X(A + a/2 I)ᵀ + BBᵀ/a = 0 for X; return X and its residual.
+
+    The n(n+1)/2 entries of the symmetric X solve one linear system (3 for two states).
 
     Parameters
     ----------
@@ -168,14 +222,18 @@ def ellipsoid_shape(A: ArrayLike, B: ArrayLike, decay: float) -> tuple[FloatArra
     residual : float
         Relative Frobenius residual ‖(A + a/2)X + X(A + a/2)ᵀ + BBᵀ/a‖/‖BBᵀ/a‖.
     """
-    A = np.asarray(A, dtype=float)
-    B = np.asarray(B, dtype=float).reshape(-1, 1)
-    shifted = A + 0.5 * decay * np.eye(A.shape[0])
-    right = B @ B.T / decay
-    X = scipy.linalg.solve_continuous_lyapunov(shifted, -right)
-    X = 0.5 * (X + X.T)
-    residual = float(np.linalg.norm(shifted @ X + X @ shifted.T + right) / np.linalg.norm(right))
-    return X, residual
+    family = _EllipsoidFamily.of(A, B)
+    X = family.shapes(decay)[0]
+    return X, family.residual(X, float(decay))
+
+
+def _bound_squared(shapes: FloatArray, row: FloatArray | None) -> FloatArray:
+    """c X cᵀ (or λmax X) per shape; ∞ where it is not a finite positive number."""
+    if row is None:
+        values = np.linalg.eigvalsh(shapes)[..., -1]
+    else:
+        values = np.einsum("i,kij,j->k", row, shapes, row)
+    return np.where(np.isfinite(values) & (values > 0.0), values, np.inf)
 
 
 def invariant_ellipsoid(
@@ -184,10 +242,10 @@ def invariant_ellipsoid(
     """Return the invariant ellipsoid whose bound on ``output`` is smallest.
 
     Minimises √(c X(a) cᵀ) (or √λmax X(a) when ``output`` is None) over
-    0 < a < 2 min|Re λ(A)|: a coarse grid brackets the minimum and bounded Brent
-    minimisation (:func:`scipy.optimize.minimize_scalar`) refines it. Each point is one
-    Lyapunov solve (:func:`scipy.linalg.solve_continuous_lyapunov`); the residual of the
-    final solve is returned.
+    0 < a < 2 min|Re λ(A)|: X(a) is computed on a coarse grid of a in one batched solve,
+    which brackets the minimum, and Brent's bounded minimisation
+    (:func:`~pidob_design.lti.scalar_search.minimize_bounded`) refines it. The residual of
+    the Lyapunov equation at the chosen a is returned.
 
     Parameters
     ----------
@@ -204,28 +262,33 @@ def invariant_ellipsoid(
     -------
     InvariantEllipsoid
         With ``gain`` = ∞ (and NaN shape) if A is not Hurwitz.
+
+    Examples
+    --------
+    >>> A = [[-10.0, 1.0], [-100.0, 0.0]]  # (η, e) dynamics for k1 = 10, k2 = 100 (eq. 4)
+    >>> round(invariant_ellipsoid(A, [0.0, 1.0], [0.0, 1.0]).gain, 6)  # docs/theory.md §7
+    0.182929
     """
     A = np.asarray(A, dtype=float)
     margin = _hurwitz_margin(A)
     if margin <= 0.0:
         return InvariantEllipsoid(np.nan, np.full_like(A, np.nan), np.inf, np.nan)
     row = None if output is None else np.asarray(output, dtype=float).reshape(-1)
+    family = _EllipsoidFamily.of(A, B)
 
     def objective(decay: float) -> float:
-        X, _ = ellipsoid_shape(A, B, decay)
-        value = float(np.linalg.eigvalsh(X)[-1]) if row is None else float(row @ X @ row)
-        return value if np.isfinite(value) and value > 0.0 else np.inf
+        return float(_bound_squared(family.shapes(decay), row)[0])
 
     upper = 2.0 * margin
     candidates = upper * (np.arange(1, grid) / grid)
-    values = np.array([objective(a) for a in candidates])
+    values = _bound_squared(family.shapes(candidates), row)
     best = int(np.argmin(values))
     low = candidates[best - 1] if best > 0 else upper * 1e-9
     high = candidates[best + 1] if best + 1 < candidates.size else upper * (1.0 - 1e-9)
-    refined = scipy_optimize.minimize_scalar(
-        objective, bounds=(low, high), method="bounded", options={"xatol": 1e-10 * upper}
+    refined = minimize_bounded(objective, low, high, absolute_tolerance=1e-10 * upper)
+    decay = refined.location if refined.value <= values[best] else float(candidates[best])
+    X = family.shapes(decay)[0]
+    value = float(_bound_squared(X[None], row)[0])
+    return InvariantEllipsoid(
+        decay=decay, shape=X, gain=float(np.sqrt(value)), residual=family.residual(X, decay)
     )
-    decay = float(refined.x) if refined.fun <= values[best] else float(candidates[best])
-    X, residual = ellipsoid_shape(A, B, decay)
-    value = float(np.linalg.eigvalsh(X)[-1]) if row is None else float(row @ X @ row)
-    return InvariantEllipsoid(decay=decay, shape=X, gain=float(np.sqrt(value)), residual=residual)

@@ -21,7 +21,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, fields
 
 import numpy as np
-import scipy.special
 from numpy.typing import ArrayLike, NDArray
 
 from pidob_design.design.requirements import METRIC_UNITS
@@ -52,8 +51,26 @@ SETTLING_THRESHOLD: float = 0.02
 """Band of the settling time, as a fraction of the step size (2 %)."""
 
 _LOG_THRESHOLD = math.log(1.0 / SETTLING_THRESHOLD)
-# (1 + u) e^{−u} = 0.02 at u = −1 − W₋₁(−0.02/e): the critically damped settling time ωn·t_s.
-_CRITICAL_SETTLING = float(-1.0 - scipy.special.lambertw(-SETTLING_THRESHOLD / math.e, -1).real)
+
+
+def _critical_settling(threshold: float) -> float:
+    """u > 0 with (1 + u)e^{−u} = threshold, i.e. u = −1 − W₋₁(−threshold/e).
+
+    ωn·t_s of a critically damped error. Newton on g(u) = ln(1 + u) − u − ln(threshold), which
+    is concave and decreasing for u > 0, converges monotonically from any start right of the
+    root; (1 + u)e^{−u} ≤ 1.25 e^{−u/2} puts u₀ = 2 ln(1.25/threshold) there. Computed here
+    rather than with scipy.special.lambertw, which would load scipy.special at start-up.
+    """
+    root = 2.0 * math.log(1.25 / threshold)
+    for _ in range(100):
+        step = (math.log1p(root) - root - math.log(threshold)) * (1.0 + root) / root
+        root += step
+        if abs(step) <= 1e-15 * root:
+            break
+    return root
+
+
+_CRITICAL_SETTLING = _critical_settling(SETTLING_THRESHOLD)
 
 
 def _readonly(array: ArrayLike, dtype: type = float) -> NDArray:

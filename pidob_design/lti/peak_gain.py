@@ -22,15 +22,14 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from pidob_design.lazy import lazy_import
-
-scipy_optimize = lazy_import("scipy.optimize")
+from pidob_design.lti.scalar_search import minimize_bounded
 
 __all__ = [
     "backstepping_l1_norm",
     "backstepping_z2_l1_norm",
     "damped_sinusoid_l1_norm",
     "euclidean_peak_gain_2d",
+    "exponential_2d",
     "free_response_peak",
     "zeta_to_error_l1_norm",
     "zeta_to_rate_error_l1_norm",
@@ -369,13 +368,69 @@ def euclidean_peak_gain_2d(A: ArrayLike, B: ArrayLike, *, directions: int = 720)
         values = gains(coarse)
     best = int(np.argmax(values))
     spacing = coarse[1] - coarse[0]
-    refined = scipy_optimize.minimize_scalar(
+    refined = minimize_bounded(
         lambda angle: -float(np.ravel(gains(angle))[0]),
-        bounds=(coarse[best] - spacing, coarse[best] + spacing),
-        method="bounded",
-        options={"xatol": 1e-12},
+        coarse[best] - spacing,
+        coarse[best] + spacing,
+        absolute_tolerance=1e-12,
     )
-    return float(max(values[best], -refined.fun))
+    return float(max(values[best], -refined.value))
+
+
+def exponential_2d(A: ArrayLike, times: ArrayLike) -> FloatArray:
+    """Return e^{At} of a 2×2 matrix for each time, in closed form.
+
+    With μ = tr A/2, ν² = ((a11 − a22)/2)² + a12 a21 (the eigenvalues are μ ± ν) and
+    N = A − μI, N² = ν²I, so (Putzer's formula)
+
+        e^{At} = e^{μt} (cosh(νt) I + sinh(νt)/ν · N),
+
+    with cos(ωt) and sin(ωt)/ω for complex eigenvalues (ν = jω) and I + tN at a repeated
+    eigenvalue (ν = 0, the critically damped companion form). Both coefficients are even in
+    ν, so the result is continuous in ν² through the repeated-root case. For real ν > 0 they
+    are formed from e^{(μ+ν)t} and expm1(−2νt), so they neither overflow nor cancel.
+
+    Parameters
+    ----------
+    A : array_like, shape (2, 2)
+        State matrix, in 1/s.
+    times : array_like, shape (m,) or scalar
+        t in s.
+
+    Returns
+    -------
+    ndarray, shape (m, 2, 2)
+        e^{At} for each t.
+
+    Examples
+    --------
+    >>> bool(np.allclose(exponential_2d([[0.0, 1.0], [-1.0, 0.0]], np.pi / 2)[0],
+    ...                  [[0.0, 1.0], [-1.0, 0.0]]))
+    True
+    """
+    A = np.asarray(A, dtype=float)
+    if A.shape != (2, 2):
+        raise ValueError("exponential_2d needs a 2x2 matrix")
+    time = np.atleast_1d(np.asarray(times, dtype=float))
+    mu = 0.5 * (A[0, 0] + A[1, 1])
+    half_gap = 0.5 * (A[0, 0] - A[1, 1])
+    nu_squared = half_gap * half_gap + A[0, 1] * A[1, 0]
+    with np.errstate(over="ignore", invalid="ignore"):
+        if nu_squared > 0.0:
+            nu = float(np.sqrt(nu_squared))
+            leading = np.exp((mu + nu) * time)
+            even = leading * 0.5 * (1.0 + np.exp(-2.0 * nu * time))
+            odd = leading * (-np.expm1(-2.0 * nu * time)) / (2.0 * nu)
+        elif nu_squared < 0.0:
+            omega = float(np.sqrt(-nu_squared))
+            envelope = np.exp(mu * time)
+            even = envelope * np.cos(omega * time)
+            odd = envelope * np.sin(omega * time) / omega
+        else:
+            even = np.exp(mu * time)
+            odd = time * even
+    nilpotent_part = A - mu * np.eye(2)
+    return even[:, None, None] * np.eye(2) + odd[:, None, None] * nilpotent_part
 
 
 def free_response_peak(
@@ -389,8 +444,9 @@ def free_response_peak(
     """Return max over t ≥ 0 of |C e^{At} x(0)|, the peak of the free (unforced) response.
 
     The response is sampled up to the horizon decay_exponent/min|Re λ| (where it has decayed
-    by about e^{−45}), and the largest sample is refined by bounded scalar maximisation
-    between its neighbours.
+    by about e^{−45}), and the largest sample is refined by Brent's bounded maximisation
+    between its neighbours. Two-state responses use the closed-form :func:`exponential_2d`;
+    larger ones propagate one :func:`scipy.linalg.expm` step.
 
     Parameters
     ----------
@@ -418,14 +474,25 @@ def free_response_peak(
     count = int(np.ceil(horizon * np.max(np.abs(eigenvalues)) * samples_per_time_constant)) + 1
     count = min(count, 400_000)
     times = np.linspace(0.0, horizon, count)
-    response = np.abs(_propagate_impulse_response(A, state, times[1] - times[0], count) @ row)
+    if A.shape == (2, 2):
+        response = np.abs(exponential_2d(A, times) @ state @ row)
+
+        def magnitude(time: float) -> float:
+            return abs(float(row @ exponential_2d(A, time)[0] @ state))
+
+    else:
+        response = np.abs(_propagate_impulse_response(A, state, times[1] - times[0], count) @ row)
+
+        def magnitude(time: float) -> float:
+            return abs(float(row @ scipy.linalg.expm(A * time) @ state))
+
     best = int(np.argmax(response))
     if best == 0:
         return float(response[0])
-    refined = scipy_optimize.minimize_scalar(
-        lambda time: -abs(float(row @ scipy.linalg.expm(A * time) @ state)),
-        bounds=(times[best - 1], times[min(best + 1, count - 1)]),
-        method="bounded",
-        options={"xatol": 1e-13 * horizon},
+    refined = minimize_bounded(
+        lambda time: -magnitude(time),
+        times[best - 1],
+        times[min(best + 1, count - 1)],
+        absolute_tolerance=1e-13 * horizon,
     )
-    return float(max(response[best], -refined.fun))
+    return float(max(response[best], -refined.value))

@@ -19,6 +19,7 @@ from pidob_design.report.figures import (
     new_figure,
     zero_phase_lowpass,
 )
+from pidob_design.report.sections import includes_paper_sections
 from pidob_design.sim.montecarlo import MonteCarloResult
 from pidob_design.sim.paper import PaperFigureData
 from pidob_design.sim.results import SimulationResult
@@ -37,7 +38,7 @@ class VerificationArtifacts:
     mismatch : SimulationResult or None
         The run with the design's mismatch ε (None when ε = 0).
     paper : PaperFigureData
-        The runs of the paper's Fig. 3 and Fig. 4.
+        The runs of the paper's Fig. 3 and Fig. 4 (in the design's own scenario).
     montecarlo, envelope : MonteCarloResult
         Monte Carlo over the design interval of ε and over the envelope interval.
     switching : SimulationResult or None
@@ -90,7 +91,7 @@ def _trace(
     plot.plot(thin_time, thin, color=colour, linestyle=linestyle, label=label)
 
 
-def _figure3(artifacts: VerificationArtifacts, noisy: bool) -> Figure:
+def _figure3(artifacts: VerificationArtifacts, noisy: bool, paper_facing: bool) -> Figure:
     paper = artifacts.paper
     figure, grid = new_figure(3, 2, height=5.0, sharex=True)
     dashed = (0, (4, 2))
@@ -147,14 +148,16 @@ def _figure3(artifacts: VerificationArtifacts, noisy: bool) -> Figure:
     return finish(
         figure,
         "verification-fig3",
-        "Recomputed Fig. 3: disturbance d and estimate d̂ per axis (left), and the estimation "
-        "error (right), with the mismatched observer and with Ĵ = J. Grey line: end of the "
-        "transient." + smoothing,
+        "Disturbance d and estimate d̂ per axis (left), and the estimation error (right), with "
+        "the mismatched observer and with Ĵ = J"
+        + (" (as the paper's Fig. 3)" if paper_facing else "")
+        + ". Grey line: end of the transient."
+        + smoothing,
         "disturbance, estimate and estimation error per axis",
     )
 
 
-def _figure4(artifacts: VerificationArtifacts) -> Figure:
+def _figure4(artifacts: VerificationArtifacts, paper_facing: bool) -> Figure:
     paper = artifacts.paper
     figure, grid = new_figure(2, 3, height=3.7, sharex=True)
     for column, axis in enumerate(AXIS_NAMES):
@@ -175,9 +178,11 @@ def _figure4(artifacts: VerificationArtifacts) -> Figure:
     return finish(
         figure,
         "verification-fig4",
-        "Recomputed Fig. 4: attitude per axis (top) and its magnitude on a log scale (bottom), "
-        "without compensation, with the composite controller (with and without mismatch) and "
-        "with the ideal controller. Grey line: end of the transient.",
+        "Attitude per axis (top) and its magnitude on a log scale (bottom), without "
+        "compensation, with the composite controller (with and without mismatch) and with the "
+        "ideal controller"
+        + (" (as the paper's Fig. 4)" if paper_facing else "")
+        + ". Grey line: end of the transient.",
         "attitude per axis for four controllers",
     )
 
@@ -317,10 +322,11 @@ def verification_figures(
     results: Mapping[str, Any], artifacts: VerificationArtifacts
 ) -> list[Figure]:
     """Every figure of the verification section."""
-    noisy = noise_present(results["design"]["parameters"])
+    parameters = results["design"]["parameters"]
+    paper_facing = includes_paper_sections(parameters)
     figures = [
-        _figure3(artifacts, noisy),
-        _figure4(artifacts),
+        _figure3(artifacts, noise_present(parameters), paper_facing),
+        _figure4(artifacts, paper_facing),
         _torque(artifacts),
         _montecarlo(artifacts),
     ]

@@ -330,7 +330,7 @@ class ScenarioBoundCheck:
 
     @property
     def comparisons(self) -> tuple[BoundComparison, ...]:
-        """Every pass/fail item of the scenario."""
+        """Every comparison of the scenario, pass/fail and informational."""
         return (*self.envelope, *(item for axis in self.axes for item in axis.comparisons))
 
     @property
@@ -394,7 +394,7 @@ class BoundValidation:
 
     @property
     def comparisons(self) -> tuple[BoundComparison, ...]:
-        """Every pass/fail item, scenario by scenario."""
+        """Every comparison, scenario by scenario."""
         return tuple(item for scenario in self.scenarios for item in scenario.comparisons)
 
     @property

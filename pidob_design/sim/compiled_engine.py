@@ -45,6 +45,12 @@ def _kernel_module() -> Any:
     return kernel
 
 
+def _layout_module() -> Any:
+    from pidob_design.sim import kernel_model
+
+    return kernel_model
+
+
 def compiled_unavailable(model: ClosedLoopModel) -> str | None:
     """Why ``model`` runs on the numpy path, or None when the compiled kernel serves it."""
     if model.design.disturbance.expression:
@@ -71,69 +77,69 @@ def _constant_and_timed(model: ClosedLoopModel) -> tuple[Array, list]:
 def _pack(
     model: ClosedLoopModel, plan: StepPlan, rule: DivergenceRule, monitor: DivergenceMonitor
 ) -> dict[str, Any]:
-    kernel = _kernel_module()
+    layout = _layout_module()
     design, law = model.design, model.law
     constant, timed = _constant_and_timed(model)
     parameters = model.disturbance.parameters or DisturbanceParameters.nominal(model.samples)
-    flags = np.zeros(kernel.F_COUNT, dtype=np.int64)
-    flags[kernel.F_FULL_KINEMATICS] = model.kinematics == "full"
-    flags[kernel.F_COMPENSATION] = _COMPENSATION[model.compensation]
-    flags[kernel.F_SWITCHING] = _SWITCHING[law.switching] if law.law == "switching" else 0
-    flags[kernel.F_SAMPLED] = model.sampled
-    flags[kernel.F_LAG] = _LAG[model.lag_mode]
-    flags[kernel.F_MIXER] = model.mixer is not None
-    flags[kernel.F_PAPER_DISTURBANCE] = design.disturbance.model == "paper"
-    flags[kernel.F_CONSTANT_DISTURBANCE] = bool(constant.any())
-    flags[kernel.F_DISPERSED] = not parameters.is_nominal()
+    flags = np.zeros(layout.F_COUNT, dtype=np.int64)
+    flags[layout.F_FULL_KINEMATICS] = model.kinematics == "full"
+    flags[layout.F_COMPENSATION] = _COMPENSATION[model.compensation]
+    flags[layout.F_SWITCHING] = _SWITCHING[law.switching] if law.law == "switching" else 0
+    flags[layout.F_SAMPLED] = model.sampled
+    flags[layout.F_LAG] = _LAG[model.lag_mode]
+    flags[layout.F_MIXER] = model.mixer is not None
+    flags[layout.F_PAPER_DISTURBANCE] = design.disturbance.model == "paper"
+    flags[layout.F_CONSTANT_DISTURBANCE] = bool(constant.any())
+    flags[layout.F_DISPERSED] = not parameters.is_nominal()
     noise = design.simulation.noise
-    flags[kernel.F_NOISY] = noise.gyro > 0 or noise.attitude > 0
-    flags[kernel.F_SUBSTEPS] = plan.substeps
-    flags[kernel.F_STEPS] = plan.steps
-    flags[kernel.F_GROWTH_WINDOWS] = rule.growth_windows
-    flags[kernel.F_GROWTH_RUN] = rule.growth_run
-    flags[kernel.F_TORQUE_LIMIT] = rule.torque_limit is not None
-    flags[kernel.F_MAX_TORQUE] = model.max_torque is not None
-    scalars = np.zeros(kernel.S_COUNT)
-    scalars[kernel.S_STEP] = plan.step
-    scalars[kernel.S_PERIOD] = plan.sample_period or 0.0
-    scalars[kernel.S_LAG] = model.lag
+    flags[layout.F_NOISY] = noise.gyro > 0 or noise.attitude > 0
+    flags[layout.F_SUBSTEPS] = plan.substeps
+    flags[layout.F_STEPS] = plan.steps
+    flags[layout.F_GROWTH_WINDOWS] = rule.growth_windows
+    flags[layout.F_GROWTH_RUN] = rule.growth_run
+    flags[layout.F_TORQUE_LIMIT] = rule.torque_limit is not None
+    flags[layout.F_MAX_TORQUE] = model.max_torque is not None
+    scalars = np.zeros(layout.S_COUNT)
+    scalars[layout.S_STEP] = plan.step
+    scalars[layout.S_PERIOD] = plan.sample_period or 0.0
+    scalars[layout.S_LAG] = model.lag
     mixer = np.zeros((2, 4, 4))
     if model.mixer is not None:
         matrix = model.mixer.mixing_matrix
         mixer[0] = np.linalg.inv(matrix)
         mixer[1, 0:3] = matrix[1:]
         low, high = model.mixer.thrust_limits
-        scalars[kernel.S_HOVER_THRUST] = model.mixer.hover_thrust
-        scalars[kernel.S_THRUST_LOW] = low
-        scalars[kernel.S_THRUST_HIGH] = high
-        scalars[kernel.S_THRUST_CONSTANT] = model.mixer.thrust_constant
-    scalars[kernel.S_BOUNDARY_LAYER] = law.boundary_layer
-    scalars[kernel.S_STATE_LIMIT] = rule.state_limit
-    scalars[kernel.S_ATTITUDE_LIMIT] = rule.attitude_limit
-    scalars[kernel.S_TRANSIENT] = monitor.transient
-    scalars[kernel.S_WINDOW] = monitor.window
-    scalars[kernel.S_GROWTH_FACTOR] = rule.growth_factor
-    scalars[kernel.S_TORQUE_TOLERANCE] = _TORQUE_TOLERANCE
-    scalars[kernel.S_GIMBAL_STOP] = GIMBAL_STOP_ANGLE
-    scalars[kernel.S_GIMBAL_WARNING] = GIMBAL_WARNING_ANGLE
-    vectors = np.zeros((kernel.V_COUNT, 3))
+        scalars[layout.S_HOVER_THRUST] = model.mixer.hover_thrust
+        scalars[layout.S_THRUST_LOW] = low
+        scalars[layout.S_THRUST_HIGH] = high
+        scalars[layout.S_THRUST_CONSTANT] = model.mixer.thrust_constant
+    scalars[layout.S_BOUNDARY_LAYER] = law.boundary_layer
+    scalars[layout.S_STATE_LIMIT] = rule.state_limit
+    scalars[layout.S_ATTITUDE_LIMIT] = rule.attitude_limit
+    scalars[layout.S_TRANSIENT] = monitor.transient
+    scalars[layout.S_WINDOW] = monitor.window
+    scalars[layout.S_GROWTH_FACTOR] = rule.growth_factor
+    scalars[layout.S_TORQUE_TOLERANCE] = _TORQUE_TOLERANCE
+    scalars[layout.S_GIMBAL_STOP] = GIMBAL_STOP_ANGLE
+    scalars[layout.S_GIMBAL_WARNING] = GIMBAL_WARNING_ANGLE
+    vectors = np.zeros((layout.V_COUNT, 3))
     alpha_odd = np.asarray(law.alpha_odd, dtype=float)
-    vectors[kernel.V_INERTIA] = model.inertia
-    vectors[kernel.V_PLANT_COEFFICIENTS] = gyroscopic_coefficients(model.inertia)
-    vectors[kernel.V_K1] = np.broadcast_to(model.k1, (3,))
-    vectors[kernel.V_K2] = np.broadcast_to(model.k2, (3,))
-    vectors[kernel.V_ALPHA_ODD] = alpha_odd
-    vectors[kernel.V_ALPHA_ODD_SQUARED] = alpha_odd**2
-    vectors[kernel.V_ALPHA_EVEN] = law.alpha_even
-    vectors[kernel.V_BETA] = law.beta
-    vectors[kernel.V_LAW_INERTIA] = law.inertia
-    vectors[kernel.V_LAW_GYROSCOPIC] = gyroscopic_coefficients(law.inertia)
-    vectors[kernel.V_TARGET] = law.target
-    vectors[kernel.V_CONSTANT_DISTURBANCE] = constant
+    vectors[layout.V_INERTIA] = model.inertia
+    vectors[layout.V_PLANT_COEFFICIENTS] = gyroscopic_coefficients(model.inertia)
+    vectors[layout.V_K1] = np.broadcast_to(model.k1, (3,))
+    vectors[layout.V_K2] = np.broadcast_to(model.k2, (3,))
+    vectors[layout.V_ALPHA_ODD] = alpha_odd
+    vectors[layout.V_ALPHA_ODD_SQUARED] = alpha_odd**2
+    vectors[layout.V_ALPHA_EVEN] = law.alpha_even
+    vectors[layout.V_BETA] = law.beta
+    vectors[layout.V_LAW_INERTIA] = law.inertia
+    vectors[layout.V_LAW_GYROSCOPIC] = gyroscopic_coefficients(law.inertia)
+    vectors[layout.V_TARGET] = law.target
+    vectors[layout.V_CONSTANT_DISTURBANCE] = constant
     if rule.torque_limit is not None:
-        vectors[kernel.V_TORQUE_LIMIT] = rule.torque_limit
+        vectors[layout.V_TORQUE_LIMIT] = rule.torque_limit
     if model.max_torque is not None:
-        vectors[kernel.V_MAX_TORQUE] = model.max_torque
+        vectors[layout.V_MAX_TORQUE] = model.max_torque
     per_sample = np.empty((model.samples, 4, 3))
     per_sample[:, 0] = model.observer_inertia
     per_sample[:, 1] = gyroscopic_coefficients(model.observer_inertia)
@@ -142,7 +148,7 @@ def _pack(
     zoh = np.zeros((2, 3, 2, 2))
     observer = np.zeros((model.samples, 2, 3))
     if model.sampled:
-        zoh[0], zoh[1] = zoh_observer_matrices(vectors[kernel.V_K1], vectors[kernel.V_K2],
+        zoh[0], zoh[1] = zoh_observer_matrices(vectors[layout.V_K1], vectors[layout.V_K2],
                                                1.0 / design.simulation.sample_rate)  # fmt: skip
         observer[:, 0] = model.controller.observer.rate_estimate
         observer[:, 1] = model.controller.observer.disturbance_estimate
@@ -194,11 +200,11 @@ def _fill_accumulator(
 
 
 def _offsets(wanted: Sequence[str]) -> tuple[NDArray, dict[str, slice]]:
-    kernel = _kernel_module()
-    offsets = np.full(kernel.SIGNAL_WIDTH, -1, dtype=np.int64)
+    layout = _layout_module()
+    offsets = np.full(layout.SIGNAL_WIDTH, -1, dtype=np.int64)
     slices: dict[str, slice] = {}
     base = used = 0
-    for name in kernel.CHANNEL_ORDER:
+    for name in layout.CHANNEL_ORDER:
         width = _WIDTHS.get(name, 3)
         if name in wanted:
             offsets[base : base + width] = np.arange(used, used + width)
@@ -237,7 +243,7 @@ def integrate_compiled(
     progress : callable, optional
         Called with the completed fraction.
     """
-    kernel = _kernel_module()
+    kernel, layout = _kernel_module(), _layout_module()
     samples = model.samples
     simulation = model.design.simulation
     times = plan.times
@@ -265,7 +271,7 @@ def integrate_compiled(
     slot_of_point = np.full(points_total, -1, dtype=np.int64)
     slot_of_point[stored_index] = np.arange(stored_index.size)
     traces = np.full((samples, stored_index.size, max(1, width)), np.nan)
-    held = np.zeros((samples, kernel.H_COUNT))
+    held = np.zeros((samples, layout.H_COUNT))
     window_state = np.array([monitor.window_index, monitor.closed], dtype=np.int64)
     pitch_record = np.empty((2, samples))
     pitch_record[0] = np.abs(state[:, 1])
@@ -281,9 +287,9 @@ def integrate_compiled(
         monitor.value,
     )
     column_axes = np.asarray(model.column_axes, dtype=np.int64)
-    work = np.zeros((8, kernel.SIGNAL_WIDTH))
+    work = np.zeros((8, layout.SIGNAL_WIDTH))
     work[7] = np.nan
-    packed["scalars"][kernel.S_ESTIMATION_START] = estimation_start
+    packed["scalars"][layout.S_ESTIMATION_START] = estimation_start
     noisy = noise is not None
     stretch = points_total if not noisy else int(max(64, _MAX_BUFFER // (6 * samples)))
     if progress is not None:

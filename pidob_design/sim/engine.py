@@ -4,6 +4,11 @@ Every run of a batch is integrated by the same fixed-step RK4 call on a (samples
 Monte Carlo campaign of a thousand runs costs about as many numpy calls as one run. Metrics are
 accumulated chunk by chunk; a batch keeps only the traces it is asked for, decimated.
 
+The loop runs on the compiled kernel (:mod:`pidob_design.sim.compiled_engine`, the same
+operations per sample, equal to the numpy loop below to rounding and independent of the batch);
+the numpy loop :func:`_integrate` serves disturbances given by expressions, and the result's
+notes say so.
+
 Conventions
 -----------
 - ``controller``: ``"composite"`` (observer estimate, eqs. 11–13), ``"none"`` (no-compensation

@@ -38,6 +38,7 @@ from pidob_design.serialisation import finite_or_none
 
 __all__ = [
     "SETTLING_FRACTION",
+    "SUMMARY_METRICS",
     "MetricAccumulator",
     "Metrics",
     "settling_band",
@@ -46,6 +47,15 @@ __all__ = [
 
 Array = NDArray[np.float64]
 SETTLING_FRACTION = 0.02
+SUMMARY_METRICS: tuple[str, ...] = (
+    "settling_time",
+    "max_error_after_transient",
+    "rms_error",
+    "peak_torque",
+    "max_estimation_error_after_te",
+    "improvement",
+)
+"""The per-axis metrics a run is summarised by: its notebook table and the flight comparison."""
 
 
 def settling_band(initial_error: ArrayLike) -> Array:
@@ -147,6 +157,11 @@ class Metrics:
         with np.errstate(divide="ignore", invalid="ignore"):
             ratio = baseline_error / self.max_error_after_transient
         return replace(self, improvement=ratio, baseline_max_error_after_transient=baseline_error)
+
+    def summary_rows(self, keys: tuple[str, ...] = SUMMARY_METRICS) -> list[list[Any]]:
+        """Rows ``[metric, roll, pitch, yaw]`` of the JSON-ready values of ``keys``."""
+        axes = self.to_dict()["axes"]
+        return [[key, *(axes[axis][key] for axis in AXES)] for key in keys]
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready metrics: the per-axis ones under ``axes`` → roll, pitch, yaw (lists over

@@ -24,6 +24,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from pidob_design.design.simulation import KINEMATICS
+
 __all__ = [
     "GIMBAL_STOP_ANGLE",
     "GIMBAL_WARNING_ANGLE",
@@ -36,8 +38,6 @@ __all__ = [
     "gyroscopic_coefficients",
     "rate_products",
 ]
-
-KINEMATICS: tuple[str, ...] = ("paper", "full")
 
 GIMBAL_WARNING_ANGLE = np.deg2rad(80.0)
 """|θ| in rad beyond which a ``"full"``-kinematics run reports an approach to gimbal lock."""

@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 from pidob_design.atomic import atomic_write_text
 from pidob_design.design.schema import AXES
 from pidob_design.display import format_number, html_block, html_table
-from pidob_design.serialisation import data_frame, finite_or_none
+from pidob_design.serialisation import csv_text, data_frame, finite_or_none
 from pidob_design.sim.metrics import Metrics
 
 __all__ = ["BatchResult", "SimulationResult", "read_only"]
@@ -182,25 +182,13 @@ class SimulationResult:
     def to_csv(self, directory: str | Path) -> Path:
         """Write ``traces.csv`` and ``metrics.json`` into ``directory`` (each atomically)."""
         folder = Path(directory)
-        names, table = self.trace_table()
-        lines = [",".join(names)]
-        lines += [",".join(f"{value:.12g}" for value in row) for row in table]
-        atomic_write_text(folder / "traces.csv", "\n".join(lines) + "\n")
+        atomic_write_text(folder / "traces.csv", csv_text(*self.trace_table()))
         text = json.dumps(self.to_dict(), indent=2, allow_nan=False, ensure_ascii=False)
         atomic_write_text(folder / "metrics.json", text + "\n")
         return folder
 
     def _repr_html_(self) -> str:
-        metrics = self.metrics.to_dict()
-        keys = (
-            "settling_time",
-            "max_error_after_transient",
-            "rms_error",
-            "peak_torque",
-            "max_estimation_error_after_te",
-            "improvement",
-        )
-        rows = [[key, *(metrics["axes"][axis][key] for axis in AXES)] for key in keys]
+        rows = self.metrics.summary_rows()
         status = (
             f"diverged at t = {format_number(self.diverged_at)} s ({self.diverged_axis})"
             if self.diverged

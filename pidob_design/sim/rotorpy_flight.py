@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 import time as wall_clock
 from dataclasses import dataclass, field, replace
-from typing import Any, Protocol
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -39,12 +39,12 @@ from numpy.typing import ArrayLike, NDArray
 from pidob_design.design.schema import AXES, Design
 from pidob_design.display import html_block, html_table
 from pidob_design.errors import UsageError
-from pidob_design.serialisation import finite_or_none
+from pidob_design.serialisation import Serialisable, to_jsonable
 from pidob_design.sim.actuators import build_mixer
 from pidob_design.sim.controllers import BacksteppingLaw, CompositeController
 from pidob_design.sim.disturbances import DisturbanceModel
 from pidob_design.sim.engine import simulate
-from pidob_design.sim.metrics import MetricAccumulator, Metrics, settling_band
+from pidob_design.sim.metrics import SUMMARY_METRICS, MetricAccumulator, Metrics, settling_band
 from pidob_design.sim.observer import PIDisturbanceObserver
 from pidob_design.sim.plant import body_rates_from_euler_rates
 from pidob_design.sim.results import SimulationResult, read_only
@@ -90,15 +90,8 @@ MAX_BODY_RATE = 1e3
 """Body rate in rad/s beyond which a flight counts as diverged."""
 FLIGHT_CONTROLLERS: tuple[str, ...] = ("composite", "none")
 """Compensations a flight offers: the observer estimate, or none (the baseline)."""
-COMPARED_METRICS: tuple[str, ...] = (
-    "settling_time",
-    "max_error_after_transient",
-    "rms_error",
-    "peak_torque",
-    "max_estimation_error_after_te",
-    "improvement",
-)
-"""Per-axis metrics set side by side with the toolbox's run."""
+COMPARED_METRICS: tuple[str, ...] = SUMMARY_METRICS
+"""Per-axis metrics set side by side with the toolbox's run: a run's summary metrics."""
 
 
 class FlightController(Protocol):
@@ -194,24 +187,24 @@ class FlightResult:
 
     def to_dict(self) -> dict[str, Any]:
         """Metrics and flight description, JSON-ready (metrics keyed like ``pidob simulate``)."""
-        metrics = self.metrics.to_dict()
-        data: dict[str, Any] = {
-            "design": self.design_name,
-            "controller": self.controller,
-            "simulator": f"rotorpy {self.rotorpy_version} Multirotor",
-            "sample_rate": float(self.sample_rate),
-            "sample_rate_source": self.sample_rate_source,
-            "duration": float(self.time[-1]),
-            "vehicle": self.vehicle.to_dict(),
-            "diverged": bool(self.diverged),
-            "diverged_at": finite_or_none(self.diverged_at),
-            "divergence_reason": self.divergence_reason,
-            "attitude_at_end": [finite_or_none(value) for value in self.attitude[-1]],
-            "position_at_end": [finite_or_none(value) for value in self.position[-1]],
-        }
-        data.update(metrics)
-        data["notes"] = list(self.notes)
-        return data
+        return to_jsonable(
+            {
+                "design": self.design_name,
+                "controller": self.controller,
+                "simulator": f"rotorpy {self.rotorpy_version} Multirotor",
+                "sample_rate": float(self.sample_rate),
+                "sample_rate_source": self.sample_rate_source,
+                "duration": float(self.time[-1]),
+                "vehicle": self.vehicle,
+                "diverged": self.diverged,
+                "diverged_at": self.diverged_at,
+                "divergence_reason": self.divergence_reason,
+                "attitude_at_end": self.attitude[-1],
+                "position_at_end": self.position[-1],
+                **self.metrics.to_dict(),
+                "notes": self.notes,
+            }
+        )
 
     def trace_table(self) -> tuple[list[str], Array]:
         """Return (column names, values) of every trace, time first."""
@@ -235,9 +228,7 @@ class FlightResult:
         return names, np.hstack(columns)
 
     def _repr_html_(self) -> str:
-        metrics = self.metrics.to_dict()
-        axes = metrics["axes"]
-        rows = [[key, *(axes[axis][key] for axis in AXES)] for key in COMPARED_METRICS]
+        rows = self.metrics.summary_rows(COMPARED_METRICS)
         status = (
             f"diverged at t = {self.diverged_at:.3f} s: {self.divergence_reason}"
             if self.diverged
@@ -501,7 +492,7 @@ def _ratio(flown: float | None, toolbox: float | None) -> float | None:
 
 
 @dataclass(frozen=True)
-class FlightComparison:
+class FlightComparison(Serialisable):
     """A rotorpy flight side by side with the toolbox's run of the same discrete controller.
 
     Attributes
@@ -518,6 +509,15 @@ class FlightComparison:
     flight: FlightResult
     toolbox: SimulationResult
     toolbox_sample_rate_changed: bool
+
+    json_omitted = frozenset({"toolbox_sample_rate_changed"})
+    json_properties = ("ratios", "compared_metrics", "notes")
+    json_keys: ClassVar[dict[str, str]] = {"ratios": "ratio"}
+
+    @property
+    def compared_metrics(self) -> tuple[str, ...]:
+        """The metrics compared (:data:`COMPARED_METRICS`)."""
+        return COMPARED_METRICS
 
     @property
     def ratios(self) -> dict[str, dict[str, float | None]]:
@@ -539,16 +539,6 @@ class FlightComparison:
                 f"(pidob simulate --set simulation.sample_rate={self.flight.sample_rate:g})"
             )
         return (*self.flight.notes, *extra)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready: the flight, the toolbox run, the ratios and the notes."""
-        return {
-            "flight": self.flight.to_dict(),
-            "toolbox": self.toolbox.to_dict(),
-            "ratio": self.ratios,
-            "compared_metrics": list(COMPARED_METRICS),
-            "notes": list(self.notes),
-        }
 
     def _repr_html_(self) -> str:
         flown = self.flight.metrics.to_dict()["axes"]

@@ -13,9 +13,13 @@ backstepping
 bridge
     The one path from these expressions to numbers (``sympy.lambdify``).
 paper_claims, audit_items, audit
-    The paper's claims as data, the result types, and the audit that computes each verdict.
+    The paper's claims as data, the result types, and the audit that computes each verdict;
+    audit_proof, audit_scaling, audit_document and audit_references hold its items by passage,
+    audit_latex the LaTeX of their formulas.
 latex
     LaTeX strings of the derived expressions for the report.
+text
+    The same expressions as one line of readable text (k₁², α₁ z₁), for terminals and prose.
 summary
     JSON-safe derivation summary and audit for a design (the ``derive``/``audit`` payloads).
 

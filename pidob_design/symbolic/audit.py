@@ -14,19 +14,26 @@ from typing import Any
 
 import numpy as np
 import sympy as sp
-from sympy.physics import units
 
-from pidob_design.design.laws import check_scaling_law
 from pidob_design.display import format_number
 from pidob_design.errors import UsageError
 from pidob_design.symbolic import bridge
+from pidob_design.symbolic.audit_document import document_items
 from pidob_design.symbolic.audit_items import (
     VERDICTS,
     AuditItem,
     AuditReport,
 )
+from pidob_design.symbolic.audit_latex import (
+    condition_latex,
+    joined_latex,
+    numbers_latex,
+    stacked_latex,
+    state_space_latex,
+)
 from pidob_design.symbolic.audit_proof import in_paper_order, proof_items
 from pidob_design.symbolic.audit_references import equation_reference_item
+from pidob_design.symbolic.audit_scaling import scaling_items
 from pidob_design.symbolic.backstepping import (
     alpha_even,
     alpha_odd,
@@ -36,7 +43,14 @@ from pidob_design.symbolic.backstepping import (
     switching_gain,
     switching_law_dynamics,
 )
-from pidob_design.symbolic.mismatch import paper_torque_gain, relative_inertia_errors
+from pidob_design.symbolic.latex import (
+    backstepping_latex,
+    characteristic_polynomial_latex,
+    eigenvalues_latex,
+    error_dynamics_latex,
+    factored_latex,
+    linear_combination_latex,
+)
 from pidob_design.symbolic.observer import gain_1, gain_2, laplace_variable, observer_error_dynamics
 from pidob_design.symbolic.paper_claims import (
     PAPER_CLAIMS,
@@ -46,12 +60,7 @@ from pidob_design.symbolic.paper_claims import (
     claim_error,
     claim_z2,
 )
-from pidob_design.symbolic.scaling import (
-    base_gain_1,
-    base_gain_2,
-    paper_rescaled_dynamics,
-    scaling_law,
-)
+from pidob_design.symbolic.text import formula_text
 
 __all__ = [
     "PAPER_CLAIMS",
@@ -88,14 +97,17 @@ def _observer_items(claims: PaperClaims, gains: list[tuple[float, float]]) -> li
         AuditItem(
             id="observer-error-dynamics",
             location="Section III, eq. (4)",
-            claim="ẋ = [[−L1, I3], [−L2, 0]] x + [0; I3] ζ for x = (η, e)",
-            derived=f"per axis A = {derivation.A_axis.tolist()}, B = {derivation.B_axis.tolist()}"
-            " (Jacobian of η̇, ė from eqs. 1 and 3 with Ĵ = J)",
+            claim="ẋ = [[−L₁, I₃], [−L₂, 0]] x + [0; I₃] ζ for x = (η, e)",
+            derived=f"per axis A = {formula_text(derivation.A_axis)}, "
+            f"B = {formula_text(derivation.B_axis)} (Jacobian of η̇, ė from eqs. 1 and 3 with "
+            "Ĵ = J)",
             verdict="holds" if same_matrices else "fails",
-            evidence=f"claimed − derived A = {matrix_difference.tolist()}, "
-            f"B = {input_difference.tolist()}; gyroscopic/torque residual with Ĵ = J: "
-            f"{derivation.nominal_residual.T.tolist()[0][:3]}",
+            evidence=f"claimed − derived A = {formula_text(matrix_difference)}, "
+            f"B = {formula_text(input_difference)}; gyroscopic/torque residual with Ĵ = J: "
+            f"{formula_text(derivation.nominal_residual.T.tolist()[0][:3])}",
             values={"matrix_difference_is_zero": bool(same_matrices)},
+            claimed_latex=state_space_latex(claims.observer_matrix, claims.observer_input),
+            derived_latex=error_dynamics_latex(derivation)["axis"],
         )
     ]
 
@@ -122,22 +134,32 @@ def _observer_items(claims: PaperClaims, gains: list[tuple[float, float]]) -> li
             id="observer-eigenvalues",
             location="Section III, after eq. (4)",
             claim="the eigenvalues of A are "
-            + " and ".join(str(v) for v in claims.observer_eigenvalues),
-            derived="det(sI − A) = s**2 + k_1*s + k_2, eigenvalues "
-            + " and ".join(str(v) for v in derivation.eigenvalues)
-            + f", ωn = {derivation.natural_frequency}, ζ = {derivation.damping_ratio}",
+            + " and ".join(formula_text(v) for v in claims.observer_eigenvalues),
+            derived=f"det(sI − A) = {formula_text(derivation.characteristic_polynomial)}, "
+            "eigenvalues "
+            + " and ".join(formula_text(v) for v in derivation.eigenvalues)
+            + f", ωn = {formula_text(derivation.natural_frequency)}, "
+            f"ζ = {formula_text(derivation.damping_ratio)}",
             verdict="holds" if agrees else "fails",
-            evidence=f"at k1 = {_number(first['k1'])}, k2 = {_number(first['k2'])}: derived "
+            evidence=f"at k₁ = {_number(first['k1'])}, k₂ = {_number(first['k2'])}: derived "
             f"{_numbers(first['derived'])} (ωn = "
             f"{_number(float(bridge.observer_natural_frequency(first['k1'], first['k2'])))} rad/s, "
             f"ζ = {_number(float(bridge.observer_damping_ratio(first['k1'], first['k2'])))}), "
             f"claimed {_numbers(first['claimed'])}; largest distance {_number(worst)} rad/s; "
-            f"claimed polynomial − derived = {poly_difference}",
+            f"claimed polynomial − derived = {formula_text(poly_difference)}",
             values={
                 "points": mismatches,
                 "largest_distance": worst,
                 "polynomial_difference": str(poly_difference),
             },
+            claimed_latex=r"\lambda_{1,2} = "
+            + r",\ ".join(sp.latex(v) for v in claims.observer_eigenvalues),
+            derived_latex=stacked_latex(
+                (
+                    characteristic_polynomial_latex(derivation),
+                    eigenvalues_latex(derivation)["eigenvalues"],
+                )
+            ),
         )
     )
 
@@ -150,68 +172,22 @@ def _observer_items(claims: PaperClaims, gains: list[tuple[float, float]]) -> li
             id="observer-stability",
             location="Section III, after eq. (4)",
             claim="A is stable when "
-            + " and ".join(f"{v} > 0" for v in claims.observer_stability_symbols),
-            derived=f"Routh first column {routh}: stable iff k_1 > 0 and k_2 > 0",
+            + " and ".join(f"{formula_text(v)} > 0" for v in claims.observer_stability_symbols),
+            derived=f"Routh first column {formula_text(routh)}: stable iff every entry is positive",
             verdict="holds" if sufficient else "fails",
             evidence="every Routh entry is positive under the claimed condition"
             if sufficient
             else "some Routh entry is not positive under the claimed condition",
             values={"routh_column": [str(c) for c in routh]},
-        )
-    )
-    return items
-
-
-def _scaling_items(claims: PaperClaims, k1: float, k2: float) -> list[AuditItem]:
-    rescaled = paper_rescaled_dynamics()
-    matrix_difference = sp.simplify(claims.rescaled_matrix - rescaled.A_over_rho)
-    input_difference = sp.simplify(claims.rescaled_input - rescaled.B_over_rho)
-    same = matrix_difference.is_zero_matrix and input_difference.is_zero_matrix
-    items = [
-        AuditItem(
-            id="rescaled-dynamics",
-            location="Section III, eq. (5)",
-            claim="(1/ρ) ẋ = [[−ρ1⁰, I/ρ], [−ρ2⁰, 0]] x + [0; I/ρ] ζ for L = ρ(ρ1⁰, ρ2⁰)",
-            derived=f"A/ρ = {rescaled.A_over_rho.tolist()}, B/ρ = {rescaled.B_over_rho.tolist()}",
-            verdict="holds" if same else "fails",
-            evidence=f"claimed − derived = {matrix_difference.tolist()}, "
-            f"{input_difference.tolist()}; but lim A/ρ = {rescaled.A_limit.tolist()} has "
-            f"eigenvalues {list(rescaled.A_limit_eigenvalues)}: a zero (slow) mode remains",
-            values={"limit_eigenvalues": [str(v) for v in rescaled.A_limit_eigenvalues]},
-        )
-    ]
-    check_scaling_law(claims.convergence_law, "convergence_law")
-    law = scaling_law(claims.convergence_law)
-    at_base = {base_gain_1: k1, base_gain_2: k2}
-    rho_values = np.array([1.0, 1e2, 1e4, 1e6])
-    scaled_k1, scaled_k2 = bridge.scaled_gains(claims.convergence_law, rho_values, k1, k2)
-    slow = bridge.observer_poles(scaled_k1, scaled_k2)
-    slowest = slow[np.arange(len(rho_values)), np.argmax(slow.real, axis=-1)]
-    ramp = bridge.observer_ramp_error(scaled_k1, scaled_k2)
-    bandwidth = bridge.observer_bandwidth(scaled_k1, scaled_k2)
-    limits = [sp.N(v.subs(at_base)) for v in law.limits]
-    ramp_limit = sp.N(law.ramp_steady_error_limit.subs(at_base).subs(sp.Symbol("a", real=True), 1))
-    items.append(
-        AuditItem(
-            id="rho-convergence",
-            location="Section III, after eq. (5)",
-            claim=f"under the {law.law} law (k1, k2) = ({law.gains[0]}, {law.gains[1]}) the "
-            "estimates converge (η → 0, e → 0) as ρ → ∞",
-            derived=f"eigenvalue limits {[str(v) for v in law.limits]}, ramp error limit "
-            f"{law.ramp_steady_error_limit}, bandwidth limit {law.bandwidth_limit}",
-            verdict="holds" if law.converges else "fails",
-            evidence=f"for k1⁰ = {_number(k1)}, k2⁰ = {_number(k2)} at ρ = "
-            f"{_numbers(rho_values)}: slowest pole {_numbers(slowest)} rad/s "
-            f"(limit {_numbers([complex(v) for v in limits if v.is_finite] or [np.inf])}), "
-            f"ramp error per unit slope {_numbers(ramp)} s (limit {_number(float(ramp_limit))}), "
-            f"d→d̂ bandwidth {_numbers(bandwidth)} rad/s",
-            values={
-                "rho": rho_values,
-                "slowest_pole": slowest,
-                "ramp_error_per_slope": ramp,
-                "bandwidth": bandwidth,
-                "converges": law.converges,
-            },
+            claimed_latex=r",\ ".join(
+                sp.latex(v) + " > 0" for v in claims.observer_stability_symbols
+            ),
+            derived_latex=joined_latex(
+                (
+                    characteristic_polynomial_latex(derivation),
+                    r"\text{Routh first column } " + sp.latex(sp.Tuple(*routh)) + " > 0",
+                )
+            ),
         )
     )
     return items
@@ -235,22 +211,33 @@ def _backstepping_items(
             if np.max(poles) >= 0:
                 counterexamples.append({"alpha_1": a1, "alpha_2": a2, "poles": poles})
     first = max(counterexamples, key=lambda c: np.max(c["poles"])) if counterexamples else None
+    loop_latex = backstepping_latex()
+    stability_latex = r"\text{stable} \iff " + loop_latex["stability_condition"]
     items = [
         AuditItem(
             id="constant-gain-condition",
             location="Section IV.A, eqs. (8)–(10)",
-            claim=f"the law of eq. (8) stabilises the axis when {claims.constant_gain_condition}",
-            derived=f"ż1 = {loop.rates[0]}, ż2 = {loop.rates[1]} (set-point: ẍ1ᵈ = 0); "
-            f"poles {list(loop.eigenvalues)}; Routh ⇒ {loop.stability_condition}",
+            claim="the law of eq. (8) stabilises the axis when "
+            f"{formula_text(claims.constant_gain_condition)}",
+            derived=f"ż₁ = {formula_text(loop.rates[0])}, ż₂ = {formula_text(loop.rates[1])} "
+            f"(set-point: ẍ₁ᵈ = 0); poles {formula_text(list(loop.eigenvalues))}; Routh ⇒ "
+            f"{formula_text(loop.stability_condition)}",
             verdict="fails" if counterexamples else "holds",
             evidence=(
-                f"α1 = {_number(first['alpha_1'])}, α2 = {_number(first['alpha_2'])} meets the "
+                f"α₁ = {_number(first['alpha_1'])}, α₂ = {_number(first['alpha_2'])} meets the "
                 f"claimed condition but has poles {_numbers(first['poles'])}; "
                 f"{len(counterexamples)} of 25 grid points do"
                 if first
                 else "no grid point meets the claimed condition with a pole in Re ≥ 0"
             ),
             values={"counterexamples": counterexamples},
+            claimed_latex=condition_latex(claims.constant_gain_condition),
+            derived_latex=stacked_latex(
+                (
+                    joined_latex((loop_latex["z1_rate"], loop_latex["z2_rate"])),
+                    joined_latex((loop_latex["eigenvalues"], stability_latex)),
+                )
+            ),
         )
     ]
 
@@ -265,18 +252,32 @@ def _backstepping_items(
         AuditItem(
             id="constant-gain-paper-values",
             location="Section IV.C",
-            claim=f"α1…α6 = {', '.join(_number(a) for a in alpha)} stabilise the attitude loops",
-            derived=f"stable iff {loop.stability_condition} on each axis",
+            claim=f"α₁…α₆ = {', '.join(_number(a) for a in alpha)} stabilise the attitude loops",
+            derived=f"stable iff {formula_text(loop.stability_condition)} on each axis",
             verdict="holds" if stable else "fails",
             evidence="poles "
             + "; ".join(
                 f"{name}: {_numbers(p)}"
                 for name, p in zip(("roll", "pitch", "yaw"), poles, strict=True)
             )
-            + "; ‖e→z1‖₁ = "
+            + "; ‖e→z₁‖₁ = "
             + ", ".join(_number(v) for v in l1)
-            + f" s²; V = ½(z1² + z2²) decreasing for e = 0: {definite}",
+            + " s²; V = ½(z₁² + z₂²) decreasing for e = 0: "
+            + ", ".join(
+                f"{name} {'yes' if value else 'no'}"
+                for name, value in zip(("roll", "pitch", "yaw"), definite, strict=True)
+            ),
             values={"poles": poles, "l1_norm": l1, "lyapunov_definite": definite},
+            claimed_latex=r"\alpha_{1}, \ldots, \alpha_{6} = " + numbers_latex(alpha),
+            derived_latex=stacked_latex(
+                (
+                    stability_latex,
+                    r",\quad ".join(
+                        rf"\lambda_{{\text{{{name}}}}} = {numbers_latex(p)}"
+                        for name, p in zip(("roll", "pitch", "yaw"), poles, strict=True)
+                    ),
+                )
+            ),
         )
     )
 
@@ -302,17 +303,18 @@ def _backstepping_items(
         switching_gain: beta[0],
     }
     derived_value = float(switching.lyapunov_derivative.subs(at_initial))
+    lyapunov_terms = [z1**2, z1 * z2, z2**2, sp.Abs(z2), loop.estimation_error * z2]
     claimed_value = float(claimed_rate.subs(at_initial))
     items.append(
         AuditItem(
             id="lyapunov-derivative-eq14",
             location="Section IV.B, eq. (14)",
-            claim=f"with α2 = {claims.switching_gain_law}, "
-            f"V̇ = {claims.switching_lyapunov_derivative}",
-            derived=f"V = ½(z1² + z2²) gives V̇ = {switching.lyapunov_derivative}",
+            claim=f"with α₂ = {formula_text(claims.switching_gain_law)}, "
+            f"V̇ = {formula_text(claims.switching_lyapunov_derivative)}",
+            derived=f"V = ½(z₁² + z₂²) gives V̇ = {formula_text(switching.lyapunov_derivative)}",
             verdict="holds" if difference == 0 else "fails",
-            evidence=f"derived − claimed = {difference}; at the paper's initial state "
-            f"(z1, z2) = ({_number(z_initial[0])}, {_number(z_initial[1])}), e = 0: derived "
+            evidence=f"derived − claimed = {formula_text(difference)}; at the paper's initial "
+            f"state (z₁, z₂) = ({_number(z_initial[0])}, {_number(z_initial[1])}), e = 0: derived "
             f"V̇ = {_number(derived_value)}, claimed {_number(claimed_value)}",
             values={
                 "difference": str(difference),
@@ -320,6 +322,14 @@ def _backstepping_items(
                 "derived_value": derived_value,
                 "claimed_value": claimed_value,
             },
+            claimed_latex=joined_latex(
+                (
+                    r"\alpha_{2} = " + sp.latex(claims.switching_gain_law),
+                    r"\dot{V} = " + sp.latex(claims.switching_lyapunov_derivative),
+                )
+            ),
+            derived_latex=r"\dot{V} = "
+            + linear_combination_latex(switching.lyapunov_derivative, lyapunov_terms),
         )
     )
 
@@ -358,24 +368,39 @@ def _backstepping_items(
         AuditItem(
             id="switching-law-stability",
             location="Section IV.B",
-            claim=f"α2 = {claims.switching_gain_law} with β > b_e makes V̇ < 0 for t > t_e "
-            "(stability, no region stated)",
-            derived=f"ż2 = {switching.z2_rate}; |z2| decreases for every |e| ≤ b_e only while "
-            f"|z2| < {switching.attraction_radius}, and grows for every such e beyond "
-            f"{switching.divergence_radius}",
+            claim=f"α₂ = {formula_text(claims.switching_gain_law)} with β > bₑ makes V̇ < 0 "
+            "for t > tₑ (stability, no region stated)",
+            derived=f"ż₂ = {formula_text(switching.z2_rate)}; |z₂| decreases for every "
+            f"|e| ≤ bₑ only while |z₂| < {formula_text(switching.attraction_radius)}, and grows "
+            f"for every such e beyond {formula_text(switching.divergence_radius)}",
             verdict="holds" if is_global else "fails",
             evidence="; ".join(
-                f"{r['axis']}: radius {_number(r['radius'])} rad/s, z2(0) = "
+                f"{r['axis']}: radius {_number(r['radius'])} rad/s, z₂(0) = "
                 f"{_number(r['initial_z2'])} ({'inside' if r['inside'] else 'outside'})"
                 for r in radius_values
             )
-            + f" (β = {_numbers(beta)}, b_e = "
+            + f" (β = {_numbers(beta)}, bₑ = "
             + ", ".join(_number(value) if np.isfinite(value) else "–" for value in bounds)
             + " rad/s²)"
             + (
-                f"; roll z2(5 s) = {_number(escape_value)} rad/s with e = 0" if escape_value else ""
+                f"; roll z₂(5 s) = {_number(escape_value)} rad/s with e = 0" if escape_value else ""
             ),
             values={"axes": radius_values, "roll_z2_at_5s": escape_value},
+            claimed_latex=r"\alpha_{2} = "
+            + sp.latex(claims.switching_gain_law)
+            + r",\ \beta > b_{e} \Rightarrow \dot{V} < 0 \text{ for } t > t_{e}",
+            derived_latex=stacked_latex(
+                (
+                    r"\dot{z}_{2} = "
+                    + linear_combination_latex(
+                        switching.z2_rate, [z2, sp.sign(z2), loop.estimation_error]
+                    ),
+                    r"|z_{2}| \text{ decreases only while } |z_{2}| < "
+                    + factored_latex(switching.attraction_radius)
+                    + r",\ \text{grows for } |z_{2}| > "
+                    + factored_latex(switching.divergence_radius),
+                )
+            ),
         )
     )
 
@@ -396,14 +421,22 @@ def _backstepping_items(
         AuditItem(
             id="simulation-vs-proof-gain",
             location="Sections IV.B and IV.C",
-            claim=f"the simulation (α2 = {_number(alpha[1])}) demonstrates the proved law "
-            f"α2 = {claims.switching_gain_law}",
-            derived="the constant and the state-dependent α2 are different control laws",
+            claim=f"the simulation (α₂ = {_number(alpha[1])}) demonstrates the proved law "
+            f"α₂ = {formula_text(claims.switching_gain_law)}",
+            derived="the constant and the state-dependent α₂ are different control laws",
             verdict="holds" if same else "ambiguous",
-            evidence=f"at z2(0) = {_number(z_initial[1])}, β = {_number(beta[0])} the proved law "
-            f"gives α2 = {_number(at_start)} against the simulation's {_number(alpha[1])}; the "
+            evidence=f"at z₂(0) = {_number(z_initial[1])}, β = {_number(beta[0])} the proved law "
+            f"gives α₂ = {_number(at_start)} against the simulation's {_number(alpha[1])}; the "
             "report analyses both (controller.law = constant | switching)",
             values={"proof_alpha_2_at_start": at_start, "simulation_alpha_2": alpha[1]},
+            claimed_latex=rf"\alpha_{{2}} = {numbers_latex([alpha[1]])}\ \text{{(simulation)}}"
+            rf",\quad \alpha_{{2}} = {sp.latex(claims.switching_gain_law)}\ \text{{(proof)}}",
+            derived_latex=(
+                rf"\alpha_{{2}}\big|_{{z_{{2}}(0) = {numbers_latex([z_initial[1]])},\ "
+                rf"\beta = {numbers_latex([beta[0]])}}} = {numbers_latex([at_start])}"
+                + (r" = " if same else r" \ne ")
+                + numbers_latex([alpha[1]])
+            ),
         )
     )
     return items
@@ -425,97 +458,6 @@ def _escape_value(z2_rate: sp.Expr, odd: float, beta: float, start: float) -> fl
     )
     value = float(solution.rhs.subs(time, 5))
     return value if np.sign(value) == np.sign(start) else None
-
-
-def _document_items(
-    claims: PaperClaims, k1: float, k2: float, rotor: tuple[float, float, float]
-) -> list[AuditItem]:
-    derived_unit = units.newton * units.meter / (units.radian / units.second**2)
-    base = [units.kilogram, units.meter, units.second]
-    derived_si = units.convert_to(derived_unit.subs(units.radian, 1), base)
-    ratio = sp.simplify(units.convert_to(claims.inertia_unit / derived_si, base))
-    items = [
-        AuditItem(
-            id="inertia-unit",
-            location="Table I",
-            claim=f"I_xx, I_yy, I_zz in {claims.inertia_unit}",
-            derived=f"τ = J ω̇ ⇒ [J] = N·m / (rad/s²) = {derived_si}",
-            verdict="holds" if ratio == 1 else "fails",
-            evidence=f"claimed / derived unit = {ratio}",
-            values={"ratio": str(ratio)},
-        )
-    ]
-
-    lower, upper = claims.mismatch_interval
-    gain = paper_torque_gain()[0, 0] * sp.Symbol("I_xx", positive=True)
-    epsilon = relative_inertia_errors()[0]
-    relative = [float(gain.subs(epsilon, v)) for v in (-0.2, 0.2, -0.5, 0.5)]
-    valid = lower < upper
-    items.append(
-        AuditItem(
-            id="mismatch-interval",
-            location="Section IV.C, eq. (16)",
-            claim=f"ε1,2,3 uniformly distributed on [{_number(lower)}, {_number(upper)}]",
-            derived="observer estimates d_lumped = d + gyroscopic model error + (J⁻¹ − Ĵ⁻¹)τ "
-            f"with I_xx (J⁻¹ − Ĵ⁻¹)_xx = {sp.simplify(gain)}",
-            verdict="holds" if valid else "ambiguous",
-            evidence=(
-                f"lower − upper = {_number(lower - upper)} ≥ 0: not an interval; read as "
-                f"U(−0.2, 0.2) (torque-gain error {_number(relative[0])} … {_number(relative[1])}) "
-                f"with a Monte Carlo envelope to ±0.5 ({_number(relative[2])} … "
-                f"{_number(relative[3])})"
-                if not valid
-                else f"a valid interval of width {_number(upper - lower)}"
-            ),
-            values={"lower_minus_upper": lower - upper, "relative_torque_gain": relative},
-        )
-    )
-
-    missing = [r for r in claims.referenced_results if r not in claims.stated_results]
-    items.append(
-        AuditItem(
-            id="theorem-reference",
-            location="Section IV.C",
-            claim=f"the observer gains follow from {', '.join(claims.referenced_results) or '-'}",
-            derived="the toolbox checks the gains directly from the derived closed forms",
-            verdict="fails" if missing else "holds",
-            evidence=f"cited but not stated: {missing or 'none'}; "
-            f"stated results: {len(claims.stated_results)}; k1 = {_number(k1)}, "
-            f"k2 = {_number(k2)} give ωn = "
-            f"{_number(float(bridge.observer_natural_frequency(k1, k2)))} rad/s, ζ = "
-            f"{_number(float(bridge.observer_damping_ratio(k1, k2)))}, bandwidth "
-            f"{_number(float(bridge.observer_bandwidth(k1, k2)))} rad/s",
-            values={"missing": missing},
-        )
-    )
-
-    thrust_coefficient, radius, air_density = rotor
-    mass, gravity, speed = sp.symbols("m g Omega", positive=True)
-    hover = sp.solve(
-        sp.Eq(
-            4 * thrust_coefficient * air_density * sp.pi * radius**2 * (speed * radius) ** 2,
-            mass * gravity,
-        ),
-        speed,
-    )[0].subs(gravity, 9.80665)
-    given = claims.vehicle_mass is not None
-    items.append(
-        AuditItem(
-            id="vehicle-mass",
-            location="Table I",
-            claim="the physical parameters of Table I suffice for the simulation",
-            derived="hover: 4 C_T ρ π R² (Ω R)² = m g",
-            verdict="holds" if given else "ambiguous",
-            evidence=(
-                f"Ω_hover = {_number(float(hover.subs(mass, claims.vehicle_mass)))} rad/s"
-                if given
-                else f"Ω_hover = {sp.N(hover, 4)} rad/s still depends on m: rotor speeds need "
-                "a user-given mass (vehicle.mass)"
-            ),
-            values={"hover_speed": str(sp.N(hover, 6))},
-        )
-    )
-    return items
 
 
 def audit_paper(
@@ -572,7 +514,7 @@ def audit_paper(
     proof = proof_items(claims, claims.simulation_alpha, bounds, settling)
     items = [
         *_observer_items(claims, gains),
-        *_scaling_items(claims, gains[0][0], gains[0][1]),
+        *scaling_items(claims, gains[0][0], gains[0][1]),
         *_backstepping_items(
             claims,
             beta_axes,
@@ -581,7 +523,7 @@ def audit_paper(
             _per_axis("initial_rates", initial_rates),
             _per_axis("target", target),
         ),
-        *_document_items(claims, gains[0][0], gains[0][1], rotor),
+        *document_items(claims, gains[0][0], gains[0][1], rotor),
         equation_reference_item(claims),
     ]
     return AuditReport(items=tuple(in_paper_order(items, proof)))

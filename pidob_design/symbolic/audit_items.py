@@ -35,6 +35,11 @@ class AuditItem(Serialisable):
         Computed at call time from the derivation and the bridge.
     values : Mapping
         The numbers behind ``evidence`` (JSON-safe).
+    claimed_latex, derived_latex : str
+        The claim's and the derivation's formulas as LaTeX (printed by :func:`sympy.latex`
+        from the compared expressions, for the report's typeset equations); "" where the
+        claim states no formula. ``claim``, ``derived`` and ``evidence`` print the same
+        formulas as one line of text (:func:`pidob_design.symbolic.text.formula_text`).
     """
 
     id: str
@@ -44,6 +49,8 @@ class AuditItem(Serialisable):
     verdict: str
     evidence: str
     values: Mapping[str, Any] = field(default_factory=dict)
+    claimed_latex: str = ""
+    derived_latex: str = ""
 
     json_fallback = staticmethod(sympy_value)
 

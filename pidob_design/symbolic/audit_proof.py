@@ -15,8 +15,18 @@ import numpy as np
 import sympy as sp
 
 from pidob_design.symbolic.audit_items import AuditItem
+from pidob_design.symbolic.audit_latex import joined_latex, stacked_latex
 from pidob_design.symbolic.backstepping import alpha_even, alpha_odd, switching_gain
-from pidob_design.symbolic.observer import laplace_variable, observer_model
+from pidob_design.symbolic.latex import (
+    linear_combination_latex,
+    signed_latex,
+    transfer_function_latex,
+)
+from pidob_design.symbolic.observer import (
+    laplace_variable,
+    observer_error_dynamics,
+    observer_model,
+)
 from pidob_design.symbolic.paper_claims import (
     PaperClaims,
     claim_alpha_even,
@@ -29,6 +39,7 @@ from pidob_design.symbolic.paper_claims import (
     claim_z1,
     claim_z2,
 )
+from pidob_design.symbolic.text import formula_text, symbol_text
 
 __all__ = ["in_paper_order", "proof_items"]
 
@@ -91,25 +102,40 @@ def _tracking_item(claims: PaperClaims, alpha: Sequence[float]) -> AuditItem:
     return AuditItem(
         id="control-law-feedforward",
         location="Section IV.A, eq. (8)",
-        claim="with x2ᵈ = α1 z1 + ẋ1ᵈ, the law u1 = "
-        f"{claims.roll_law} makes the roll error z1 = x1ᵈ − x1 converge for a desired x1ᵈ(t)",
-        derived=f"substituting eq. (8) into eqs. (1), (6): ż1 = {first}, ż2 = {second}; "
+        claim=f"with x₂ᵈ = {formula_text(claims.roll_virtual_control)}, the law u₁ = "
+        f"{formula_text(claims.roll_law)} makes the roll error z₁ = x₁ᵈ − x₁ converge for a "
+        "desired x₁ᵈ(t)",
+        derived=f"substituting eq. (8) into eqs. (1), (6): ż₁ = {formula_text(first)}, "
+        f"ż₂ = {formula_text(second)}; "
         + (
             "no reference term remains"
             if tracks
-            else f"ẍ1ᵈ enters ż2 with coefficient {leftover}: the law has no ẍ1ᵈ feed-forward "
-            "(+I_xx ẍ1ᵈ), so it regulates set-points only"
+            else f"ẍ₁ᵈ enters ż₂ with coefficient {formula_text(leftover)}: the law has no ẍ₁ᵈ "
+            "feed-forward (+I_xx ẍ₁ᵈ), so it regulates set-points only"
         ),
         verdict="holds" if tracks else "fails",
-        evidence=f"∂ż2/∂ẍ1ᵈ = {leftover}; for x1ᵈ(t) = {_TRACKING_AMPLITUDE:g} sin(t) rad at "
-        f"α1 = {_number(alpha[0])}, α2 = {_number(alpha[1])} the steady roll error is "
-        f"|z1| = {_number(amplitude)} rad (|ẍ1ᵈ → z1| at 1 rad/s = {_number(gain)} s²), "
-        "with d known exactly",
+        evidence=f"∂ż₂/∂ẍ₁ᵈ = {formula_text(leftover)}; for x₁ᵈ(t) = "
+        f"{_TRACKING_AMPLITUDE:g} sin(t) rad at α₁ = {_number(alpha[0])}, "
+        f"α₂ = {_number(alpha[1])} the steady roll error is |z₁| = {_number(amplitude)} rad "
+        f"(|ẍ₁ᵈ → z₁| at 1 rad/s = {_number(gain)} s²), with d known exactly",
         values={
             "reference_coefficient": str(leftover),
             "tracking_error_amplitude": amplitude,
             "reference_gain_at_1_rad_s": gain,
         },
+        claimed_latex=stacked_latex(
+            (
+                r"x_{2}^{d} = " + sp.latex(claims.roll_virtual_control),
+                r"u_{1} = " + sp.latex(claims.roll_law),
+            )
+        ),
+        derived_latex=joined_latex(
+            (
+                r"\dot{z}_{1} = " + linear_combination_latex(first, [z1, z2]),
+                r"\dot{z}_{2} = "
+                + linear_combination_latex(second, [z1, z2, _reference_acceleration]),
+            )
+        ),
     )
 
 
@@ -133,24 +159,41 @@ def _first_lyapunov_item(claims: PaperClaims) -> AuditItem:
     return AuditItem(
         id="lyapunov-derivative-z1",
         location="Section IV.A, before eq. (8)",
-        claim=f"for z1 = x1ᵈ − x1 and V = ½z1², V̇(z1) = {claims.first_lyapunov_derivative}, "
-        f"which the virtual control makes {claims.first_lyapunov_result}",
-        derived=f"V̇ = z1 ż1 = {derived}; with x2ᵈ = {claims.roll_virtual_control}: "
-        f"V̇ = {with_law['derived']}",
+        claim=f"for z₁ = x₁ᵈ − x₁ and V = ½z₁², "
+        f"V̇(z₁) = {formula_text(claims.first_lyapunov_derivative)}, which the virtual control "
+        f"makes {formula_text(claims.first_lyapunov_result)}",
+        derived=f"V̇ = z₁ ż₁ = {formula_text(derived)}; with "
+        f"x₂ᵈ = {formula_text(claims.roll_virtual_control)}: "
+        f"V̇ = {formula_text(with_law['derived'])}",
         verdict="holds" if difference == 0 and consistent else "fails",
-        evidence=f"claimed − derived = {difference}; with the virtual control the claimed "
-        f"expression gives {with_law['claimed']}, "
+        evidence=f"claimed − derived = {formula_text(difference)}; with the virtual control the "
+        f"claimed expression gives {formula_text(with_law['claimed'])}, "
         + (
             "as the paper then states"
             if consistent
-            else f"not the {stated} the paper states (the sign of z1(ẋ1 − ẋ1ᵈ) is that of "
-            "z1 = x1 − x1ᵈ)"
+            else f"not the {formula_text(stated)} the paper states (the sign of "
+            "z₁(ẋ₁ − ẋ₁ᵈ) is that of z₁ = x₁ − x₁ᵈ)"
         ),
         values={
             "difference": str(difference),
             "claimed_with_virtual_control": str(with_law["claimed"]),
             "derived_with_virtual_control": str(with_law["derived"]),
         },
+        claimed_latex=joined_latex(
+            (
+                r"\dot{V}(z_{1}) = " + sp.latex(claims.first_lyapunov_derivative),
+                r"\dot{V}\big|_{x_{2}^{d}} = " + sp.latex(claims.first_lyapunov_result),
+            )
+        ),
+        derived_latex=joined_latex(
+            (
+                r"\dot{V} = z_{1} \dot{z}_{1} = " + sp.latex(derived),
+                r"\dot{V}\big|_{x_{2}^{d} = "
+                + sp.latex(claims.roll_virtual_control)
+                + "} = "
+                + sp.latex(with_law["derived"]),
+            )
+        ),
     )
 
 
@@ -161,6 +204,7 @@ def _switching_inequality_item(claims: PaperClaims) -> AuditItem:
         {claim_proof_bound: bound, switching_gain: bound + gap}
     )
     branches = []
+    bounds_shown: dict[str, sp.Expr] = {}
     for label, z2 in (("z2 > 0", radius), ("z2 < 0", -radius), ("z2 = 0", sp.S.Zero)):
         # eq. 14 is linear in e: its supremum over |e| ≤ b is at e = ±b
         supremum = sp.Max(
@@ -170,6 +214,7 @@ def _switching_inequality_item(claims: PaperClaims) -> AuditItem:
             )
         )
         claimed_bound = sp.simplify(inequality.subs(claim_z2, z2))
+        bounds_shown[label] = claimed_bound.subs(radius, sp.Abs(claim_z2))
         margin = sp.simplify(supremum - claimed_bound)
         holds = bool(margin.is_negative)
         counterexample = None
@@ -192,22 +237,35 @@ def _switching_inequality_item(claims: PaperClaims) -> AuditItem:
     for item in failed:
         example = item["counterexample"]
         parts.append(
-            f"{item['branch']}: the largest V̇ of eq. (14) over |e| ≤ b_e is not below "
-            f"{item['claimed_bound']}; e.g. z2 = {_number(example['z2'])}, b_e = "
-            f"{_number(example['b'])}, β = {_number(example['beta'])} gives V̇ − bound "
-            f"= {_number(example['margin'])} ≥ 0"
+            f"{item['branch'].replace('z2', 'z₂')}: the largest V̇ of eq. (14) over |e| ≤ bₑ is "
+            "not below "
+            f"{formula_text(bounds_shown[item['branch']])}; e.g. z₂ = "
+            f"{_number(example['z2'])}, bₑ = {_number(example['b'])}, "
+            f"β = {_number(example['beta'])} gives V̇ − bound = {_number(example['margin'])} ≥ 0"
         )
     return AuditItem(
         id="inequality-after-eq14",
         location="Section IV.B, after eq. (14)",
-        claim="for t > t_e, with β > b_{e,t_e}: V̇ < "
-        + " and ".join(f"{expr} for {cond}" for expr, cond in claims.switching_inequality.args),
-        derived=f"from eq. (14) as printed, |e| ≤ b_e and β > b_e give V̇ ≤ "
-        f"{sp.factor(derived_bound)} for z2 ≠ 0, and V̇ = 0 at z2 = 0",
+        claim="for t > tₑ, with β > b_{e,t_e}: V̇ < " + formula_text(claims.switching_inequality),
+        derived="from eq. (14) as printed, |e| ≤ bₑ and β > bₑ give V̇ ≤ "
+        f"{formula_text(sp.factor(derived_bound))} for z₂ ≠ 0, and V̇ = 0 at z₂ = 0",
         verdict="fails" if failed else "holds",
         evidence="; ".join(parts) if parts else "the claimed bound holds on every branch",
         values={"branches": branches},
+        claimed_latex=r"\dot{V} < " + sp.latex(claims.switching_inequality),
+        derived_latex=r"\dot{V} \le "
+        + _per_magnitude_latex(derived_bound, claim_z2)
+        + r"\ \text{ for } z_{2} \ne 0,\quad \dot{V} = 0 \text{ at } z_{2} = 0",
     )
+
+
+def _per_magnitude_latex(expression: sp.Expr, variable: sp.Symbol) -> str:
+    """``c |variable|`` with the better-reading sign of c, e.g. −(β − b_e)|z₂|."""
+    magnitude = sp.Abs(variable)
+    coefficient = sp.simplify(expression / magnitude)
+    if coefficient.has(variable):
+        return signed_latex(expression)
+    return signed_latex(coefficient) + " " + sp.latex(magnitude)
 
 
 def _counterexample(
@@ -230,24 +288,26 @@ def _undefined_symbol_item(
     claims: PaperClaims, error_bounds: Sequence[float], settling_times: Sequence[float]
 ) -> AuditItem:
     undefined = [name for name in claims.proof_symbols if name not in claims.defined_symbols]
+    transfer = observer_error_dynamics().transfer_functions["zeta_to_e"]
     model_note = (
-        "b_e = bζ‖h‖₁ (the exact ultimate bound, h the impulse response of ζ → e = "
-        "(s + k1)/(s² + k1 s + k2)) and t_e = the time after which |e| stays within 1.05 × the "
-        "invariant-ellipsoid bound"
+        "bₑ = b_ζ ‖h‖₁ (the exact ultimate bound, h the impulse response of ζ → e = "
+        f"({formula_text(transfer.numerator)})/({formula_text(transfer.denominator)})) and "
+        "tₑ = the time after which |e| stays within 1.05 × the invariant-ellipsoid bound"
     )
     values = ", ".join(
-        f"{axis} b_e = {_number(b) if np.isfinite(b) else '–'} rad/s², t_e = "
+        f"{axis} bₑ = {_number(b) if np.isfinite(b) else '–'} rad/s², tₑ = "
         f"{_number(t) if np.isfinite(t) else '–'} s"
         for axis, b, t in zip(("roll", "pitch", "yaw"), error_bounds, settling_times, strict=True)
     )
     return AuditItem(
         id="undefined-bound-symbol",
         location="Section IV.B, eq. (14) and after",
-        claim="β1 > b_{e,t_e}, and V̇ < 0 for t > t_e",
+        claim="β₁ > b_{e,t_e}, and V̇ < 0 for t > tₑ",
         derived=f"the toolbox reads {model_note}",
         verdict="ambiguous" if undefined else "holds",
         evidence=(
-            f"used in the proof but never defined: {', '.join(undefined)}; read as above: {values}"
+            f"used in the proof but never defined: {', '.join(map(symbol_text, undefined))}; read "
+            f"as above: {values}"
             if undefined
             else f"every symbol of the proof is defined; {values}"
         ),
@@ -256,6 +316,14 @@ def _undefined_symbol_item(
             "error_bounds": list(error_bounds),
             "settling_times": list(settling_times),
         },
+        claimed_latex=sp.latex(sp.Symbol("beta_1", positive=True) > claim_proof_bound)
+        + r",\quad \dot{V} < 0 \text{ for } t > t_{e}",
+        derived_latex=stacked_latex(
+            (
+                r"b_{e} = b_{\zeta} \|h_{\zeta \to e}\|_{1}",
+                transfer_function_latex("zeta_to_e"),
+            )
+        ),
     )
 
 

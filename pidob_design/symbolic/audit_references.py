@@ -12,6 +12,7 @@ from __future__ import annotations
 import sympy as sp
 
 from pidob_design.symbolic.audit_items import AuditItem
+from pidob_design.symbolic.audit_latex import stacked_latex
 from pidob_design.symbolic.paper_claims import PaperClaims
 
 __all__ = ["equation_reference_item", "equation_role"]
@@ -28,13 +29,18 @@ def _stem(name: str) -> str:
     return name.split("_", 1)[0]
 
 
+def _left_items(equation: sp.Eq) -> list[sp.Basic]:
+    """The entries of an equation's left-hand side (one, or those of a column)."""
+    if isinstance(equation.lhs, sp.MatrixBase):
+        return list(sp.Matrix(equation.lhs))
+    return [equation.lhs]
+
+
 def equation_role(equation: sp.Eq | None) -> str | None:
     """What a typed equation is, from its left-hand side; None when untyped or unknown."""
     if equation is None:
         return None
-    left = (
-        list(sp.Matrix(equation.lhs)) if isinstance(equation.lhs, sp.MatrixBase) else [equation.lhs]
-    )
+    left = _left_items(equation)
     if all(isinstance(item, sp.Derivative) for item in left):
         stems = {_stem(item.expr.func.__name__) for item in left}
         for names, role in _DERIVATIVE_ROLES:
@@ -47,6 +53,17 @@ def equation_role(equation: sp.Eq | None) -> str | None:
             if stems <= set(names):
                 return role
     return None
+
+
+def _left_side_latex(equation: sp.Eq) -> str:
+    """What a typed equation's left-hand side holds: ``\\dot{\\hat{\\omega}}, \\dot{\\hat{d}}``."""
+    names = [
+        _stem(item.expr.func.__name__) + "dot"
+        if isinstance(item, sp.Derivative)
+        else _stem(getattr(item, "name", str(item)))
+        for item in _left_items(equation)
+    ]
+    return ", ".join(sp.latex(sp.Symbol(name)) for name in dict.fromkeys(names))
 
 
 def equation_reference_item(claims: PaperClaims) -> AuditItem:
@@ -94,4 +111,9 @@ def equation_reference_item(claims: PaperClaims) -> AuditItem:
         if wrong
         else f"all {len(checked)} references name the equation they describe",
         values={"references": checked},
+        derived_latex=stacked_latex(
+            rf"({number})\ {_left_side_latex(equation)} = \ldots\ \text{{({roles[number]})}}"
+            for number, equation in claims.equations
+            if equation is not None and roles[number] is not None
+        ),
     )

@@ -42,6 +42,7 @@ __all__ = [
     "available_companions",
     "available_sections",
     "design_sections",
+    "includes_paper_sections",
     "missing_sections",
     "omitted_sections",
     "section_usable",
@@ -213,6 +214,24 @@ def design_sections(design: Design) -> tuple[Section, ...]:
     wanted = set(design.report.sections)
     left_out = {module for key, module in OPTIONAL_SECTION_MODULES.items() if key not in wanted}
     return tuple(item for item in available_sections() if item.key not in left_out)
+
+
+def includes_paper_sections(parameters: Mapping[str, Any]) -> bool:
+    """Whether a design asks for any section that speaks of the paper (``[report] sections``).
+
+    Parameters
+    ----------
+    parameters : Mapping
+        The design as a dict (``results["design"]["parameters"]``, ``Design.to_dict()``).
+
+    Returns
+    -------
+    bool
+        True for the ``paper`` preset and the designs built on it: their figures may be
+        named after the paper's ("as the paper's Fig. 3"); other designs' are not.
+    """
+    wanted = parameters.get("report", {}).get("sections", ())
+    return any(key in REPORT_SECTIONS for key in wanted)
 
 
 def omitted_sections(design: Design) -> list[dict[str, str]]:

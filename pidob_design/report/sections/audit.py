@@ -2,7 +2,9 @@
 
 The verdicts and the evidence are computed by :func:`pidob_design.symbolic.audit.audit_paper`
 at this design's gains and initial state; with the bounds section present, the switching-law
-item uses its guaranteed bound b_e on the estimation error.
+item uses its guaranteed bound b_e on the estimation error. Each claim's and each derivation's
+formulas are typeset from their LaTeX (``claimed_latex``, ``derived_latex``, printed by sympy)
+through the same ziamath pipeline as the derivation section.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from pidob_design.display import format_quantity
 from pidob_design.lti.bounds import compute_bounds
 from pidob_design.report.blocks import Callout, Cell, Detail, SectionContext, Status, Subsection
 from pidob_design.report.context import RenderContext
+from pidob_design.report.equations import equation_svg
 from pidob_design.report.figures import AXIS_NAMES
 from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
 from pidob_design.symbolic.summary import design_audit
@@ -25,6 +28,18 @@ from pidob_design.symbolic.summary import design_audit
 __all__ = ["SECTION", "audit_error_bounds"]
 
 _TONES = {"holds": "pass", "fails": "fail", "ambiguous": "warn"}
+
+DETAIL_EQUATION_SIZE = 13.0
+"""Font size (px) of the equations in a claim's card, the size of the card's text."""
+
+
+def _with_equation(text: str, latex: str) -> Markup:
+    """``text`` followed by its formulas typeset as a displayed equation (none if no LaTeX)."""
+    if not latex:
+        return Markup("{}").format(text)
+    return Markup('{}<div class="equation-body detail-equation">{}</div>').format(
+        text, equation_svg(latex, DETAIL_EQUATION_SIZE)
+    )
 
 
 def audit_error_bounds(
@@ -84,8 +99,11 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
             title=f"{number}. {item['id']}",
             status=Status(item["verdict"], _TONES[item["verdict"]]),
             entries=(
-                ("Paper", f"{item['claim']} ({item['location']})"),
-                ("Derived", item["derived"]),
+                (
+                    "Paper",
+                    _with_equation(f"{item['claim']} ({item['location']})", item["claimed_latex"]),
+                ),
+                ("Derived", _with_equation(item["derived"], item["derived_latex"])),
                 ("Evidence", item["evidence"]),
             ),
             anchor=f"audit-{item['id']}",
@@ -96,7 +114,7 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
         Markup(
             "Of {} claims, <strong>{} hold</strong>, <strong>{} fail</strong> and {} are "
             "ambiguous. Verdicts and evidence are computed at this design's gains; the "
-            "switching-law items use the bounds section's b_e per axis ({})."
+            "switching-law items use the bounds section's bₑ per axis ({})."
         ).format(
             len(audit["items"]),
             counts["holds"],

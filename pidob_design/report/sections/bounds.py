@@ -30,11 +30,17 @@ from pidob_design.lti.bounds import compute_bounds
 from pidob_design.report.blocks import (
     BulletList,
     Callout,
-    Cell,
     Paragraph,
     SectionContext,
-    Status,
     Subsection,
+)
+from pidob_design.report.bounds_tables import (
+    BOUND_METHODS,
+    broken_text,
+    cascade_bounds_table,
+    estimates_callout,
+    observer_bounds_table,
+    switching_law_table,
 )
 from pidob_design.report.checks import check_item, requirement_checks
 from pidob_design.report.context import RenderContext
@@ -44,11 +50,6 @@ from pidob_design.serialisation import finite_or_none
 
 __all__ = ["SECTION", "group_verdicts", "observed_assumptions"]
 
-_METHODS: tuple[tuple[str, str], ...] = (
-    ("exact", "Exact worst case b_ζ‖h‖₁"),
-    ("ellipsoid", "Invariant ellipsoid (optimised)"),
-    ("lyapunov", "Textbook quadratic Lyapunov (Q = I)"),
-)
 _AXIS_PREFIX = re.compile(r"^(roll|pitch|yaw): ")
 
 
@@ -68,18 +69,6 @@ def observed_assumptions(verification: Mapping[str, Any]) -> tuple[str, ...]:
     """
     scenario = (verification.get("bound_validation") or {}).get("scenario") or {}
     return tuple(scenario.get("observed_assumptions") or ())
-
-
-def _status_cell(axis: Mapping[str, Any], kind: str) -> Cell:
-    """``guaranteed`` or ``estimate`` for the bounds of one axis (estimation or attitude)."""
-    if axis["guaranteed"][kind]:
-        return Cell(Status("guaranteed", "pass"))
-    return Cell(Status("estimate", "warn"))
-
-
-def _broken_text(bounds: Mapping[str, Any], kind: str) -> str:
-    """The assumptions broken for the estimation ("observer") or attitude ("cascade") bounds."""
-    return ", ".join(bounds["broken_assumptions"][kind])
 
 
 def group_verdicts(verdicts: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -194,9 +183,9 @@ def figures(results: Mapping[str, Any], artifacts: Any) -> list[Figure]:
     plot = grid[0, 0]
     shown = [axis for axis in AXIS_NAMES if axes[axis]["exact"]]
     width = 0.26
-    positions = np.arange(len(_METHODS))
+    positions = np.arange(len(BOUND_METHODS))
     for offset, axis in enumerate(shown):
-        values = [axes[axis][key] for key, _ in _METHODS]
+        values = [axes[axis][key] for key, _ in BOUND_METHODS]
         plot.bar(
             positions + (offset - (len(shown) - 1) / 2) * width,
             values,
@@ -245,219 +234,6 @@ def figures(results: Mapping[str, Any], artifacts: Any) -> list[Figure]:
     ]
 
 
-def _observer_table(bounds: Mapping[str, Any], simulated: list[Any] | None, context: RenderContext):
-    axes = bounds["axes"]
-    rows = [
-        (
-            Cell("Rate bound b_ζ"),
-            Cell("rad/s³"),
-            *(
-                Cell(
-                    f"{format_number(axes[a]['rate_bound'])} ({axes[a]['rate_bound_source']})",
-                    numeric=True,
-                )
-                for a in AXIS_NAMES
-            ),
-        )
-    ]
-    for key, label in _METHODS:
-        rows.append(
-            (
-                Cell(label),
-                Cell("rad/s²"),
-                *(Cell(format_number(axes[a][key]), numeric=True) for a in AXIS_NAMES),
-            )
-        )
-    for key, label in (("ellipsoid", "Ellipsoid / exact"), ("lyapunov", "Lyapunov / exact")):
-        rows.append(
-            (
-                Cell(label),
-                Cell("—"),
-                *(
-                    Cell(format_number(axes[a]["conservativeness"][key]), numeric=True)
-                    for a in AXIS_NAMES
-                ),
-            )
-        )
-    rows.append(
-        (
-            Cell("Time t_e after which |e| stays within the bound"),
-            Cell("s"),
-            *(Cell(format_number(axes[a]["t_e"]), numeric=True) for a in AXIS_NAMES),
-        )
-    )
-    rows.append(
-        (
-            Cell("The bounds are"),
-            Cell(""),
-            *(_status_cell(axes[a], "estimation") for a in AXIS_NAMES),
-        )
-    )
-    if simulated is not None:
-        rows.append(
-            (
-                Cell("Simulated late |e|, nominal run"),
-                Cell("rad/s²"),
-                *(Cell(format_number(value), numeric=True) for value in simulated),
-            )
-        )
-    guaranteed = all(axes[a]["guaranteed"]["estimation"] for a in AXIS_NAMES)
-    broken = _broken_text(bounds, "observer")
-    return context.table(
-        "Guaranteed bounds on the estimation error |e| = |d − d̂| per axis."
-        if guaranteed
-        else "Bounds on the estimation error |e| = |d − d̂| per axis: estimates"
-        + (f" (not guaranteed: {broken})." if broken else "."),
-        ("Bound", "Unit", "Roll", "Pitch", "Yaw"),
-        rows,
-        widths=("37%", "9%", "18%", "18%", "18%"),
-        compact=True,
-        notes="Ratios: the conservativeness of each bound, its value per unit b_ζ over the "
-        "exact worst case's.",
-    )
-
-
-def _cascade_table(bounds: Mapping[str, Any], simulated: list[Any] | None, context: RenderContext):
-    axes = bounds["axes"]
-    guaranteed = all(axes[a]["guaranteed"]["attitude"] for a in AXIS_NAMES)
-    rows = [
-        (
-            Cell("b_e (exact observer bound)"),
-            Cell("rad/s²"),
-            *(
-                Cell(format_number(axes[a]["controller"]["error_bound"]), numeric=True)
-                for a in AXIS_NAMES
-            ),
-        ),
-    ]
-    for key, label in _METHODS:
-        rows.append(
-            (
-                Cell(f"|z₁| bound, {label.split(' ')[0].lower()}"),
-                Cell("rad"),
-                *(
-                    Cell(format_number(axes[a]["controller"][key]["z1"]), numeric=True)
-                    for a in AXIS_NAMES
-                ),
-            )
-        )
-    rows.append(
-        (
-            Cell("‖e → z₁‖₁ = 1/(α₁(α₂ − α₁))"),
-            Cell("s²"),
-            *(
-                Cell(
-                    format_number(axes[a]["controller"]["exact"]["z1_per_unit_error"]), numeric=True
-                )
-                for a in AXIS_NAMES
-            ),
-        )
-    )
-    rows.append(
-        (
-            Cell("Guaranteed attitude-error bound" if guaranteed else "Attitude-error estimate"),
-            Cell("rad"),
-            *(
-                Cell(format_number(axes[a]["attitude_bound"]), numeric=True, highlight=True)
-                for a in AXIS_NAMES
-            ),
-        )
-    )
-    rows.append(
-        (Cell("The bound is"), Cell(""), *(_status_cell(axes[a], "attitude") for a in AXIS_NAMES))
-    )
-    if simulated is not None:
-        rows.append(
-            (
-                Cell("Simulated late attitude error, nominal run"),
-                Cell("rad"),
-                *(Cell(format_number(value), numeric=True) for value in simulated),
-            )
-        )
-    broken = _broken_text(bounds, "cascade")
-    return context.table(
-        "Cascade b_ζ → b_e → attitude error (constant backstepping law)"
-        + (
-            "."
-            if guaranteed
-            else ": estimates" + (f" (not guaranteed: {broken})." if broken else ".")
-        ),
-        ("Quantity", "Unit", "Roll", "Pitch", "Yaw"),
-        rows,
-        widths=("37%", "9%", "18%", "18%", "18%"),
-        compact=True,
-    )
-
-
-def _switching_table(bounds: Mapping[str, Any], context: RenderContext):
-    axes = bounds["axes"]
-    rows = []
-    for axis in AXIS_NAMES:
-        item = axes[axis]["switching"]
-        inside = item["initial_state_inside"]
-        rows.append(
-            (
-                Cell(axis),
-                Cell(format_number(item["beta"]), numeric=True),
-                Cell(format_number(item["error_bound"]), numeric=True),
-                Cell(format_number(item["beta_margin"]), numeric=True),
-                Cell(format_number(item["roa_z2"]), numeric=True),
-                Cell(format_number(item["z2_initial"]), numeric=True),
-                Cell(Status("inside", "pass") if inside else Status("outside", "fail")),
-                Cell(Status("diverges", "fail") if item["diverges"] else Status("no", "neutral")),
-            )
-        )
-    return context.table(
-        "Switching law α₂ = β/|z₂|: margin β − b_e and region of attraction |z₂| < (β − b_e)/α₁.",
-        ("Axis", "β", "b_e", "β − b_e", "ROA radius", "z₂(0)", "z₂(0)", "Diverges"),
-        rows,
-        widths=("10%", "9%", "11%", "12%", "14%", "11%", "15%", "18%"),
-        compact=True,
-        notes="β and b_e in rad/s², radii and z₂ in rad/s. “Diverges”: |z₂(0)| exceeds "
-        "(β + b_e)/α₁, where |z₂| grows for every admissible e.",
-    )
-
-
-def _estimates_callout(
-    bounds: Mapping[str, Any],
-    simulated_error: list[Any] | None,
-    simulated_attitude: list[Any] | None,
-) -> Callout | None:
-    """When an assumption is broken: which, and each estimate beside its simulated figure."""
-    broken = bounds["broken_assumptions"]["cascade"]
-    if not broken:
-        return None
-    axes = bounds["axes"]
-    parts = []
-    for axis in AXIS_NAMES:
-        text = Markup("{}: |e| estimate {}, attitude estimate {}").format(
-            axis,
-            format_quantity(axes[axis]["exact"], "rad/s²"),
-            format_quantity(axes[axis]["attitude_bound"], "rad"),
-        )
-        if simulated_error is not None and simulated_attitude is not None:
-            index = AXIS_NAMES.index(axis)
-            text += Markup(" against {} and {} simulated").format(
-                format_quantity(simulated_error[index], "rad/s²"),
-                format_quantity(simulated_attitude[index], "rad"),
-            )
-        parts.append(text)
-    return Callout(
-        Markup(
-            "This design{} breaks assumptions of the bounds ({}): they hold for the "
-            "continuous-time loop of paper eqs. 1–4 with Ĵ = J only, so every figure of this "
-            "section is an estimate, not a guarantee. {}{}."
-        ).format(
-            " (or its nominal run)" if bounds.get("observed_assumptions") else "",
-            ", ".join(broken),
-            Markup("; ").join(parts),
-            "" if simulated_error is not None else " (no simulation in this report)",
-        ),
-        "warning",
-        "Estimates, not guarantees",
-    )
-
-
 def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext:
     """Observer bounds, the cascade, the switching law and the assumptions."""
     bounds = results["bounds"]
@@ -469,8 +245,8 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
         simulated_attitude = [
             _simulated(results, a, "simulated_late_attitude_error") for a in AXIS_NAMES
         ]
-    observer_table = _observer_table(bounds, simulated_error, context)
-    estimates = _estimates_callout(bounds, simulated_error, simulated_attitude)
+    observer_table = observer_bounds_table(bounds, simulated_error, context)
+    estimates = estimates_callout(bounds, simulated_error, simulated_attitude)
     if roll["exact"] is None:
         intro = Callout(
             "On roll no bound on |e| exists: the observer error dynamics are not stable, or the "
@@ -511,7 +287,7 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
             roll["attitude_bound_method"]
         )
     )
-    cascade = _cascade_table(bounds, simulated_attitude, context)
+    cascade = cascade_bounds_table(bounds, simulated_attitude, context)
     switching = roll["switching"]
     warning = Callout(
         Markup(
@@ -530,7 +306,7 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
         "Switching law: local stability only"
         + ("" if bounds["switching_active"] else " (not used by this design)"),
     )
-    switching_table = _switching_table(bounds, context)
+    switching_table = switching_law_table(bounds, context)
     return SectionContext(
         key="bounds",
         title="Bounds",
@@ -585,7 +361,7 @@ def findings(results: Mapping[str, Any]) -> list[Markup]:
             format_quantity(roll["attitude_bound"], "rad"),
             ""
             if roll["guaranteed"]["attitude"]
-            else Markup(" (not guaranteed: {})").format(_broken_text(bounds, "cascade")),
+            else Markup(" (not guaranteed: {})").format(broken_text(bounds, "cascade")),
         )
     ]
 

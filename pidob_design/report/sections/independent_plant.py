@@ -28,6 +28,7 @@ from pidob_design.report.figures import (
     new_figure,
 )
 from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
+from pidob_design.serialisation import csv_text
 from pidob_design.sim.rotorpy_flight import FlightComparison, compare_flight
 from pidob_design.sim.rotorpy_vehicle import RotorpyUnavailableError, rotorpy_available
 
@@ -92,15 +93,10 @@ def figures(results: Mapping[str, Any], artifacts: FlightComparison) -> list[Fig
     ]
 
 
-def _csv(names: list[str], table: np.ndarray) -> bytes:
-    lines = [",".join(names)]
-    lines += [",".join(f"{value:.12g}" for value in row) for row in table]
-    return ("\n".join(lines) + "\n").encode("utf-8")
-
-
 def attachments(results: Mapping[str, Any], artifacts: FlightComparison) -> dict[str, bytes]:
     """The rotorpy flight's traces."""
-    return {"traces/independent-plant-flight.csv": _csv(*artifacts.flight.trace_table())}
+    text = csv_text(*artifacts.flight.trace_table())
+    return {"traces/independent-plant-flight.csv": text.encode("utf-8")}
 
 
 def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext:

@@ -13,6 +13,7 @@ from typing import Any
 
 from markupsafe import Markup
 
+from pidob_design.design.requirements import METRIC_UNITS
 from pidob_design.display import format_number, format_quantity
 from pidob_design.errors import PidobError
 from pidob_design.lti.loop import FACTORS, LoopAnalysis, analyze_loop
@@ -31,15 +32,16 @@ from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
 
 __all__ = ["SECTION", "gain_margin_factor", "loop_requirement_values"]
 
-_ROWS: tuple[tuple[str, str, str], ...] = (
-    ("gain_margin", "Gain margin", ""),
-    ("phase_margin", "Phase margin", "deg"),
-    ("crossover_frequency", "Crossover frequency", "rad/s"),
-    ("delay_margin", "Delay margin", "s"),
-    ("sensitivity_peak", "Sensitivity peak Ms", ""),
-    ("complementary_peak", "Complementary peak Mt", ""),
-    ("disturbance_peak_gain", "Peak |x/d|", "s²"),
+_ROWS: tuple[tuple[str, str], ...] = (
+    ("gain_margin", "Gain margin"),
+    ("phase_margin", "Phase margin"),
+    ("crossover_frequency", "Crossover frequency"),
+    ("delay_margin", "Delay margin"),
+    ("sensitivity_peak", "Sensitivity peak Ms"),
+    ("complementary_peak", "Complementary peak Mt"),
+    ("disturbance_peak_gain", "Peak |x/d|"),
 )
+"""Rows of the margins table: metric (its unit from METRIC_UNITS) and label."""
 
 
 def gain_margin_factor(gain_margin: float) -> float:
@@ -157,11 +159,11 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
         )
     axes = data["axes"]
     rows = []
-    for key, label, unit in _ROWS:
+    for key, label in _ROWS:
         rows.append(
             (
                 Cell(label),
-                Cell(unit),
+                Cell(METRIC_UNITS[key]),
                 *(Cell(format_number(axes[axis][key]), numeric=True) for axis in AXIS_NAMES),
             )
         )

@@ -29,17 +29,28 @@ from pidob_design.display import format_number, format_quantity
 from pidob_design.report.blocks import (
     BulletList,
     Callout,
-    Cell,
     Paragraph,
     SectionContext,
-    Status,
     Subsection,
 )
 from pidob_design.report.checks import check_item, requirement_checks
 from pidob_design.report.context import RenderContext
 from pidob_design.report.figures import AXIS_NAMES
-from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
+from pidob_design.report.sections import (
+    Section,
+    SectionInputs,
+    SectionOutcome,
+    includes_paper_sections,
+)
 from pidob_design.report.verification_figures import VerificationArtifacts, verification_figures
+from pidob_design.report.verification_tables import (
+    LISTED_DIVERGENCES,
+    bounds_table,
+    metrics_table,
+    montecarlo_table,
+    validation_rows,
+)
+from pidob_design.serialisation import csv_text
 from pidob_design.sim.bound_check import validate_bounds
 from pidob_design.sim.engine import mismatch_epsilon, simulate
 from pidob_design.sim.montecarlo import divergence_summary, run_montecarlo
@@ -53,21 +64,6 @@ def switching_variant(design: Design) -> Design:
     """The design with the paper's proof law α2 = β/|z2| (pure sign), everything else equal."""
     controller = replace(design.controller, law="switching", switching="sign", boundary_layer=0.0)
     return replace(design, controller=controller)
-
-
-_SHOWN_KINDS = ("guaranteed", "assumption")
-"""Comparisons of the closed-loop bound check shown in the table (empirical ones stay in JSON)."""
-
-
-def _validation_rows(scenario: Mapping[str, Any]) -> list[dict[str, Any]]:
-    """The guaranteed comparisons of every axis, then the envelope assumptions."""
-    rows = [
-        item
-        for axis in AXIS_NAMES
-        for item in scenario["axes"][axis]["comparisons"]
-        if item["kind"] in _SHOWN_KINDS
-    ]
-    return rows + [item for item in scenario["envelope"] if item["kind"] in _SHOWN_KINDS]
 
 
 def _run_label(name: str, epsilon: Any) -> str:
@@ -154,7 +150,7 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
                 divergence_summary(montecarlo.to_dict())
                 + "".join(
                     f"; sample {entry['sample']} {entry['cause']} at t = {entry['at']:.3g} s"
-                    for entry in montecarlo.divergences()[:_LISTED_DIVERGENCES]
+                    for entry in montecarlo.divergences()[:LISTED_DIVERGENCES]
                 ),
             ),
             source="verification",
@@ -194,7 +190,7 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
         )
     validation = validate_bounds(design, nominal=nominal)
     scenario = validation.scenarios[0].to_dict(include_bounds=False)
-    shown = _validation_rows(scenario)
+    shown = validation_rows(scenario)
     failed = [item["name"] for item in shown if item["verdict"] == Verdict.FAIL.value]
     if not shown:
         within = not_evaluated(
@@ -259,9 +255,7 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
 
 
 def _csv(names: list[str], table: np.ndarray) -> bytes:
-    lines = [",".join(names)]
-    lines += [",".join(f"{value:.12g}" for value in row) for row in table]
-    return ("\n".join(lines) + "\n").encode("utf-8")
+    return csv_text(names, table).encode("utf-8")
 
 
 def attachments(results: Mapping[str, Any], artifacts: VerificationArtifacts) -> dict[str, bytes]:
@@ -303,132 +297,6 @@ def attachments(results: Mapping[str, Any], artifacts: VerificationArtifacts) ->
     return files
 
 
-def _metrics_table(data: Mapping[str, Any], context: RenderContext):
-    nominal = data["nominal"]["axes"]
-    settings = data["nominal"]
-    late = data["paper_figures"]["late_error"]
-    rows = [
-        (
-            "Late attitude error, no compensation",
-            "rad",
-            [late["no_compensation"][a] for a in AXIS_NAMES],
-        ),
-        (
-            "Late attitude error, composite (Ĵ = J)",
-            "rad",
-            [nominal[a]["max_error_after_transient"] for a in AXIS_NAMES],
-        ),
-        (
-            "Late attitude error, composite with mismatch",
-            "rad",
-            [late["mismatch"][a] for a in AXIS_NAMES],
-        ),
-        ("Late attitude error, ideal (knows d)", "rad", [late["ideal"][a] for a in AXIS_NAMES]),
-        ("Improvement over no compensation", "×", [nominal[a]["improvement"] for a in AXIS_NAMES]),
-        ("2 % settling time", "s", [nominal[a]["settling_time"] for a in AXIS_NAMES]),
-        ("RMS attitude error", "rad", [nominal[a]["rms_error"] for a in AXIS_NAMES]),
-        ("Peak torque", "N·m", [nominal[a]["peak_torque"] for a in AXIS_NAMES]),
-        (
-            "Max |d − d̂| after t = {}".format(
-                format_quantity(settings["estimation_settling_time"], "s")
-            ),
-            "rad/s²",
-            [nominal[a]["max_estimation_error_after_te"] for a in AXIS_NAMES],
-        ),
-    ]
-    return context.table(
-        Markup("Simulated metrics per axis (late = after t = {}).").format(
-            format_quantity(settings["transient"], "s")
-        ),
-        ("Metric", "Unit", "Roll", "Pitch", "Yaw"),
-        [
-            (Cell(label), Cell(unit), *(Cell(format_number(v), numeric=True) for v in values))
-            for label, unit, values in rows
-        ],
-        widths=("40%", "9%", "17%", "17%", "17%"),
-        compact=True,
-    )
-
-
-_LISTED_DIVERGENCES = 5
-"""Diverged Monte Carlo samples named in the report text (all are in results.json)."""
-
-
-def _montecarlo_table(data: Mapping[str, Any], context: RenderContext):
-    rows = []
-    for key, label in (("montecarlo", "design interval"), ("montecarlo_envelope", "envelope")):
-        campaign = data[key]
-        interval = "U({}, {})".format(*(format_number(v) for v in campaign["epsilon_interval"]))
-        for axis in AXIS_NAMES:
-            late = campaign["axes"][axis]["max_error_after_transient"]
-            rows.append(
-                (
-                    Cell(f"{interval}, {label}"),
-                    Cell(axis),
-                    Cell(f"{campaign['diverged_count']} of {campaign['samples']}", numeric=True),
-                    *(
-                        Cell(format_number(late[p]), numeric=True)
-                        for p in ("p5", "p50", "p95", "p100")
-                    ),
-                )
-            )
-    design, wide = data["montecarlo"], data["montecarlo_envelope"]
-    return context.table(
-        "Monte Carlo: late attitude error (rad) over the samples that did not diverge, by "
-        "mismatch interval and axis, beside the count of diverged samples.",
-        ("ε interval", "Axis", "Diverged", "5 %", "Median", "95 %", "Worst survivor"),
-        rows,
-        widths=("27%", "9%", "12%", "13%", "13%", "13%", "13%"),
-        compact=True,
-        notes=Markup(
-            "{} samples per campaign, seed {}. Design interval: {}; envelope interval: {}. "
-            "Percentiles and the worst case are over the survivors only; a run diverges when "
-            "|φ| or |θ| leaves {} rad, the torque exceeds what the vehicle can deliver, the "
-            "late error grows exponentially, or a state becomes non-finite."
-        ).format(
-            design["samples"],
-            design["seed"],
-            divergence_summary(design),
-            divergence_summary(wide),
-            format_number(design["divergence_rule"]["attitude_limit"], 4),
-        ),
-    )
-
-
-_COMPARISON_STATUS = {
-    Verdict.PASS.value: Status("within", "pass"),
-    Verdict.FAIL.value: Status("exceeds", "fail"),
-    Verdict.NOT_EVALUATED.value: Status("not evaluated", "neutral"),
-    Verdict.NOT_APPLICABLE.value: Status("not applicable", "info"),
-}
-
-
-def _bounds_table(data: Mapping[str, Any], context: RenderContext):
-    scenario = data["bound_validation"]["scenario"]
-    rows = [
-        (
-            Cell(item["name"]),
-            Cell(item["kind"]),
-            Cell(format_quantity(item["simulated"], item["unit"]), numeric=True),
-            Cell(format_quantity(item["bound"], item["unit"]), numeric=True),
-            Cell(_COMPARISON_STATUS[item["verdict"]]),
-        )
-        for item in _validation_rows(scenario)
-    ]
-    return context.table(
-        "Closed-loop check: simulated peaks of the nominal run against the a-priori bounds "
-        "(sim.bound_check).",
-        ("Comparison", "Kind", "Simulated", "Bound", "Verdict"),
-        rows,
-        widths=("38%", "12%", "19%", "19%", "12%"),
-        compact=True,
-        notes=Markup(
-            "{} Bounds recomputed with the rate measured along the run (empirical, not "
-            "guarantees) are in results.json."
-        ).format("; ".join(data["bound_validation"]["notes"][:2]).capitalize() + "."),
-    )
-
-
 def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext:
     """Fig. 3, Fig. 4, torques, Monte Carlo, bounds against simulation."""
     data = results["verification"]
@@ -436,13 +304,19 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
     fig3 = context.figure("verification-fig3")
     fig4 = context.figure("verification-fig4")
     epsilon = data["paper_figures"]["epsilon"]
+    paper_facing = includes_paper_sections(results["design"]["parameters"])
+    scenario = (
+        "The paper's section IV.C scenario, simulated with its model"
+        if paper_facing
+        else "This design's scenario, simulated with the rigid-body model of eq. (1)"
+    )
     reproduction = Paragraph(
         Markup(
-            "The paper's section IV.C scenario, simulated with its model (Euler rates equal to "
-            "body rates). The mismatched observer uses ε = ({}). Without compensation the roll "
-            "error after the transient stays at {}; the composite controller brings it to {} "
-            "with Ĵ = J and {} with the mismatch (Figure {})."
+            "{} (Euler rates equal to body rates). The mismatched observer uses ε = ({}). "
+            "Without compensation the roll error after the transient stays at {}; the composite "
+            "controller brings it to {} with Ĵ = J and {} with the mismatch (Figure {})."
         ).format(
+            scenario,
             ", ".join(format_number(v, 3) for v in epsilon),
             format_quantity(late["no_compensation"]["roll"], "rad"),
             format_quantity(late["nominal"]["roll"], "rad"),
@@ -452,11 +326,13 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
     )
     blocks: list[Any] = [
         Subsection(
-            "Disturbance estimation (the paper's Fig. 3)", (fig3,), anchor="sec-verification-fig3"
+            "Disturbance estimation" + (" (the paper's Fig. 3)" if paper_facing else ""),
+            (fig3,),
+            anchor="sec-verification-fig3",
         ),
         Subsection(
-            "Attitude (the paper's Fig. 4)",
-            (reproduction, fig4, _metrics_table(data, context)),
+            "Attitude" + (" (the paper's Fig. 4)" if paper_facing else ""),
+            (reproduction, fig4, metrics_table(data, context)),
             anchor="sec-verification-fig4",
         ),
     ]
@@ -475,7 +351,7 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
     worst = data["montecarlo"]["worst_case"]
     mc_blocks: list[Any] = [
         context.figure("verification-montecarlo"),
-        _montecarlo_table(data, context),
+        montecarlo_table(data, context),
     ]
     if worst:
         mc_blocks.append(
@@ -494,7 +370,7 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
         )
     diverged = data["montecarlo"]["divergence"]
     if diverged:
-        shown = diverged[:_LISTED_DIVERGENCES]
+        shown = diverged[:LISTED_DIVERGENCES]
         mc_blocks.append(
             Callout(
                 Markup("{} of the design interval: {}{}").format(
@@ -520,8 +396,8 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
     if data["bound_validation"] is not None:
         scenario = data["bound_validation"]["scenario"]
         content: Any = (
-            _bounds_table(data, context)
-            if _validation_rows(scenario)
+            bounds_table(data, context)
+            if validation_rows(scenario)
             else Paragraph(
                 Markup("Not evaluated, nothing to compare: {}.").format(
                     scenario["a_priori_statement"] or "no a-priori bound applies"
@@ -563,8 +439,10 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
     return SectionContext(
         key="verification",
         title="Time-domain verification",
-        lead="The nonlinear closed loop, simulated: the paper's figures recomputed, the actuators, "
-        "Monte Carlo over the observer's model error, and the bounds put to the test.",
+        lead="The nonlinear closed loop, simulated: "
+        + ("the paper's figures recomputed" if paper_facing else "estimate and attitude")
+        + ", the actuators, Monte Carlo over the observer's model error, and the bounds put to "
+        "the test.",
         blocks=tuple(blocks),
     )
 
@@ -576,7 +454,7 @@ def findings(results: Mapping[str, Any]) -> list[Markup]:
     items = [
         Markup(
             "Simulated late roll error: {} without compensation, {} with the observer (Ĵ = J), "
-            "{} with the paper's mismatch; Monte Carlo 95th percentile {} over the {} "
+            "{} with the design's mismatch; Monte Carlo 95th percentile {} over the {} "
             "samples that did not diverge ({})."
         ).format(
             format_quantity(late["no_compensation"]["roll"], "rad"),
