@@ -19,6 +19,7 @@ LAYERS = {
     "errors": 0,
     "atomic": 0,
     "lazy": 0,
+    "version": 0,
     "serialisation": 0,
     "display": 0,
     "design": 0,

@@ -57,7 +57,13 @@ class _VersionAction(argparse.Action):
     def __init__(self, option_strings: Sequence[str], dest: str, **keywords: object) -> None:
         super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **keywords)
 
-    def __call__(self, parser, namespace, values, option_string=None) -> None:  # type: ignore[override]
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: object,
+        option_string: str | None = None,
+    ) -> None:
         sys.stdout.write(f"pidob {pidob_design.__version__}\n")
         parser.exit()
 

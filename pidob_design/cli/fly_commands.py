@@ -15,11 +15,14 @@ from pidob_design.cli.common import (
     print_json,
 )
 from pidob_design.cli.outputs import output_folder
+from pidob_design.design.requirements import METRIC_UNITS
 from pidob_design.design.schema import AXES
 from pidob_design.display import format_number
 from pidob_design.errors import UsageError
 from pidob_design.serialisation import csv_text, to_jsonable
+from pidob_design.sim.metrics import METRIC_LABELS
 from pidob_design.sim.rotorpy_flight import (
+    COMPARED_METRICS,
     DEFAULT_FLIGHT_RATE,
     FLIGHT_CONTROLLERS,
     FlightComparison,
@@ -28,15 +31,6 @@ from pidob_design.sim.rotorpy_flight import (
 from pidob_design.sim.rotorpy_vehicle import RotorpyUnavailableError, rotorpy_available
 
 __all__ = ["register"]
-
-_ROWS = (
-    ("settling_time", "settling time (2 %)", "s"),
-    ("max_error_after_transient", "max |error| after transient", "rad"),
-    ("rms_error", "RMS error", "rad"),
-    ("peak_torque", "peak torque", "N·m"),
-    ("max_estimation_error_after_te", "max |d − d̂| after t_e", "rad/s²"),
-    ("improvement", "improvement over no compensation", "×"),
-)
 
 
 def _write(comparison: FlightComparison, folder: Path) -> None:
@@ -73,9 +67,9 @@ def _print(comparison: FlightComparison, folder: Path | None) -> None:
     toolbox = comparison.toolbox.metrics.to_dict()["axes"]
     ratios = comparison.ratios
     print(f"{'':36s}{'axis':>7s}{'rotorpy':>12s}{'toolbox':>12s}{'ratio':>9s}")
-    for key, label, unit in _ROWS:
+    for key in COMPARED_METRICS:
         for index, axis in enumerate(AXES):
-            name = label + " [" + unit + "]" if index == 0 else ""
+            name = METRIC_LABELS[key] + " [" + METRIC_UNITS[key] + "]" if index == 0 else ""
             print(
                 f"{name:36s}{axis:>7s}{format_number(flown[axis][key], plain=True):>12s}"
                 f"{format_number(toolbox[axis][key], plain=True):>12s}"

@@ -18,6 +18,7 @@ from pidob_design.cli.common import (
 )
 from pidob_design.cli.outputs import count, output_folder
 from pidob_design.design.limits import MAX_SAMPLES, check_run_size
+from pidob_design.design.requirements import METRIC_UNITS
 from pidob_design.design.schema import AXES
 from pidob_design.display import format_number
 from pidob_design.errors import DesignError, UsageError
@@ -25,19 +26,13 @@ from pidob_design.serialisation import to_jsonable
 from pidob_design.sim.controllers import COMPENSATIONS
 from pidob_design.sim.disturbances import DisturbanceParameters
 from pidob_design.sim.engine import simulate
+from pidob_design.sim.metrics import METRIC_LABELS, SUMMARY_METRICS
 from pidob_design.sim.montecarlo import MonteCarloResult, divergence_summary, run_montecarlo
 
 __all__ = ["register"]
 
-_ROWS = (
-    ("settling_time", "settling time (2 %)", "s"),
-    ("max_error_after_transient", "max |error| after transient", "rad"),
-    ("rms_error", "RMS error", "rad"),
-    ("peak_torque", "peak torque", "N·m"),
-    ("max_estimation_error_after_te", "max |d − d̂| after t_e", "rad/s²"),
-    ("improvement", "improvement over no compensation", "×"),
-    ("chattering_rate", "z2 sign changes after transient", "1/s"),
-)
+_ROWS: tuple[str, ...] = (*SUMMARY_METRICS, "chattering_rate")
+"""Per-axis metrics of the ``pidob simulate`` table (labels and units from the catalogues)."""
 
 
 def _epsilon(arguments: argparse.Namespace) -> object:
@@ -124,11 +119,11 @@ def simulate_command(arguments: argparse.Namespace) -> int:
             f"[{', '.join(f'{value:.3g}' for value in result.attitude[-1])}] rad"
         )
     print(f"{'':36s}" + "".join(f"{axis:>12s}" for axis in AXES))
-    for key, label, unit in _ROWS:
+    for key in _ROWS:
         cells = "".join(
             f"{format_number(data['axes'][axis][key], plain=True):>12s}" for axis in AXES
         )
-        print(f"{label + ' [' + unit + ']':36s}{cells}")
+        print(f"{METRIC_LABELS[key] + ' [' + METRIC_UNITS[key] + ']':36s}{cells}")
     rotors = data["rotors"]
     if rotors["available"]:
         speeds = ", ".join(f"{value:.1f}" for value in rotors["peak_speed"])

@@ -110,9 +110,14 @@ METRIC_UNITS: Mapping[str, str] = MappingProxyType(
         # bounds (paper eqs. 11–13), guarantees where their assumptions hold
         "estimation_error_bound": "rad/s²",
         "attitude_error_bound": "rad",
-        # simulated behaviour, per axis
+        # simulated behaviour, per axis (pidob_design.sim.metrics)
         "max_error_after_transient": "rad",
+        "rms_error": "rad",
+        "rms_error_after_transient": "rad",
         "peak_torque": "N·m",
+        "max_estimation_error_after_te": "rad/s²",
+        "chattering_rate": "1/s",
+        "improvement": "×",
         # loop analysis, per axis (loop broken at the torque input)
         "loop_stable": "",
         "phase_margin": "deg",
@@ -125,7 +130,8 @@ METRIC_UNITS: Mapping[str, str] = MappingProxyType(
         "epsilon_stable": "",
     }
 )
-"""Unit of every metric a requirement or a readout names (SI; "" for a pure number)."""
+"""Unit of every metric a requirement, a readout or a table names (SI; "" for a pure number,
+"×" for a factor over the uncompensated baseline)."""
 
 
 @dataclass(frozen=True)

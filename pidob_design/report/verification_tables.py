@@ -13,7 +13,7 @@ from typing import Any
 
 from markupsafe import Markup
 
-from pidob_design.design.requirements import Verdict
+from pidob_design.design.requirements import METRIC_UNITS, Verdict
 from pidob_design.display import format_number, format_quantity
 from pidob_design.report.blocks import Cell, Status, Table
 from pidob_design.report.context import RenderContext
@@ -44,38 +44,32 @@ def validation_rows(scenario: Mapping[str, Any]) -> list[dict[str, Any]]:
     return rows + [item for item in scenario["envelope"] if item["kind"] in _SHOWN_KINDS]
 
 
+def _metric(axes: Mapping[str, Any], key: str) -> dict[str, Any]:
+    """The per-axis values of metric ``key`` of a run's JSON ``axes``."""
+    return {axis: axes[axis][key] for axis in AXIS_NAMES}
+
+
 def metrics_table(data: Mapping[str, Any], context: RenderContext) -> Table:
     """Simulated metrics per axis: late errors of the four runs, improvement, settling, torque."""
     nominal = data["nominal"]["axes"]
     settings = data["nominal"]
     late = data["paper_figures"]["late_error"]
+    late_error = "max_error_after_transient"
     rows = [
-        (
-            "Late attitude error, no compensation",
-            "rad",
-            [late["no_compensation"][a] for a in AXIS_NAMES],
-        ),
-        (
-            "Late attitude error, composite (Ĵ = J)",
-            "rad",
-            [nominal[a]["max_error_after_transient"] for a in AXIS_NAMES],
-        ),
-        (
-            "Late attitude error, composite with mismatch",
-            "rad",
-            [late["mismatch"][a] for a in AXIS_NAMES],
-        ),
-        ("Late attitude error, ideal (knows d)", "rad", [late["ideal"][a] for a in AXIS_NAMES]),
-        ("Improvement over no compensation", "×", [nominal[a]["improvement"] for a in AXIS_NAMES]),
-        ("2 % settling time", "s", [nominal[a]["settling_time"] for a in AXIS_NAMES]),
-        ("RMS attitude error", "rad", [nominal[a]["rms_error"] for a in AXIS_NAMES]),
-        ("Peak torque", "N·m", [nominal[a]["peak_torque"] for a in AXIS_NAMES]),
+        ("Late attitude error, no compensation", late_error, late["no_compensation"]),
+        ("Late attitude error, composite (Ĵ = J)", late_error, _metric(nominal, late_error)),
+        ("Late attitude error, composite with mismatch", late_error, late["mismatch"]),
+        ("Late attitude error, ideal (knows d)", late_error, late["ideal"]),
+        ("Improvement over no compensation", "improvement", _metric(nominal, "improvement")),
+        ("2 % settling time", "settling_time", _metric(nominal, "settling_time")),
+        ("RMS attitude error", "rms_error", _metric(nominal, "rms_error")),
+        ("Peak torque", "peak_torque", _metric(nominal, "peak_torque")),
         (
             "Max |d − d̂| after t = {}".format(
                 format_quantity(settings["estimation_settling_time"], "s")
             ),
-            "rad/s²",
-            [nominal[a]["max_estimation_error_after_te"] for a in AXIS_NAMES],
+            "max_estimation_error_after_te",
+            _metric(nominal, "max_estimation_error_after_te"),
         ),
     ]
     return context.table(
@@ -84,8 +78,12 @@ def metrics_table(data: Mapping[str, Any], context: RenderContext) -> Table:
         ),
         ("Metric", "Unit", "Roll", "Pitch", "Yaw"),
         [
-            (Cell(label), Cell(unit), *(Cell(format_number(v), numeric=True) for v in values))
-            for label, unit, values in rows
+            (
+                Cell(label),
+                Cell(METRIC_UNITS[metric]),
+                *(Cell(format_number(values[axis]), numeric=True) for axis in AXIS_NAMES),
+            )
+            for label, metric, values in rows
         ],
         widths=("40%", "9%", "17%", "17%", "17%"),
         compact=True,

@@ -37,6 +37,7 @@ from pidob_design.design.schema import AXES
 from pidob_design.serialisation import finite_or_none
 
 __all__ = [
+    "METRIC_LABELS",
     "SETTLING_FRACTION",
     "SUMMARY_METRICS",
     "MetricAccumulator",
@@ -56,6 +57,17 @@ SUMMARY_METRICS: tuple[str, ...] = (
     "improvement",
 )
 """The per-axis metrics a run is summarised by: its notebook table and the flight comparison."""
+METRIC_LABELS: dict[str, str] = {
+    "settling_time": "settling time (2 %)",
+    "max_error_after_transient": "max |error| after transient",
+    "rms_error": "RMS error",
+    "peak_torque": "peak torque",
+    "max_estimation_error_after_te": "max |d − d̂| after t_e",
+    "improvement": "improvement over no compensation",
+    "chattering_rate": "z2 sign changes after transient",
+}
+"""Short labels of the per-axis metrics for terminal tables; the units are those of
+:data:`pidob_design.design.requirements.METRIC_UNITS`."""
 
 
 def settling_band(initial_error: ArrayLike) -> Array:

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from markupsafe import Markup
 
+from pidob_design.design.requirements import METRIC_UNITS
 from pidob_design.display import format_number, format_quantity
 from pidob_design.report.blocks import BulletList, Cell, Paragraph, SectionContext, Subsection
 from pidob_design.report.context import RenderContext
@@ -36,13 +37,14 @@ __all__ = ["SECTION"]
 
 _FIGURE = "independent-plant-attitude"
 _ROWS = (
-    ("max_error_after_transient", "Late attitude error", "rad"),
-    ("settling_time", "2 % settling time", "s"),
-    ("rms_error", "RMS attitude error", "rad"),
-    ("peak_torque", "Peak torque", "N·m"),
-    ("max_estimation_error_after_te", "Max |d − d̂| after t_e", "rad/s²"),
-    ("improvement", "Improvement over no compensation", "×"),
+    ("max_error_after_transient", "Late attitude error"),
+    ("settling_time", "2 % settling time"),
+    ("rms_error", "RMS attitude error"),
+    ("peak_torque", "Peak torque"),
+    ("max_estimation_error_after_te", "Max |d − d̂| after t_e"),
+    ("improvement", "Improvement over no compensation"),
 )
+"""Rows of the flight table: metric (its unit from METRIC_UNITS) and label."""
 
 
 def compute(inputs: SectionInputs) -> SectionOutcome:
@@ -133,12 +135,12 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
         )
     )
     rows = []
-    for key, label, unit in _ROWS:
+    for key, label in _ROWS:
         for axis in AXIS_NAMES:
             rows.append(
                 (
                     Cell(label if axis == "roll" else ""),
-                    Cell(unit if axis == "roll" else ""),
+                    Cell(METRIC_UNITS[key] if axis == "roll" else ""),
                     Cell(axis),
                     Cell(format_number(flight["axes"][axis][key]), numeric=True),
                     Cell(format_number(toolbox["axes"][axis][key]), numeric=True),
