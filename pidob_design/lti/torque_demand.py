@@ -93,8 +93,8 @@ class TorqueDemand:
                 for axis in at_rest
             )
             return (
-                f"saturation is active at the set-point ({details}, vehicle.max_torque): the "
-                "clipped loop cannot hold it, and this linear analysis does not describe it"
+                f"Saturation is active at the set-point ({details}, vehicle.max_torque): the "
+                "clipped loop cannot hold it, and this linear analysis does not describe it."
             )
         initially = self.saturated_initially
         if initially:
@@ -104,13 +104,13 @@ class TorqueDemand:
                 for axis in initially
             )
             return (
-                f"the t = 0 command saturates ({details}, vehicle.max_torque): the first "
+                f"The t = 0 command saturates ({details}, vehicle.max_torque): the first "
                 "transient is a large deviation outside this linear analysis, which holds "
-                "near the set-point (holding torque within the limit on every axis)"
+                "near the set-point (holding torque within the limit on every axis)."
             )
         return (
-            "within vehicle.max_torque at the set-point and at t = 0: saturation inactive "
-            "about the operating point"
+            "The torque stays within vehicle.max_torque at the set-point and at t = 0, so "
+            "saturation is inactive about the operating point."
         )
 
     def to_dict(self) -> dict[str, Any]:
