@@ -7,6 +7,9 @@ closed forms of docs/theory.md §3–8.
 
 from __future__ import annotations
 
+import math
+import warnings
+
 import control
 import mpmath
 import numpy as np
@@ -249,3 +252,20 @@ def test_backstepping_paper_gains():
 def test_bad_arguments_name_the_argument(call, message):
     with pytest.raises(UsageError, match=message):
         call()
+
+
+@pytest.mark.parametrize(
+    ("k1", "k2", "natural_frequency", "damping_ratio"),
+    [(10.0, -100.0, math.nan, math.nan), (10.0, 0.0, 0.0, math.inf)],
+    ids=["negative-k2", "zero-k2"],
+)
+def test_undefined_natural_frequency_is_nan_without_a_warning(
+    k1: float, k2: float, natural_frequency: float, damping_ratio: float
+) -> None:
+    # closed forms: ωn = √k2 is not real for k2 < 0; ζ = k1/(2√k2) → +inf as k2 → 0⁺
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        frequency = float(bridge.observer_natural_frequency(k1, k2))
+        damping = float(bridge.observer_damping_ratio(k1, k2))
+    np.testing.assert_equal(frequency, natural_frequency)
+    np.testing.assert_equal(damping, damping_ratio)

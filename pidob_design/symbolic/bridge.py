@@ -94,16 +94,24 @@ def observer_poles(k1: ArrayLike, k2: ArrayLike) -> ComplexArray:
 
 
 def observer_natural_frequency(k1: ArrayLike, k2: ArrayLike) -> FloatArray:
-    """Natural frequency ωn = √k2 in rad/s, broadcast over ``k1`` and ``k2``."""
+    """Natural frequency ωn = √k2 in rad/s, broadcast over ``k1`` and ``k2``; NaN where k2 < 0.
+
+    Unstable gains are valid input, so an undefined ωn is a NaN, not a warning.
+    """
     k1_array, k2_array = _float_arrays(k1, k2)
-    values = _generated.natural_frequency(k1_array, k2_array)
+    with np.errstate(invalid="ignore"):
+        values = _generated.natural_frequency(k1_array, k2_array)
     return np.broadcast_to(np.asarray(values, dtype=float), k1_array.shape).copy()
 
 
 def observer_damping_ratio(k1: ArrayLike, k2: ArrayLike) -> FloatArray:
-    """Damping ratio k1/(2√k2), dimensionless, broadcast over ``k1`` and ``k2``."""
+    """Damping ratio k1/(2√k2), dimensionless, broadcast over ``k1`` and ``k2``.
+
+    NaN where k2 < 0 and ±inf where k2 = 0 (k1 ≠ 0), without a warning.
+    """
     k1_array, k2_array = _float_arrays(k1, k2)
-    values = _generated.damping_ratio(k1_array, k2_array)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        values = _generated.damping_ratio(k1_array, k2_array)
     return np.broadcast_to(np.asarray(values, dtype=float), k1_array.shape).copy()
 
 
