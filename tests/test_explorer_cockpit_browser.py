@@ -498,6 +498,88 @@ def test_pinned_candidates_download_as_valid_design_files(browser, pages, tmp_pa
     assert late == pytest.approx(float(np.max(reference)), rel=0.0, abs=LATE_ERROR_ATOL)
 
 
+OVERLAY_RTOL = 1e-12  # the same float64 functions on the same abscissae
+OVERLAY_CHARTS = {"splane": 1, "bode": 2, "step": 1, "ramp": 1, "sampling": 1}  # per candidate
+
+_READ_OVERLAYS = """() => {
+    const charts = PidobCharts.charts();
+    const out = {};
+    for (const name of ["splane", "bode", "step", "ramp", "sampling"]) {
+        const u = charts[name];
+        out[name] = u.series.map((s, i) => ({label: String(s.label), show: s.show,
+            stroke: typeof s.stroke === "function" ? s.stroke(u, i) : s.stroke,
+            x: u.mode === 2 ? (i ? u.data[i][0] : null) : u.data[0],
+            y: u.mode === 2 ? (i ? u.data[i][1] : null) : u.data[i]}));
+    }
+    return out;
+}"""
+
+# what the page draws for its current gains, evaluated on the overlay's abscissae
+_CURRENT_ON = """(x) => {
+    const M = PidobMath;
+    const state = PidobExplorer.state;
+    const a = state.analysis[state.plotAxis];
+    const db = (value) => 20 * Math.log10(value);
+    PidobCharts.update(state);
+    const splane = PidobCharts.charts().splane.data[5 + state.plotAxis];
+    const ramp = M.rampResponse(a.k1, a.k2, x.ramp);
+    return {
+        splane: [splane[0], splane[1]],
+        bode: [x.bode.map((w) => db(M.disturbanceToEstimateMagnitude(a.k1, a.k2, w))),
+               x.bode.map((w) => db(M.noiseToEstimateMagnitude(a.k1, a.k2, w)))],
+        step: [M.stepResponse(a.k1, a.k2, x.step)],
+        ramp: [x.ramp.map((t, i) => t - ramp[i])],
+        sampling: [x.sampling.map((ts) => M.eulerSpectralRadius(a.k1, a.k2, ts))],
+    };
+}"""
+
+
+def test_candidates_are_overlaid_on_the_observer_charts(browser, pages):
+    page = browser
+    _open(page, pages["small-quad"])
+    page.click("#pin-candidate")  # A: the design's gains
+    _set_gains(page, [52.37777, 41.0, 33.33333], [1234.5678, 900.0, 612.3456])
+    page.click("#pin-candidate")  # B
+    _set_gains(page, [20.0, 18.0, 15.0], [150.0, 120.0, 90.0])  # the current gains differ
+    page.click('button[data-quantity="plot_axis"][data-axis="pitch"]')
+    page.evaluate("() => PidobCharts.update(PidobExplorer.state)")
+    pinned = page.evaluate(
+        "() => PidobCandidates.list().map((c) => ({letter: c.letter, color: c.color}))"
+    )
+    assert [item["letter"] for item in pinned] == ["A", "B"]
+    overlays = page.evaluate(_READ_OVERLAYS)
+    drawn = {}
+    for name, per_candidate in OVERLAY_CHARTS.items():
+        series = [item for item in overlays[name] if item["label"].startswith("candidate")]
+        assert len(series) == 4 * per_candidate  # one slot per possible candidate
+        shown = [item for item in series if item["show"]]
+        assert len(shown) == 2 * per_candidate, name
+        for candidate in pinned:
+            mine = [
+                item
+                for item in shown
+                if item["label"].startswith(f"candidate {candidate['letter']}")
+            ]
+            assert len(mine) == per_candidate, (name, candidate["letter"])
+            assert all(item["stroke"] == candidate["color"] for item in mine)
+            drawn[name, candidate["letter"]] = mine
+    current_pitch = overlays["step"][2]["y"]
+    assert not np.allclose(drawn["step", "A"][0]["y"], current_pitch)  # a candidate, not a copy
+    for candidate in pinned:
+        letter = candidate["letter"]
+        page.click(f'button[data-action="candidate-use"][data-candidate="{letter}"]')
+        abscissae = {name: drawn[name, letter][0]["x"] for name in OVERLAY_CHARTS}
+        reference = page.evaluate(_CURRENT_ON, abscissae)
+        for name in OVERLAY_CHARTS:
+            if name == "splane":
+                values = [drawn[name, letter][0]["x"], drawn[name, letter][0]["y"]]
+            else:
+                values = [item["y"] for item in drawn[name, letter]]
+            assert len(values) == len(reference[name])
+            for got, expected in zip(values, reference[name], strict=True):
+                np.testing.assert_allclose(got, expected, rtol=OVERLAY_RTOL, atol=0.0, err_msg=name)
+
+
 def test_no_console_error_and_no_network(browser):
     problems = [item for item in browser.log["console"] if item[0] in ("error", "pageerror")]
     assert problems == []

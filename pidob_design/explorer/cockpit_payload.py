@@ -289,6 +289,7 @@ def cockpit_payload(design: Design) -> dict[str, Any]:
 
 COCKPIT_SCRIPTS: tuple[str, ...] = (
     "explorer_linalg.js",
+    "explorer_polynomial.js",
     "explorer_divergence.js",
     "explorer_sim.js",
     "explorer_loop.js",

@@ -2,6 +2,8 @@
  * pidob explorer: the uPlot charts other than the map (explorer_map.js): s-plane with the
  * rho-locus, Bode magnitudes, step and ramp responses and the sampled observer, all from
  * PidobMath (live); the design's own rho-loci come from the sweep engine (embedded JSON).
+ * Pinned candidates (PidobCandidates) are drawn thin in their own colours on every chart, from
+ * the same PidobMath functions as the current gains, on the plotted axis.
  */
 (function () {
   "use strict";
@@ -15,6 +17,36 @@
   let charts = {};
   let latest = null;
 
+  const LETTERS = ["A", "B", "C", "D"];
+
+  /** The pinned candidates by slot: candidate A is always drawn by the first candidate series. */
+  function candidateSlots() {
+    const pinned = window.PidobCandidates ? window.PidobCandidates.list() : [];
+    return LETTERS.map((letter) => pinned.find((item) => item.letter === letter) || null);
+  }
+
+  /** The candidate's effective gains [k1, k2] on one axis (1/s, 1/s²). */
+  function candidateGains(candidate, axis) {
+    return [candidate.k1[axis], candidate.k2[axis]];
+  }
+
+  /** Colour a candidate series as in the candidates table, and show it only when pinned. */
+  function showCandidate(u, index, candidate) {
+    if (candidate) {
+      setColor(u, index, "stroke", candidate.color);
+    }
+    if (u.series[index].show !== Boolean(candidate)) {
+      u.setSeries(index, { show: Boolean(candidate) });
+    }
+  }
+
+  /** Hidden series, one per candidate slot, for a chart sharing its x values. */
+  function candidateLineSeries(suffix, options) {
+    return LETTERS.map((letter) =>
+      Object.assign({ label: `candidate ${letter}${suffix}`, stroke: "#94a3b8", width: 1.1, show: false }, options || {}),
+    );
+  }
+
   // ---------------------------------------------------------------- s-plane
   function createSPlane(element) {
     const series = [
@@ -27,6 +59,9 @@
     data.axes.forEach((axis, index) => {
       // concentric when the axes coincide: roll outermost, yaw innermost
       series.push(markerSeries(axis, AXIS_COLORS[axis], AXIS_COLORS[axis], [7, 4.8, 2.6][index]));
+    });
+    LETTERS.forEach((letter) => {
+      series.push(Object.assign(markerSeries(`candidate ${letter}`, "#ffffff", "#94a3b8", 3.5), { show: false }));
     });
     const ranges = { x: [-20, 2], y: [-10, 10] };
     const options = Object.assign(sizeOf(element), {
@@ -77,10 +112,14 @@
       const [k1, k2] = M.scaledGains(state.law, rho, state.k1Base[axis], state.k2Base[axis]);
       return M.observerPoles(k1, k2);
     });
+    const candidates = candidateSlots();
+    const candidatePoles = candidates.map((candidate) =>
+      candidate ? M.observerPoles(...candidateGains(candidate, axis)) : [],
+    );
     let extent = 0;
     let imagExtent = 0;
-    state.analysis.forEach((result) => {
-      result.poles.forEach(([re, im]) => {
+    [...state.analysis.map((result) => result.poles), ...candidatePoles].forEach((poles) => {
+      poles.forEach(([re, im]) => {
         extent = Math.max(extent, Math.hypot(re, im));
         imagExtent = Math.max(imagExtent, Math.abs(im));
       });
@@ -112,6 +151,10 @@
     state.analysis.forEach((result) => {
       seriesData.push([result.poles.map((p) => p[0]), result.poles.map((p) => p[1])]);
     });
+    candidatePoles.forEach((poles, index) => {
+      seriesData.push([poles.map((p) => p[0]), poles.map((p) => p[1])]);
+      showCandidate(u, 5 + state.analysis.length + index, candidates[index]);
+    });
     setColor(u, 1, "stroke", AXIS_COLORS[axisName]);
     u.setData(seriesData);
   }
@@ -130,10 +173,16 @@
         { label: "ω", value: (u, v) => (v === null ? "—" : `${Number(v.toPrecision(4))} rad/s`) },
         { label: "|d → d̂|", stroke: "#2563eb", width: 2, value: (u, v) => (v === null ? "—" : `${v.toFixed(2)} dB`) },
         { label: "|n → d̂|", stroke: "#2563eb", width: 1.6, dash: [6, 4], scale: "noise", value: (u, v) => (v === null ? "—" : `${v.toFixed(2)} dB`) },
+        ...candidateLineSeries(" |d → d̂|", { value: (u, v) => (v === null ? "—" : `${v.toFixed(2)} dB`) }),
+        ...candidateLineSeries(" |n → d̂|", {
+          dash: [6, 4],
+          scale: "noise",
+          value: (u, v) => (v === null ? "—" : `${v.toFixed(2)} dB`),
+        }),
       ],
       hooks: { draw: [drawVerticalMarkers] },
     });
-    const u = new uPlot(options, [[1, 10], [0, 0], [0, 0]], element);
+    const u = new uPlot(options, [[1, 10], ...options.series.slice(1).map(() => [0, 0])], element);
     return u;
   }
 
@@ -148,6 +197,21 @@
     const db = (value) => 20 * Math.log10(value);
     const dToDhat = omega.map((w) => db(M.disturbanceToEstimateMagnitude(result.k1, result.k2, w)));
     const noise = omega.map((w) => db(M.noiseToEstimateMagnitude(result.k1, result.k2, w)));
+    const candidates = candidateSlots();
+    const curves = candidates.map((candidate) => {
+      if (!candidate) {
+        return [omega.map(() => null), omega.map(() => null)];
+      }
+      const [k1, k2] = candidateGains(candidate, axis);
+      return [
+        omega.map((w) => db(M.disturbanceToEstimateMagnitude(k1, k2, w))),
+        omega.map((w) => db(M.noiseToEstimateMagnitude(k1, k2, w))),
+      ];
+    });
+    candidates.forEach((candidate, index) => {
+      showCandidate(u, 3 + index, candidate);
+      showCandidate(u, 3 + LETTERS.length + index, candidate);
+    });
     setColor(u, 1, "stroke", color);
     setColor(u, 2, "stroke", color);
     u.markers = result.stable
@@ -156,7 +220,7 @@
           { value: result.noise_peak_frequency, label: `noise peak ${Number(result.noise_peak_gain.toPrecision(4))} /s`, color: "#64748b" },
         ]
       : [];
-    u.setData([omega, dToDhat, noise]);
+    u.setData([omega, dToDhat, noise, ...curves.map((pair) => pair[0]), ...curves.map((pair) => pair[1])]);
   }
 
   // ---------------------------------------------------------------- time responses
@@ -174,20 +238,32 @@
         { label: "t", value: timeValue("s") },
         { label: "d", stroke: "#94a3b8", width: 1.5, dash: [5, 4], value: timeValue("rad/s²") },
         { label: "d̂", stroke: "#2563eb", width: 2, value: timeValue("rad/s²") },
+        ...candidateLineSeries(" d̂", { value: timeValue("rad/s²") }),
       ],
     });
-    return new uPlot(options, [[0, 1], [1, 1], [0, 0]], element);
+    return new uPlot(options, [[0, 1], [1, 1], ...options.series.slice(2).map(() => [0, 0])], element);
+  }
+
+  /** A candidate's response on the current chart's times, or nulls where it is unstable. */
+  function candidateResponses(u, state, times, first, response) {
+    return candidateSlots().map((candidate, index) => {
+      showCandidate(u, first + index, candidate);
+      const gains = candidate ? candidateGains(candidate, state.plotAxis) : null;
+      return gains && M.isStableGains(...gains) ? response(...gains) : times.map(() => null);
+    });
   }
 
   function updateStep(u, state) {
     const result = state.analysis[state.plotAxis];
+    const hidden = LETTERS.map(() => [null, null]);
     if (!result.stable) {
-      u.setData([[0, 1], [1, 1], [null, null]]);
+      u.setData([[0, 1], [1, 1], [null, null], ...hidden]);
       return;
     }
     const times = M.linspace(0, responseHorizon(result), 600);
     setColor(u, 2, "stroke", AXIS_COLORS[data.axes[state.plotAxis]]);
-    u.setData([times, times.map(() => 1), M.stepResponse(result.k1, result.k2, times)]);
+    const candidates = candidateResponses(u, state, times, 3, (k1, k2) => M.stepResponse(k1, k2, times));
+    u.setData([times, times.map(() => 1), M.stepResponse(result.k1, result.k2, times), ...candidates]);
   }
 
   function createRamp(element) {
@@ -205,26 +281,32 @@
         { label: "d̂", stroke: "#2563eb", width: 2, value: timeValue("rad/s²") },
         { label: "e (right axis)", stroke: "#b91c1c", width: 1.6, scale: "error", value: timeValue("rad/s²") },
         { label: "k1/k2", stroke: "#b91c1c", width: 1, dash: [2, 3], scale: "error", value: timeValue("rad/s²") },
+        ...candidateLineSeries(" e", { scale: "error", value: timeValue("rad/s²") }),
       ],
     });
-    return new uPlot(options, [[0, 1], [0, 1], [0, 0], [0, 0], [0, 0]], element);
+    return new uPlot(options, [[0, 1], [0, 1], ...options.series.slice(2).map(() => [0, 0])], element);
   }
 
   function updateRamp(u, state) {
     const result = state.analysis[state.plotAxis];
     if (!result.stable) {
-      u.setData([[0, 1], [0, 1], [null, null], [null, null], [null, null]]);
+      u.setData([[0, 1], [0, 1], [null, null], [null, null], [null, null], ...LETTERS.map(() => [null, null])]);
       return;
     }
     const times = M.linspace(0, responseHorizon(result), 600);
     const estimate = M.rampResponse(result.k1, result.k2, times);
     setColor(u, 2, "stroke", AXIS_COLORS[data.axes[state.plotAxis]]);
+    const errors = candidateResponses(u, state, times, 5, (k1, k2) => {
+      const candidateEstimate = M.rampResponse(k1, k2, times);
+      return times.map((t, i) => t - candidateEstimate[i]);
+    });
     u.setData([
       times,
       times,
       estimate,
       times.map((t, i) => t - estimate[i]),
       times.map(() => result.ramp_error),
+      ...errors,
     ]);
   }
 
@@ -237,6 +319,7 @@
     series.push(
       { label: "exact (ZOH)", stroke: "#64748b", width: 1.4, dash: [6, 4], value: (u, v) => (v === null ? "—" : v.toFixed(4)) },
       { label: "|z| = 1", stroke: "#0f172a", width: 1, dash: [2, 3], value: () => "1" },
+      ...candidateLineSeries(" Euler", { value: (u, v) => (v === null ? "—" : v.toFixed(4)) }),
     );
     const options = Object.assign(sizeOf(element), {
       focus: { alpha: 1 },
@@ -270,6 +353,13 @@
     const slowest = Math.max(...focus.poles.map(([re]) => re));
     seriesData.push(periods.map((ts) => Math.exp(slowest * ts)));
     seriesData.push(periods.map(() => 1));
+    const first = seriesData.length;
+    candidateSlots().forEach((candidate, index) => {
+      showCandidate(u, first + index, candidate);
+      const gains = candidate ? candidateGains(candidate, state.plotAxis) : null;
+      const drawn = gains && (M.isStableGains(...gains) || gains[1] > 0);
+      seriesData.push(periods.map((ts) => (drawn ? M.eulerSpectralRadius(gains[0], gains[1], ts) : null)));
+    });
     u.markers = [{ value: state.ts, label: `Tₛ ${Number(state.ts.toPrecision(3))} s`, color: "#0f172a" }];
     if (focus.euler_max_period > 0) {
       u.markers.push({

@@ -11,6 +11,7 @@
   "use strict";
 
   const LA = root.PidobLinalg;
+  const P = root.PidobPolynomial;
   const GRID_POINTS = 2000;
 
   /** Closed-loop pieces of one axis: A(mu) = A0 + mu A1 with mu = 1/(1 + eps), B, C, noise. */
@@ -317,44 +318,137 @@
   }
 
   /**
-   * The interval (low, high) of eps around 0 with a stable loop: stepped outward in
-   * u = ln(1 + eps) by factors of 1.15 from |u| = 1e-4 to 14, then bisected to the last bits;
-   * -1 or Infinity when the loop stays stable to the end of the range. NaN when unstable at 0.
+   * Every eps > -1 at which a closed-loop pole lies on the stability boundary (unpolished,
+   * sorted). A(mu) = A0 + mu A1 with A1 of rank one, so det(lambda I - A(mu)) = p0 + mu p1
+   * (docs/theory.md §10); on lambda = j omega (or z = e^{j theta}, through the bilinear map, with
+   * z = -1 on its own) mu = -p0/p1 is real only at the real roots of Im(p1 conj p0).
+   */
+  function epsilonCrossings(model) {
+    const sampled = model.base.period !== null;
+    const closed = LA.add(model.constant, model.slope, 1);
+    let scale = 1;
+    if (!sampled) {
+      scale = Math.max(Math.max(...LA.eigenvalues(closed).map(([re, im]) => Math.hypot(re, im))), 1e-9);
+    }
+    const p0 = P.characteristicPolynomial(LA.scale(model.constant, 1 / scale));
+    const p1 = P.polyAdd(P.characteristicPolynomial(LA.scale(closed, 1 / scale)), p0, -1);
+    const values = [];
+    let q0 = p0;
+    let q1 = p1;
+    if (sampled) {
+      q0 = P.bilinear(p0);
+      q1 = P.bilinear(p1);
+      const atMinusOne = P.polyValue(p1, [-1, 0])[0];
+      if (atMinusOne) {
+        values.push(-P.polyValue(p0, [-1, 0])[0] / atMinusOne);
+      }
+    }
+    const [r0, i0] = P.imaginaryAxisParts(q0);
+    const [r1, i1] = P.imaginaryAxisParts(q1);
+    let condition = P.polyAdd(P.polyMultiply(r0, i1), P.polyMultiply(i0, r1), -1);
+    const largest = Math.max(...condition.map(Math.abs), 1e-300);
+    while (condition.length > 1 && Math.abs(condition[condition.length - 1]) <= 1e-14 * largest) {
+      condition = condition.slice(0, -1);
+    }
+    const roots = condition.length > 1 ? P.polyRoots(condition) : [[0, 0]];
+    roots.push([0, 0]);
+    for (const [re, im] of roots) {
+      if (Math.abs(im) > 1e-6 * Math.max(1, Math.abs(re))) {
+        continue;
+      }
+      const point = [0, Math.abs(re)];
+      const [dr, di] = P.polyValue(q1, point);
+      const size = dr * dr + di * di;
+      if (!(Math.sqrt(size) >= 1e-300)) {
+        continue;
+      }
+      const [nr, ni] = P.polyValue(q0, point);
+      values.push(-(nr * dr + ni * di) / size);
+    }
+    const crossings = [];
+    const sorted = values
+      .filter((mu) => mu > 0 && Number.isFinite(mu))
+      .map((mu) => 1 / mu - 1)
+      .sort((a, b) => a - b);
+    for (const value of sorted) {
+      const last = crossings[crossings.length - 1];
+      const close = last !== undefined && Math.abs(value - last) <= Math.max(1e-9 * Math.max(Math.abs(value), Math.abs(last)), 1e-12);
+      if (!close) {
+        crossings.push(value);
+      }
+    }
+    return crossings;
+  }
+
+  /** The sign change of ``measure`` bisected to the last bits between two bracketing values. */
+  function bisectBoundary(measure, stable, unstable) {
+    let lo = stable;
+    let hi = unstable;
+    for (let i = 0; i < 200; i++) {
+      const mid = 0.5 * (lo + hi);
+      if (mid === lo || mid === hi) {
+        break;
+      }
+      if (measure(mid) < 0) {
+        lo = mid;
+      } else {
+        hi = mid;
+      }
+    }
+    return 0.5 * (lo + hi);
+  }
+
+  /** A crossing refined on the measure when a small bracket around the guess exists. */
+  function polish(measure, guess) {
+    for (const width of [1e-9, 1e-7, 1e-5, 1e-3]) {
+      const step = width * Math.max(1, Math.abs(guess));
+      const low = Math.max(guess - step, -1 + 1e-12);
+      const high = guess + step;
+      const fLow = measure(low);
+      const fHigh = measure(high);
+      if (fLow === 0) {
+        return low;
+      }
+      if (fLow * fHigh < 0) {
+        return fLow < 0 ? bisectBoundary(measure, low, high) : bisectBoundary(measure, high, low);
+      }
+    }
+    return guess;
+  }
+
+  /**
+   * The interval (low, high) of eps around 0 with a stable loop, exactly: every boundary
+   * crossing (epsilonCrossings) polished on the spectral abscissa (or radius), and the nearest
+   * one on each side beyond which the loop is unstable taken as the end (a pole that touches
+   * the boundary and returns does not end it); -1 or Infinity when none does. NaN when the
+   * loop is unstable at eps = 0.
    */
   function epsilonInterval(model) {
     const sampled = model.base.period !== null;
-    const measure = (epsilon) => {
-      const mu = 1 / (1 + epsilon);
-      return stabilityMeasure(LA.add(model.constant, model.slope, mu), sampled);
-    };
+    const measure = (epsilon) => stabilityMeasure(LA.add(model.constant, model.slope, 1 / (1 + epsilon)), sampled);
     if (!(measure(0) < 0)) {
       return [NaN, NaN];
     }
-    const edge = (direction) => {
-      let stableU = 0;
-      for (let u = 1e-4; u <= 14; u *= 1.15) {
-        const epsilon = Math.expm1(direction * u);
-        if (!(measure(epsilon) < 0)) {
-          let lo = stableU;
-          let hi = u;
-          for (let i = 0; i < 200; i++) {
-            const mid = 0.5 * (lo + hi);
-            if (mid <= lo || mid >= hi) {
-              break;
-            }
-            if (measure(Math.expm1(direction * mid)) < 0) {
-              lo = mid;
-            } else {
-              hi = mid;
-            }
-          }
-          return Math.expm1(direction * 0.5 * (lo + hi));
-        }
-        stableU = u;
+    const crossings = epsilonCrossings(model).map((value) => polish(measure, value));
+    const above = crossings.filter((value) => value > 0).sort((a, b) => a - b);
+    const below = crossings.filter((value) => value < 0).sort((a, b) => b - a);
+    let high = Infinity;
+    for (let index = 0; index < above.length; index++) {
+      const beyond = index + 1 < above.length ? above[index + 1] : 2 * above[index] + 1;
+      if (!(measure(0.5 * (above[index] + beyond)) < 0)) {
+        high = above[index];
+        break;
       }
-      return direction > 0 ? Infinity : -1;
-    };
-    return [edge(-1), edge(1)];
+    }
+    let low = -1;
+    for (let index = 0; index < below.length; index++) {
+      const beyond = index + 1 < below.length ? below[index + 1] : -1;
+      if (!(measure(0.5 * (below[index] + beyond)) < 0)) {
+        low = below[index];
+        break;
+      }
+    }
+    return [low, high];
   }
 
   /** Stationary RMS of d_hat from white rate noise of std sigma held per tick (or per step). */

@@ -385,6 +385,7 @@
     judge: judge,
     logMargin: logMargin,
     DB_DROP: DB_DROP,
+    isStableGains: isStableGains,
     observerPoles: observerPoles,
     naturalFrequency: naturalFrequency,
     dampingRatio: dampingRatio,
