@@ -17,6 +17,8 @@ import math
 
 import numba
 
+from pidob_design.sim.results import TRACE_FIELDS
+
 __all__ = ["CHANNEL_ORDER", "SIGNAL_WIDTH", "evaluate", "jit", "jit_inline", "sign_of", "tick"]
 
 
@@ -48,21 +50,9 @@ def jit_inline(function):
         return numba.njit(**options)(function)
 
 
-CHANNEL_ORDER: tuple[str, ...] = (
-    "attitude",
-    "rates",
-    "rate_estimate",
-    "disturbance",
-    "disturbance_estimate",
-    "estimation_error",
-    "lumped_disturbance",
-    "torque_command",
-    "torque",
-    "rate_tracking_error",
-    "rotor_speed",
-    "rotor_saturated",
-)
-"""Signal order of the kernel's ``offsets`` argument (widths as in ``closedloop.CHANNELS``)."""
+CHANNEL_ORDER: tuple[str, ...] = TRACE_FIELDS
+"""Signal order of the kernel's ``offsets`` argument: a run's trace fields (widths as in
+``closedloop.CHANNELS``)."""
 SIGNAL_WIDTH = 38
 """Columns of all signals together: ten of three, two of four."""
 
