@@ -126,14 +126,44 @@ DESIGN_CASES = [
     ),
     (
         "duration-too-many-steps",
-        "[simulation]\nduration = 1e5\n",
+        "[simulation]\nduration = 1e5\nstep = 1e-3\n",
         3,
         ["simulation.duration", "1e+08 integration steps"],
     ),
     (
+        "duration-too-many-auto-steps",
+        "[simulation]\nduration = 1e6\n",
+        3,
+        ["simulation.duration", "largest automatic step of 0.05 s", "2e+07 integration steps"],
+    ),
+    (
+        "step-not-a-number",
+        '[simulation]\nstep = "fast"\n',
+        3,
+        ["simulation.step", 'a positive number of seconds or "auto", got "fast"'],
+    ),
+    (
+        "step-boolean",
+        "[simulation]\nstep = true\n",
+        3,
+        ["simulation.step", 'or "auto", got true'],
+    ),
+    (
+        "tolerance-negative",
+        "[simulation]\ntolerance = -1e-6\n",
+        3,
+        ["simulation.tolerance", "must be positive"],
+    ),
+    (
+        "continuous-noise-with-auto-step",
+        "[simulation.noise]\ngyro = 0.01\n",
+        3,
+        ["simulation.noise.gyro", "set simulation.step or simulation.sample_rate"],
+    ),
+    (
         "samples-times-steps",
-        "[simulation]\nduration = 1000.0\n[montecarlo]\nsamples = 20000\n",
-        5,
+        "[simulation]\nduration = 1000.0\nstep = 1e-3\n[montecarlo]\nsamples = 20000\n",
+        6,
         ["montecarlo.samples", "sample-steps"],
     ),
     (
@@ -264,7 +294,15 @@ ARGUMENT_CASES = [
     ("montecarlo-samples-zero", ["montecarlo", "--samples", "0"], ["--samples", "at least 1"]),
     (
         "montecarlo-samples-times-steps",
-        ["montecarlo", "--samples", "20000", "--set", "simulation.duration=200"],
+        [
+            "montecarlo",
+            "--samples",
+            "20000",
+            "--set",
+            "simulation.duration=200",
+            "--set",
+            "simulation.step=1e-3",
+        ],
         ["--samples", "20,000 samples × 200,000 steps", "sample-steps"],
     ),
     (

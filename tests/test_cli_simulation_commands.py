@@ -36,8 +36,14 @@ def test_simulate_json_layout(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_simulate_switching_divergence_json(capsys: pytest.CaptureFixture[str]) -> None:
+    # the sign law in continuous time needs an explicit step (docs/theory.md section 14)
+    law = ["--set", 'controller.law="switching"']
+    assert main(["simulate", *law, "--no-baseline"]) == 2
+    error = capsys.readouterr().err.strip()
+    assert error.startswith("error: simulation.tolerance: ") and "\n" not in error
+    assert "first order across the sign law's switchings" in error
     data = _json(
-        capsys, "simulate", "--set", 'controller.law="switching"', "--no-baseline", "--json"
+        capsys, "simulate", *law, "--set", "simulation.step=1e-3", "--no-baseline", "--json"
     )
     assert data["diverged"] is True
     assert data["diverged_axis"] == "roll"
@@ -59,7 +65,9 @@ def test_simulate_out_folder(tmp_path, capsys: pytest.CaptureFixture[str]) -> No
     assert metrics["controller"] == "none" and metrics["epsilon"] == [0.1, 0.1, 0.1]
     rows = (folder / "traces.csv").read_text().splitlines()
     assert rows[0].startswith("time,attitude_roll,attitude_pitch,attitude_yaw")
-    assert len(rows) == 2002  # header + 2001 points at 1e-3 s
+    # header + one point per step of the 2 s run and t = 0 (the auto step divides the run)
+    assert metrics["step_choice"]["source"] == "auto"
+    assert len(rows) == 1 + round(2.0 / metrics["step"]) + 1
     assert sorted(path.name for path in tmp_path.iterdir()) == ["run"]  # no staging left
 
 
@@ -242,3 +250,36 @@ def test_bad_disturbance_flags_are_named(
     error = capsys.readouterr().err.strip()
     assert error.startswith(f"error: {argument}: ")
     assert "\n" not in error
+
+
+def test_simulate_and_montecarlo_print_and_record_the_step(capsys) -> None:
+    assert main(["simulate", "paper", *SHORT, "--no-baseline"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1].startswith("step ") and "(auto: estimated attitude error " in lines[1]
+    assert "≤ 1e-06 rad; accuracy: " in lines[1]
+    data = _json(capsys, "montecarlo", "paper", *SHORT, "--samples", "3", "--json")
+    choice = data["step_choice"]
+    assert choice["source"] == "auto" and choice["step"] == data["step"]
+    assert choice["estimated_error"] <= choice["tolerance"] == 1e-6
+    pinned = _json(capsys, "simulate", "paper", *SHORT, "--set", "simulation.step=0.002",
+                   "--no-baseline", "--json")  # fmt: skip
+    assert pinned["step"] == 0.002 and pinned["step_choice"]["source"] == "explicit"
+
+
+@pytest.mark.parametrize(
+    ("override", "key"),
+    [
+        ("simulation.step=fast", "simulation.step"),
+        ("simulation.step=-1", "simulation.step"),
+        ("simulation.step=true", "simulation.step"),
+        ("simulation.tolerance=0", "simulation.tolerance"),
+        ("simulation.noise.gyro=0.01", "simulation.noise.gyro"),
+    ],
+    ids=["step-word", "step-negative", "step-boolean", "tolerance-zero", "noise-without-step"],
+)
+def test_bad_step_settings_are_one_line_errors(capsys, override: str, key: str) -> None:
+    assert main(["simulate", "paper", "--set", override]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    error = captured.err.strip()
+    assert "\n" not in error and f": {key}: " in error and "Traceback" not in error

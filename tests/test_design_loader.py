@@ -396,5 +396,5 @@ def test_a_density_keeps_its_density_at_another_sample_rate():
     faster = design.simulation.with_sample_rate(1000.0)
     assert faster.sample_rate == 1000.0 and faster.noise.gyro_density == 8.7e-5
     assert faster.noise.gyro == pytest.approx(8.7e-5 * math.sqrt(500.0), rel=1e-15)
-    plain = load_design("paper", ["simulation.noise.gyro=0.002"]).simulation
+    plain = load_design("paper", ["simulation.step=1e-3", "simulation.noise.gyro=0.002"]).simulation
     assert plain.with_sample_rate(500.0).noise.gyro == 0.002  # a σ per sample is kept as given

@@ -114,6 +114,7 @@ def test_large_seeds_simulate(seed: int) -> None:
             f"simulation.seed={seed}",
             "simulation.duration=0.05",
             "simulation.transient=0.02",
+            "simulation.step=1e-3",  # continuous-time noise is drawn per step
             "simulation.noise.gyro=1e-3",
         ],
     )

@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import pytest
 
-from pidob_design.design import load_design
+from pidob_design.design import design_from_dict, load_design
 from pidob_design.design.expression import parse_expression
 from pidob_design.design.limits import MAX_SAMPLES
 from pidob_design.design.schema import (
@@ -82,13 +82,12 @@ BAD_REPLACEMENTS = [
     ),
     ("report", "sections", ("audti",), "report.sections", "did you mean 'audit'?"),
     ("report", "sections", "audit", "report.sections", "expected a list of section names"),
-    (
-        "simulation",
-        "noise",
-        Noise(gyro=0.002, gyro_density=8.7e-5),
-        "simulation.noise.gyro",
-        "disagrees with simulation.noise.gyro_density",
-    ),
+    ("simulation", "step", "fast", "simulation.step", 'or "auto", got "fast"'),
+    ("simulation", "step", True, "simulation.step", 'or "auto", got true'),
+    ("simulation", "step", -1.0, "simulation.step", "must be positive"),
+    ("simulation", "tolerance", 0.0, "simulation.tolerance", "must be positive"),
+    ("simulation", "tolerance", math.inf, "simulation.tolerance", "finite"),
+    ("simulation", "tolerance", "tight", "simulation.tolerance", "expected a number"),
 ]
 
 
@@ -103,6 +102,54 @@ def test_replace_with_a_bad_value_names_the_key(design, part, name, value, key, 
     assert caught.value.key == key
     assert fragment in caught.value.message
     assert "\n" not in str(caught.value) and str(caught.value).startswith(key + ": ")
+
+
+def test_a_gyro_sigma_that_disagrees_with_its_density_names_the_key(design):
+    # an explicit step gives continuous time a noise period (h = step) to judge σ by
+    noise = Noise(gyro=0.002, gyro_density=8.7e-5)
+    with pytest.raises(DesignError) as caught:
+        replace(design.simulation, step=1e-3, noise=noise)
+    assert caught.value.key == "simulation.noise.gyro"
+    assert "disagrees with simulation.noise.gyro_density" in caught.value.message
+
+
+@pytest.mark.parametrize(
+    ("name", "value"),
+    [("gyro", 0.002), ("gyro_density", 8.7e-5), ("attitude", 1e-3)],
+    ids=["gyro", "gyro_density", "attitude"],
+)
+def test_continuous_noise_needs_an_explicit_step(name, value):
+    simulation = load_design("paper").simulation
+    assert simulation.step == "auto" and simulation.sample_rate is None
+    noise = Noise(**{name: value})
+    with pytest.raises(DesignError) as caught:
+        replace(simulation, noise=noise)
+    assert caught.value.key == f"simulation.noise.{name}"
+    assert "set simulation.step or simulation.sample_rate" in caught.value.message
+    assert "\n" not in str(caught.value)
+    if name != "gyro_density":  # a density alone would disagree with σ = 0 (tested above)
+        assert replace(simulation, step=1e-3, noise=noise).noise == noise
+        assert replace(simulation, sample_rate=250.0, noise=noise).noise == noise
+    else:
+        sampled = load_design(
+            "paper", ["simulation.sample_rate=250.0", f"simulation.noise.{name}={value}"]
+        )
+        assert sampled.simulation.noise.gyro == pytest.approx(value * math.sqrt(125.0), rel=1e-12)
+
+
+def test_auto_step_round_trips_and_an_explicit_step_wins():
+    design = load_design("paper")
+    assert design.simulation.step == "auto" and design.simulation.tolerance == 1e-6
+    data = design.to_dict()
+    assert data["simulation"]["step"] == "auto" and data["simulation"]["tolerance"] == 1e-6
+    assert design_from_dict(data).simulation == design.simulation
+    pinned = load_design("paper", ["simulation.step=0.002", "simulation.tolerance=1e-8"])
+    assert pinned.simulation.explicit_step == 0.002
+    assert design.simulation.explicit_step is None
+    # the largest step a run can take: the largest continuous candidate, or one tick
+    assert design.simulation.largest_step == 0.05
+    sampled = replace(design.simulation, sample_rate=250.0)
+    assert sampled.largest_step == pytest.approx(4e-3, rel=1e-15)
 
 
 def test_replace_with_good_values_keeps_working(design):

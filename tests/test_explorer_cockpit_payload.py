@@ -20,6 +20,7 @@ from pidob_design.explorer.cockpit_payload import (
 from pidob_design.sim.closedloop import ClosedLoopModel
 from pidob_design.sim.engine import _NoiseSource, mismatch_epsilon
 from pidob_design.sim.integrator import plan_steps
+from pidob_design.sim.step_selection import resolve_step
 
 SMALL_QUAD = str(Path(__file__).resolve().parent.parent / "analysis" / "small-quad.toml")
 
@@ -96,7 +97,7 @@ def test_noise_draws_are_the_engines_whatever_its_block_size():
 def test_simulation_payload_is_the_engines_loop():
     design = load_design(SMALL_QUAD)
     payload = simulation_payload(design)
-    plan = plan_steps(design.simulation.duration, design.simulation.step, 250.0)
+    plan = plan_steps(design.simulation.duration, resolve_step(design).step, 250.0)
     assert (payload["step"], payload["steps"], payload["substeps"]) == (
         plan.step,
         plan.steps,

@@ -18,8 +18,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pidob_design.lti.loop_margins import bilinear_polynomial
 from pidob_design.lti.loop_model import AxisLoop
-from pidob_design.lti.loop_robustness import _bilinear, epsilon_interval
+from pidob_design.lti.loop_robustness import epsilon_interval
 
 pytestmark = pytest.mark.skipif(shutil.which("node") is None, reason="Node.js not installed")
 
@@ -141,7 +142,7 @@ def test_polynomial_helpers_match_numpy():
     reference_roots = np.sort_complex(np.polynomial.polynomial.polyroots(coefficients))
     np.testing.assert_allclose(page_roots, reference_roots, rtol=POLYNOMIAL_RTOL, atol=1e-12)
     np.testing.assert_allclose(
-        result["bilinear"], _bilinear(coefficients), rtol=POLYNOMIAL_RTOL, atol=1e-12
+        result["bilinear"], bilinear_polynomial(coefficients), rtol=POLYNOMIAL_RTOL, atol=1e-12
     )
     value = np.polynomial.polynomial.polyval(complex(0.3, -1.7), coefficients)
     np.testing.assert_allclose(result["value"], [value.real, value.imag], rtol=1e-13)

@@ -46,6 +46,9 @@ def test_import_pidob_design_loads_no_numerics() -> None:
         ["analyze", "paper"],
         ["analyze", "paper", "--json"],
         ["bounds", "paper"],
+        ["design", "paper", "--wn", "20", "--zeta", "0.7"],
+        ["loop", "paper"],
+        ["loop", "analysis/small-quad.toml", "--delay", "0.004"],
     ],
     ids=lambda arguments: "-".join(arguments).replace("--", ""),
 )
@@ -60,11 +63,18 @@ def test_fast_commands_load_no_heavy_library(arguments: list[str]) -> None:
 
 @pytest.mark.parametrize(
     "arguments",
-    [["validate", "paper"], ["analyze", "paper"], ["bounds", "paper"]],
+    [
+        ["validate", "paper"],
+        ["analyze", "paper"],
+        ["bounds", "paper"],
+        ["design", "paper", "--wn", "20", "--zeta", "0.7"],
+        ["loop", "paper"],
+    ],
     ids=lambda arguments: arguments[0],
 )
 def test_fast_commands_compute_without_scipy_optimize_or_special(arguments: list[str]) -> None:
-    # the bounds' scalar searches are pidob_design.lti.scalar_search, not scipy.optimize
+    # the scalar searches and roots are pidob_design.lti.scalar_search and root_search, and the
+    # loop margins are numpy frequency responses, not python-control or scipy.optimize
     setup = (
         "from pidob_design.cli import main\n"
         "with contextlib.redirect_stdout(io.StringIO()):\n"
@@ -79,21 +89,6 @@ def test_import_pidob_design_defers_the_version_lookup() -> None:
     assert _loaded_after("import pidob_design", names) == {"importlib.metadata": False}
     asked = "import pidob_design\nassert pidob_design.__version__"
     assert _loaded_after(asked, names) == {"importlib.metadata": True}
-
-
-def test_design_loads_python_control_only_for_its_loop_checks() -> None:
-    # `pidob design DESIGN` prints the loop margins of DESIGN with the new gains, which are
-    # python-control's stability margins; nothing else heavy may come with them
-    setup = (
-        "from pidob_design.cli import main\n"
-        "with contextlib.redirect_stdout(io.StringIO()):\n"
-        "    assert main(['design', 'paper', '--wn', '20', '--zeta', '0.7']) == 0"
-    )
-    loaded = _loaded_after(setup)
-    assert loaded["control"]
-    assert {name: loaded[name] for name in ("sympy", "jinja2", "weasyprint", "pandas")} == (
-        dict.fromkeys(("sympy", "jinja2", "weasyprint", "pandas"), False)
-    )
 
 
 def test_library_analysis_loads_no_heavy_library_until_asked() -> None:

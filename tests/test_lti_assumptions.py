@@ -51,7 +51,11 @@ def test_the_small_quadrotor_breaks_lag_sampling_and_noise():
         (("mismatch.epsilon=[0.1, 0, 0]",), (), ()),
         (("simulation.kinematics='full'",), (), (FULL_KINEMATICS,)),
         (("simulation.initial_attitude=[0.7, 0, 0]",), (ENVELOPE,), (ENVELOPE,)),
-        (("simulation.noise.attitude=0.001",), (SENSOR_NOISE,), (SENSOR_NOISE,)),
+        (
+            ("simulation.step=1e-3", "simulation.noise.attitude=0.001"),
+            (SENSOR_NOISE,),
+            (SENSOR_NOISE,),
+        ),
     ],
     ids=["mismatch-run-epsilon", "full-kinematics", "outside-envelope", "attitude-noise"],
 )

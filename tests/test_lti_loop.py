@@ -5,7 +5,8 @@ References:
   closed-loop poles are −α1, −(α2 − α1) and the roots of s² + k1 s + k2;
 - python-control (``stability_margins``, ``feedback``, ``c2d``, ``pade``) on a loop assembled
   here independently from transfer-function blocks of paper eqs. 1, 3 and 11;
-- the eigenvalues of the assembled closed loop for every stability interval's ends.
+- the eigenvalues of the assembled closed loop for every stability interval's ends;
+- mpmath's matrix exponential at 40 digits for the exact zero-order holds.
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ import pytest
 from pidob_design.design import load_design
 from pidob_design.errors import UsageError
 from pidob_design.lti.loop import FACTORS, analyze_loop, axis_loops
-from pidob_design.lti.loop_model import AxisLoop
+from pidob_design.lti.loop_margins import loop_crossings
+from pidob_design.lti.loop_model import AxisLoop, _plant_zoh, _zoh_pair
 from pidob_design.lti.loop_robustness import (
     epsilon_interval,
     motor_lag_interval,
@@ -337,3 +339,87 @@ def test_design_mapping_and_refusals(paper_design, tmp_path):
     switching = load_design("paper", ("controller.law=switching",))
     with pytest.raises(UsageError, match=r"controller\.switching"):
         analyze_loop(switching)
+
+
+def _augmented_exponential(state_matrix, input_matrix, duration):
+    """e^{[[A, B], [0, 0]] t} by mpmath at 40 digits: the reference ZOH pair."""
+    import mpmath
+
+    n, m = input_matrix.shape
+    augmented = np.zeros((n + m, n + m))
+    augmented[:n, :n], augmented[:n, n:] = state_matrix, input_matrix
+    with mpmath.workdps(40):
+        exponential = mpmath.expm(mpmath.matrix((augmented * duration).tolist()))
+        return np.array(exponential.tolist(), dtype=float)[:n]
+
+
+@pytest.mark.parametrize("duration", [1e-7, 1e-4, 0.004, 0.1, 3.0], ids=lambda t: f"t={t:g}")
+@pytest.mark.parametrize("lag", [0.0, 1e-6, 1e-3, 0.03, 1.0, 1e4], ids=lambda lag: f"lag={lag:g}")
+def test_plant_hold_is_the_exact_exponential(lag, duration):
+    # the closed-form ZOH of the double integrator with first-order motor lag against the
+    # augmented-matrix exponential at 40 digits (mpmath), element by element
+    loop = AxisLoop(SMALL_INERTIA, 5.0, 8.0, 80.0, 2500.0, motor_time_constant=lag)
+    plant_a, plant_b, plant_e, _ = loop._plant()
+    reference = _augmented_exponential(plant_a, np.hstack((plant_b, plant_e)), duration)
+    held = _plant_zoh(SMALL_INERTIA, lag, duration)
+    result = np.hstack((held.transition, held.integral))
+    np.testing.assert_allclose(result, reference, rtol=1e-13, atol=0.0)
+
+
+@pytest.mark.parametrize(
+    ("k1", "k2", "duration"),
+    [(10.0, 100.0, 0.004), (80.0, 2500.0, 0.004), (40.0, 900.0, 1e-6), (10.0, 100.0, 0.3),
+     (2.0, 1.0, 40.0), (1e3, 1e-6, 0.01)],
+    ids=["paper-250Hz", "small-250Hz", "tiny-period", "long-period", "slow-long", "stiff"],
+)  # fmt: skip
+def test_observer_hold_matches_the_exponential_at_40_digits(k1, k2, duration):
+    observer = np.array([[-k1, 1.0], [-k2, 0.0]])
+    reference = _augmented_exponential(observer, np.eye(2), duration)
+    held = _zoh_pair(observer, np.eye(2), duration)
+    result = np.hstack((held.transition, held.integral))
+    np.testing.assert_allclose(result, reference, rtol=0.0, atol=1e-13 * np.max(np.abs(reference)))
+
+
+@pytest.mark.parametrize("name", list(LOOPS), ids=list(LOOPS))
+def test_state_space_zeros_and_polynomials_match_python_control(name):
+    loop = LOOPS[name]
+    transfer = loop.loop_transfer()
+    reference = control.ss(
+        transfer.A, transfer.B, transfer.C, transfer.D, transfer.sample_period or 0
+    )
+    zeros, expected = transfer.zeros(), reference.zeros()
+    assert zeros.size == expected.size
+    for zero in zeros:
+        assert np.min(np.abs(expected - zero)) < 1e-7 * max(1.0, abs(zero))
+    numerator, denominator = transfer.polynomials()
+    points = np.array([0.3 + 2.0j, -1.0 + 7.0j, 0.9 + 0.1j])
+    ratio = np.polyval(numerator[::-1], points) / np.polyval(denominator[::-1], points)
+    np.testing.assert_allclose(ratio, reference(points), rtol=1e-8)
+
+
+@pytest.mark.parametrize("name", list(LOOPS), ids=list(LOOPS))
+def test_every_crossover_matches_python_control(name):
+    # python-control's stability_margins(returnall=True): its polynomial method for the
+    # continuous loops, its FRD method on a dense grid for the sampled ones
+    loop = LOOPS[name]
+    reference_system = independent_loop(loop)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        if loop.sampled:
+            top = math.pi / loop.sample_period * 0.9999
+            grid = np.logspace(-3, math.log10(top), 4000)
+            reference_system = control.frd(reference_system, grid)
+        gains, phases, _, phase_frequencies, crossovers, _ = control.stability_margins(
+            reference_system, returnall=True
+        )
+    crossings = loop_crossings(loop.loop_transfer())
+    order = np.argsort(phase_frequencies)
+    np.testing.assert_allclose(
+        crossings.phase_crossover_frequencies, np.asarray(phase_frequencies)[order], rtol=1e-6
+    )
+    np.testing.assert_allclose(crossings.gain_margins, np.asarray(gains)[order], rtol=1e-5)
+    order = np.argsort(crossovers)
+    np.testing.assert_allclose(
+        crossings.gain_crossover_frequencies, np.asarray(crossovers)[order], rtol=1e-6
+    )
+    np.testing.assert_allclose(crossings.phase_margins, np.asarray(phases)[order], rtol=1e-5)

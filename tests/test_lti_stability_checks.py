@@ -105,7 +105,9 @@ def _alpha_times(factor: int) -> str:
 def test_closed_loop_warning_matches_python_control_poles(reference, overrides, continuous):
     design = load_design(reference, overrides)
     if continuous:
-        design = replace(design, simulation=design.simulation.with_sample_rate(None))
+        # continuous-time noise needs a numeric step (docs/theory.md section 14)
+        pinned = replace(design.simulation, step=1e-3)
+        design = replace(design, simulation=pinned.with_sample_rate(None))
     warned = {
         item.split(":")[1].split()[0]
         for item in stability_warnings(design)

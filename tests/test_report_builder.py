@@ -25,14 +25,15 @@ from playwright.sync_api import sync_playwright
 
 from pidob_design.design import load_design
 from pidob_design.display import format_number, format_percent
-from pidob_design.report import build_report, provenance
+from pidob_design.report import provenance
 from pidob_design.report.builder import ReportOutput, Stopwatch, compute_report, draw_figures
 from pidob_design.report.sections import available_sections
+from tests.conftest import HOSTILE_NAME
 from tests.report_pages import check_pages_read_well
 
 pytestmark = pytest.mark.slow
 
-MALICIOUS = "<script>alert(1)</script>"
+MALICIOUS = HOSTILE_NAME
 ESCAPED = "&lt;script&gt;alert(1)&lt;/script&gt;"
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = [
@@ -61,10 +62,9 @@ def _normalise(text: str) -> str:
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory: pytest.TempPathFactory) -> BuiltReport:
-    """The paper design with a hostile name, built once (HTML, PDF, results, figures)."""
-    out = tmp_path_factory.mktemp("reports")
-    output = build_report(load_design("paper", [f"name={MALICIOUS}"]), out)
+def report(hostile_paper_report: ReportOutput) -> BuiltReport:
+    """The paper design with a hostile name, built once a session (HTML, PDF, results, figures)."""
+    output = hostile_paper_report
     folder = output.folder
     results = json.loads((folder / "results.json").read_text(encoding="utf-8"))
     reader = pypdf.PdfReader(folder / f"{output.slug}.pdf")

@@ -13,15 +13,13 @@ from pathlib import Path
 import pytest
 
 from pidob_design.cli import main
-from pidob_design.design import load_design
-from pidob_design.report import build_report
+from pidob_design.report.builder import ReportOutput
 from tests.conftest import REPOSITORY
 
 FORBIDDEN = re.compile(r"brief|issue\s+#?\d|\bissue\s", re.IGNORECASE)
 SOURCE_ROOTS = ("pidob_design", "tests", "docs", "analysis")
 SOURCE_FILES = ("README.md", "Makefile", "pyproject.toml")
 TEXT_SUFFIXES = {".py", ".md", ".toml", ".j2", ".js", ".css", ".html", ".txt", ".json", ".cfg"}
-SMALL = ("simulation.duration=1.5", "simulation.transient=1.0", "montecarlo.samples=4")
 
 
 def _offences(text: str) -> list[str]:
@@ -91,8 +89,8 @@ def test_explorer_page_cites_only_the_repository(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_report_cites_only_the_repository(tmp_path: Path) -> None:
-    output = build_report(load_design("paper", list(SMALL)), tmp_path)
+def test_report_cites_only_the_repository(hostile_paper_report: ReportOutput) -> None:
+    output = hostile_paper_report
     texts = {
         name: (output.folder / name).read_text(encoding="utf-8")
         for name in ("index.html", "results.json", "explorer.html")

@@ -52,7 +52,9 @@ pinned so that they do not follow the paper preset's drawn ε (``mismatch_epsilo
 @pytest.fixture(scope="module")
 def validation() -> BoundValidation:
     """The paper design, nominal and with the measured mismatch ε (one run each)."""
-    return validate_bounds(load_design("paper", MEASURED_MISMATCH), epsilon="design")
+    # at 1e-3 s, the step the figures below and the finite differences were measured at
+    design = load_design("paper", [*MEASURED_MISMATCH, "simulation.step=1e-3"])
+    return validate_bounds(design, epsilon="design")
 
 
 @pytest.fixture(scope="module")
@@ -346,7 +348,7 @@ def test_bad_epsilon_is_a_usage_error() -> None:
 def test_a_supplied_nominal_run_gives_the_same_validation(validation) -> None:
     # The report passes its nominal run (simulated with the no-compensation baseline) instead
     # of a second simulation; the comparisons must not change by a single bit.
-    design = load_design("paper", MEASURED_MISMATCH)
+    design = load_design("paper", [*MEASURED_MISMATCH, "simulation.step=1e-3"])
     reused = validate_bounds(design, epsilon="design", nominal=simulate(design))
     assert json.dumps(reused.to_dict(), sort_keys=True) == json.dumps(
         validation.to_dict(), sort_keys=True

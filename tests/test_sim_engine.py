@@ -48,24 +48,35 @@ def test_paper_late_error(paper_run) -> None:
     np.testing.assert_allclose(paper_run.metrics.settling_time[:2], 1.55, atol=0.05)
 
 
-def test_matches_dop853_reference(paper_run) -> None:
-    # The fixed-step RK4 at the default 1e-3 s against solve_ivp DOP853 at rtol 1e-10 on the
-    # same right-hand side: ≤ 1e-6 rad (measured ≈ 1e-11 rad).
-    design = load_design("paper")
+def _dop853_reference(design, times):
+    """solve_ivp DOP853 at rtol 1e-11, atol 1e-13 on the loop's own right-hand side."""
     model = ClosedLoopModel(design, "composite", np.zeros((1, 3)))
-    reference = solve_ivp(
-        model.ode_function(),
-        (0.0, 10.0),
-        model.initial_state()[0],
-        method="DOP853",
-        rtol=1e-10,
-        atol=1e-12,
-        t_eval=paper_run.time,
-    )
-    np.testing.assert_allclose(paper_run.attitude, reference.y[0:3].T, rtol=0, atol=1e-6)
-    np.testing.assert_allclose(
-        paper_run.disturbance_estimate, reference.y[9:12].T, rtol=0, atol=1e-6
-    )
+    return solve_ivp(model.ode_function(), (0.0, float(times[-1])), model.initial_state()[0],
+                     method="DOP853", rtol=1e-11, atol=1e-13, t_eval=times)  # fmt: skip
+
+
+def test_matches_dop853_reference(paper_run) -> None:
+    # The fixed-step RK4 at 1e-3 s against solve_ivp DOP853 on the same right-hand side:
+    # ≤ 1e-6 rad and rad/s² (measured ≈ 3e-12 rad).
+    design = load_design("paper", ["simulation.step=1e-3"])
+    run = simulate(design, baseline=False)
+    reference = _dop853_reference(design, run.time)
+    np.testing.assert_allclose(run.attitude, reference.y[0:3].T, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(run.disturbance_estimate, reference.y[9:12].T, rtol=0, atol=1e-6)
+
+
+def test_auto_step_meets_its_attitude_tolerance_against_dop853(paper_run) -> None:
+    # The default step "auto" (docs/theory.md §14) promises the attitude within
+    # simulation.tolerance = 1e-6 rad; measured 8.0e-8 rad at the chosen 0.0125 s.
+    choice = paper_run.step_choice
+    assert choice.source == "auto" and paper_run.step == choice.step
+    reference = _dop853_reference(load_design("paper"), paper_run.time)
+    error = np.abs(paper_run.attitude - reference.y[0:3].T).max()
+    assert error <= choice.tolerance == 1e-6, error
+    assert choice.estimated_error <= choice.tolerance
+    # the Richardson estimate is of the actual error's size (within a factor of 4 here)
+    assert error / 4 <= choice.estimated_error <= 4 * error, (error, choice.estimated_error)
+    assert paper_run.to_dict()["step_choice"]["source"] == "auto"
 
 
 def test_full_kinematics_matches_dop853() -> None:
@@ -88,9 +99,11 @@ def test_switching_law_diverges_from_paper_state() -> None:
     # docs/theory.md §9: with β1 = 1 and z2(0) = −3, |z2| > (β1 − b_e)/α1 and the loop diverges;
     # z2 then grows as e^{α1 t} (α1 = 5), so |φ| gains a factor e^5 per second. With the
     # attitude envelope lifted only the numerical backstop (1e10) stops the run.
+    # the sign law in continuous time is first order, so the step is pinned (docs/theory.md §14)
     switching = 'controller.law="switching"'
+    pinned = "simulation.step=1e-3"
     unlimited = simulate(
-        load_design("paper", [switching, "simulation.divergence.attitude_limit=1e12"]),
+        load_design("paper", [switching, pinned, "simulation.divergence.attitude_limit=1e12"]),
         baseline=False,
     )
     assert unlimited.diverged and unlimited.divergence_cause == "state limit"
@@ -102,7 +115,7 @@ def test_switching_law_diverges_from_paper_state() -> None:
     assert roll[-1] > 1e9
     np.testing.assert_allclose(unlimited.time[-1], unlimited.diverged_at, rtol=1e-12)
     # the physical rule stops it where |φ| first exceeds 90°, on the same trajectory
-    result = simulate(load_design("paper", [switching]), baseline=False)
+    result = simulate(load_design("paper", [switching, pinned]), baseline=False)
     assert result.diverged and result.divergence_cause == "attitude envelope"
     assert result.diverged_axis == "roll" and "attitude envelope" in result.divergence_reason
     crossing = int(np.argmax(roll > np.pi / 2))
@@ -121,6 +134,7 @@ def test_chattering_of_pure_sign_and_its_boundary_layer() -> None:
     common = [
         'controller.law="switching"',
         "controller.beta=20.0",
+        "simulation.step=1e-3",  # the sign law chatters at the step size
         "simulation.duration=4.0",
         "simulation.transient=2.0",
     ]
@@ -140,7 +154,13 @@ def test_chattering_of_pure_sign_and_its_boundary_layer() -> None:
 
 def test_batch_equals_single_runs() -> None:
     design = load_design(
-        "paper", [*SHORT, "simulation.noise.gyro=0.01", "simulation.noise.attitude=0.002"]
+        "paper",
+        [
+            *SHORT,
+            "simulation.step=1e-3",  # continuous-time noise is drawn per step
+            "simulation.noise.gyro=0.01",
+            "simulation.noise.attitude=0.002",
+        ],
     )
     epsilon = np.array([[0.0, 0.0, 0.0], [0.2, -0.1, 0.15], [-0.2, 0.1, -0.05]])
     seeds = [3, 4, 5]
@@ -168,6 +188,7 @@ def test_engine_equals_plain_loop_of_embedding_objects() -> None:
         "paper",
         [
             *SHORT,
+            "simulation.step=1e-3",  # ten RK4 substeps per tick, as the loop below
             "simulation.sample_rate=100.0",
             "simulation.noise.gyro=0.005",
             "simulation.noise.attitude=0.001",
@@ -316,7 +337,7 @@ def test_motor_lag_is_first_order(overrides: list[str]) -> None:
 @pytest.mark.parametrize(
     "overrides",
     [
-        ["simulation.noise.gyro=0.01", "simulation.noise.attitude=0.002"],
+        ["simulation.step=1e-3", "simulation.noise.gyro=0.01", "simulation.noise.attitude=0.002"],
         ["vehicle.mass=1.5", "vehicle.rotor.speed_max=700.0"],
     ],
     ids=["noisy-observer-loop", "rotor-mixer"],
@@ -401,7 +422,7 @@ def test_saturated_run_matches_the_equations_integrated_by_scipy() -> None:
         t_eval=run.time, max_step=1e-3,
     )  # fmt: skip
     np.testing.assert_allclose(run.attitude, reference.y[0:3].T, rtol=0, atol=1e-5)
-    free = simulate(load_design("paper", SHORT), baseline=False)
+    free = simulate(load_design("paper", [*SHORT, f"simulation.step={run.step!r}"]), baseline=False)
     assert np.abs(free.attitude - run.attitude).max() > 0.1
 
 

@@ -22,7 +22,8 @@ TOLERANCE = 1e-6
     ids=["paper-nominal", "full-mismatch"],
 )
 def test_input_output_response_agrees_with_engine(overrides, epsilon) -> None:
-    design = load_design("paper", [*SHORT, *overrides])
+    # torque and d̂ agree to 1e-6 as well: at 1e-3 s, finer than the attitude-driven auto step
+    design = load_design("paper", [*SHORT, "simulation.step=1e-3", *overrides])
     result = simulate(design, epsilon=epsilon, baseline=False)
     system = closed_loop_iosys(design, epsilon=epsilon)
     assert isinstance(system, control.NonlinearIOSystem)
@@ -69,7 +70,9 @@ def test_refuses_what_it_does_not_model() -> None:
     with pytest.raises(UsageError, match="sample_rate"):
         closed_loop_iosys(load_design("paper", ["simulation.sample_rate=100.0"]))
     with pytest.raises(UsageError, match="noise"):
-        closed_loop_iosys(load_design("paper", ["simulation.noise.gyro=0.01"]))
+        closed_loop_iosys(
+            load_design("paper", ["simulation.step=1e-3", "simulation.noise.gyro=0.01"])
+        )
     relaxed = closed_loop_iosys(
         load_design("paper", ["simulation.sample_rate=100.0"]), strict=False
     )

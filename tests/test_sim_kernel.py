@@ -19,7 +19,7 @@ from pidob_design.sim.compiled_engine import compiled_unavailable, integrate_com
 from pidob_design.sim.integrator import plan_steps
 from pidob_design.sim.sampling import draw_samples
 
-SHORT = ["simulation.duration=1.5", "simulation.transient=0.5"]
+SHORT = ["simulation.duration=1.5", "simulation.transient=0.5", "simulation.step=1e-3"]
 SMALL_QUAD = "analysis/small-quad.toml"
 NEAR = [
     "simulation.initial_attitude=[0.02, -0.02, 0.01]",
@@ -181,7 +181,60 @@ def test_expression_disturbances_stay_on_the_numpy_path() -> None:
 
 
 def test_channels_cover_the_kernel_signals() -> None:
-    from pidob_design.sim import kernel_model as kernel
+    from pidob_design.sim import kernel_layout as kernel
 
     assert set(kernel.CHANNEL_ORDER) == set(CHANNELS)
     assert sum(CHANNELS[name] for name in kernel.CHANNEL_ORDER) == kernel.SIGNAL_WIDTH
+
+
+def test_sin_cos_matches_mpmath() -> None:
+    # reference: mpmath at 40 significant digits; the kernel's sin and cos (kernel_layout.sin_cos)
+    # are within 1.5 units in the last place of 1 wherever the dynamics take an angle
+    import mpmath
+
+    from pidob_design.sim.kernel_layout import sin_cos
+
+    rng = np.random.default_rng(20)
+    special = [0.0, -0.0, 1e-300, 1e-8, np.pi / 4, np.pi / 2, -np.pi, 3.0]
+    angles = np.concatenate([rng.uniform(-8.0, 8.0, 400), rng.uniform(-1e4, 1e4, 50), special])
+    with mpmath.workdps(40):
+        expected = [(float(mpmath.sin(angle)), float(mpmath.cos(angle))) for angle in angles]
+    for angle, (sine, cosine) in zip(angles.tolist(), expected, strict=True):
+        assert sin_cos(angle) == pytest.approx((sine, cosine), rel=0, abs=1.7e-16), angle
+        assert sin_cos.py_func(angle) == sin_cos(angle), angle
+
+
+def _compiled(design, epsilon, seeds, progress=None) -> dict:
+    simulation = design.simulation
+    plan = plan_steps(simulation.duration, simulation.explicit_step, simulation.sample_rate)
+    model = ClosedLoopModel(
+        design, "composite", epsilon, sampled=simulation.sample_rate is not None
+    )
+    noisy = simulation.noise.gyro > 0 or simulation.noise.attitude > 0
+    noise = (
+        engine._NoiseSource(seeds, simulation.noise.attitude, simulation.noise.gyro)
+        if noisy
+        else None
+    )
+    return integrate_compiled(model, plan, noise, tuple(model.channels), 5,
+                              simulation.transient, 1e10, progress)  # fmt: skip
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("source", ["paper", SMALL_QUAD], ids=["paper", "small-quad"])
+def test_a_sample_is_bit_identical_alone_in_a_batch_of_1000_and_in_stretches(source) -> None:
+    # 1000 samples fill 62 blocks of 16 lanes and part of a 63rd: samples 0, 15, 16 and 999 sit
+    # in different lanes and blocks; alone, each is lane 0 of a block it fills with copies;
+    # a progress callback cuts the run into stretches of 64 points
+    design = load_design(source, SHORT)
+    drawn = draw_samples(9, 0, 1000, epsilon=design.mismatch.interval)
+    batch = _compiled(design, drawn.epsilon, drawn.noise_seeds)
+    for index in (0, 15, 16, 999):
+        one = slice(index, index + 1)
+        alone = _compiled(design, drawn.epsilon[one], drawn.noise_seeds[one], lambda _: None)
+        for name, trace in alone["traces"].items():
+            np.testing.assert_array_equal(trace[0], batch["traces"][name][index], err_msg=name)
+        for name in alone["metrics"].__dataclass_fields__:
+            value = getattr(alone["metrics"], name)
+            if isinstance(value, np.ndarray):
+                np.testing.assert_array_equal(value[0], getattr(batch["metrics"], name)[index])

@@ -19,6 +19,7 @@ from pidob_design.sim.montecarlo import ProgressBar
 SHORT = [
     "simulation.duration=3.0",
     "simulation.transient=2.0",
+    "simulation.step=1e-3",  # continuous-time noise is drawn per step
     "simulation.noise.gyro=0.005",
 ]
 

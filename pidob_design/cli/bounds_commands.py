@@ -13,6 +13,7 @@ import argparse
 import dataclasses
 from collections import Counter
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 from pidob_design.cli.common import (
     add_design_argument,
@@ -22,10 +23,15 @@ from pidob_design.cli.common import (
 )
 from pidob_design.design.requirements import Verdict
 from pidob_design.design.schema import AXES
+from pidob_design.lazy import lazy_import
 from pidob_design.lti.bounds import SUMMARY_ROWS, BoundsReport, compute_bounds
-from pidob_design.sim.bound_check import BoundValidation, validate_bounds
-from pidob_design.sim.bound_check_results import INFORMATIONAL_KINDS
-from pidob_design.sim.bound_check_results import SUMMARY_ROWS as CLOSED_LOOP_ROWS
+
+if TYPE_CHECKING:
+    from pidob_design.sim.bound_check import BoundValidation
+
+# the closed-loop check simulates; only ``--empirical`` loads the simulator
+bound_check = lazy_import("pidob_design.sim.bound_check")
+bound_check_results = lazy_import("pidob_design.sim.bound_check_results")
 
 __all__ = ["format_bounds_table", "format_closed_loop_table", "register"]
 
@@ -90,12 +96,16 @@ def format_closed_loop_table(validation: BoundValidation) -> str:
     for scenario in validation.scenarios:
         epsilon = ", ".join(f"{value:.4g}" for value in scenario.epsilon)
         comparisons = scenario.comparisons
-        decisive = [item for item in comparisons if item.kind not in INFORMATIONAL_KINDS]
+        decisive = [
+            item for item in comparisons if item.kind not in bound_check_results.INFORMATIONAL_KINDS
+        ]
         counts = Counter(item.verdict for item in decisive)
         tally = ", ".join(
             f"{counts[verdict]} {verdict.value}" for verdict in Verdict if counts[verdict]
         )
-        informational = [item for item in comparisons if item.kind in INFORMATIONAL_KINDS]
+        informational = [
+            item for item in comparisons if item.kind in bound_check_results.INFORMATIONAL_KINDS
+        ]
         if informational:
             within = sum(item.within is True for item in informational)
             exceeded = sum(item.within is False for item in informational)
@@ -107,7 +117,7 @@ def format_closed_loop_table(validation: BoundValidation) -> str:
             "",
             f"{scenario.scenario} (ε = [{epsilon}]; late window t ≥ {scenario.attitude_start:g} s)",
             f"  {scenario.a_priori_statement}",
-            *_aligned_table(CLOSED_LOOP_ROWS, scenario.axes),
+            *_aligned_table(bound_check_results.SUMMARY_ROWS, scenario.axes),
             f"checks: {tally or 'none to compare'}; scenario {scenario.verdict.value}"
             + ("; the run diverged" if scenario.diverged else ""),
         ]
@@ -137,7 +147,7 @@ def bounds(arguments: argparse.Namespace) -> int:
         else:
             print(format_bounds_table(report))
         return 0
-    validation = validate_bounds(design, epsilon="design")
+    validation = bound_check.validate_bounds(design, epsilon="design")
     # the a-priori part is the design's (nominal run, Ĵ = J); the empirical set is the
     # mismatch run's lumped rate
     nominal, mismatch = (

@@ -28,6 +28,7 @@ from pidob_design.sim.disturbances import DisturbanceParameters
 from pidob_design.sim.engine import simulate
 from pidob_design.sim.metrics import METRIC_LABELS, SUMMARY_METRICS
 from pidob_design.sim.montecarlo import MonteCarloResult, divergence_summary, run_montecarlo
+from pidob_design.sim.step_selection import resolve_step
 
 __all__ = ["register"]
 
@@ -103,9 +104,11 @@ def simulate_command(arguments: argparse.Namespace) -> int:
         return 0
     print(
         f"{design.name}: controller {result.controller}, {result.kinematics} kinematics, "
-        f"ε = [{', '.join(f'{value:g}' for value in result.epsilon)}], step {result.step:g} s"
+        f"ε = [{', '.join(f'{value:g}' for value in result.epsilon)}]"
         + (f", {result.sample_rate:g} Hz" if result.sample_rate else ", continuous")
     )
+    if result.step_choice is not None:
+        print(result.step_choice.describe())
     if dispersion is not None:
         print(
             "disturbance d = scale ⊙ d + bias: scale "
@@ -221,11 +224,18 @@ def montecarlo_command(arguments: argparse.Namespace) -> int:
     design = load_design_from_args(arguments)
     if arguments.samples is not None:
         simulation = design.simulation
+        automatic = simulation.explicit_step is None
         try:
-            check_run_size(
-                simulation.duration, simulation.step, simulation.sample_rate, arguments.samples
-            )
+            # the largest step first: a count no step can serve is refused before the search
+            check_run_size(simulation.duration, simulation.largest_step, simulation.sample_rate,
+                           arguments.samples, automatic=automatic)  # fmt: skip
+            if automatic:
+                step = resolve_step(design).step
+                check_run_size(simulation.duration, step, simulation.sample_rate,
+                               arguments.samples)  # fmt: skip
         except DesignError as error:
+            if error.key != "montecarlo.samples":
+                raise
             raise UsageError(f"--samples: {error.message}") from None
     if arguments.envelope:
         interval = design.mismatch.envelope_interval
@@ -251,6 +261,8 @@ def montecarlo_command(arguments: argparse.Namespace) -> int:
         f"ε ~ U({low:g}, {high:g}), controller {result.controller}, "
         f"{result.elapsed:.2f} s"
     )
+    if result.step_choice is not None:
+        print(result.step_choice.describe())
     _print_divergence(data)
     labels = [f"p{value:g}" for value in result.percentiles]
     title = (

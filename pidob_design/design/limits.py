@@ -12,6 +12,7 @@ import math
 from pidob_design.errors import DesignError
 
 __all__ = [
+    "LARGEST_AUTO_STEP",
     "MAX_CAMPAIGN_CELLS",
     "MAX_CAMPAIGN_CHUNKS",
     "MAX_CAMPAIGN_SAMPLES",
@@ -20,9 +21,12 @@ __all__ = [
     "MAX_NESTING",
     "MAX_SAMPLES",
     "MAX_SAMPLE_STEPS",
+    "MAX_SEARCH_STEPS",
     "MAX_SEED",
     "MAX_STEPS",
     "MAX_SWEEP_POINTS",
+    "SMALLEST_AUTO_STEP",
+    "auto_step_floor",
     "check_campaign_size",
     "check_count",
     "check_run_size",
@@ -51,6 +55,17 @@ MAX_SAMPLES = 20_000
 
 MAX_SAMPLE_STEPS = 2_000_000_000
 """Most samples × steps of one Monte Carlo run (about half an hour on one core)."""
+
+SMALLEST_AUTO_STEP = 1e-6
+"""Smallest step the automatic step search tries, s (``simulation.step = "auto"``)."""
+
+MAX_SEARCH_STEPS = 400_000
+"""Most integration steps of one run of the automatic step search (ten mismatch cases each,
+every point recorded); a design that needs finer steps sets ``simulation.step``."""
+
+LARGEST_AUTO_STEP = 0.05
+"""Largest step the automatic search tries in continuous time, s (a tenth of the fastest
+transient of the bundled designs)."""
 
 MAX_SWEEP_POINTS = 1_000_000
 """Most ρ points of one sweep."""
@@ -105,14 +120,27 @@ def integration_steps(duration: float, step: float, sample_rate: float | None) -
     return duration / largest
 
 
+def auto_step_floor(duration: float) -> float:
+    """Smallest step of the automatic search for a run of ``duration`` s: at least
+    :data:`SMALLEST_AUTO_STEP`, and at most :data:`MAX_SEARCH_STEPS` steps per run (within
+    :data:`MAX_STEPS`), which bounds the search's time and memory."""
+    return max(SMALLEST_AUTO_STEP, duration / MAX_STEPS, duration / MAX_SEARCH_STEPS)
+
+
 def check_run_size(
-    duration: float, step: float, sample_rate: float | None, samples: int | None = None
+    duration: float,
+    step: float,
+    sample_rate: float | None,
+    samples: int | None = None,
+    *,
+    automatic: bool = False,
 ) -> None:
     """Refuse a run of more than :data:`MAX_STEPS` steps, or ``samples`` × steps above
     :data:`MAX_SAMPLE_STEPS`, naming ``simulation.duration``, ``simulation.step`` or
     ``montecarlo.samples``.
 
-    The duration is named when it alone is too long for the default 1 ms step.
+    The duration is named when it alone is too long for a 1 ms step, or when the step is
+    ``"auto"`` (``automatic``; ``step`` is then the largest the search can take).
 
     Raises
     ------
@@ -120,16 +148,19 @@ def check_run_size(
     """
     steps = integration_steps(duration, step, sample_rate)
     if steps > MAX_STEPS:
-        key = "simulation.duration" if duration / 1e-3 > MAX_STEPS else "simulation.step"
+        long_alone = automatic or duration / 1e-3 > MAX_STEPS
+        key = "simulation.duration" if long_alone else "simulation.step"
+        kind = "the largest automatic step" if automatic else "steps"
         raise DesignError(
             key,
-            f"{duration:g} s in steps of {step:g} s makes {steps:.3g} integration steps, "
+            f"{duration:g} s in {kind} of {step:g} s makes {steps:.3g} integration steps, "
             f"beyond the limit of {MAX_STEPS:,}",
         )
     if samples is not None and samples * steps > MAX_SAMPLE_STEPS:
+        at = " at the largest automatic step" if automatic else ""
         raise DesignError(
             "montecarlo.samples",
-            f"{samples:,} samples × {steps:,.0f} steps exceeds the limit of "
+            f"{samples:,} samples × {steps:,.0f} steps{at} exceeds the limit of "
             f"{MAX_SAMPLE_STEPS:,} sample-steps",
         )
 

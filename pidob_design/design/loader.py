@@ -35,6 +35,7 @@ from pidob_design.design.schema import (
     Simulation,
     Vehicle,
     check_design_name,
+    check_step,
     gyro_std_from_density,
     noise_period,
 )
@@ -195,12 +196,12 @@ def _simulation(table: TableReader) -> Simulation:
     noise_table = table.table("noise")
     gyro = noise_table.number("gyro", None)
     density = noise_table.number("gyro_density", None)
-    period = noise_period(
-        table.number("sample_rate", Simulation.sample_rate), table.number("step", Simulation.step)
-    )
+    step = check_step(table.raw("step", Simulation.step), table.key("step"))
+    period = noise_period(table.number("sample_rate", Simulation.sample_rate), step)
     if gyro is None:
-        # a negative density or period is refused below under its own key
-        derivable = density is not None and density >= 0.0 and period > 0.0
+        # a negative density or period is refused below under its own key; with no period
+        # (continuous time, step "auto") Simulation refuses the noise under its key
+        derivable = density is not None and density >= 0.0 and period is not None and period > 0
         gyro = gyro_std_from_density(density, period) if derivable else 0.0
     # a σ that disagrees with the density is refused by Simulation, under simulation.noise.gyro
     noise = _build(
@@ -217,7 +218,8 @@ def _simulation(table: TableReader) -> Simulation:
     simulation = _build(
         Simulation,
         duration=table.number("duration", _ABSENT),
-        step=table.number("step", _ABSENT),
+        step=step,
+        tolerance=table.number("tolerance", _ABSENT),
         kinematics=table.raw("kinematics", _ABSENT),
         initial_attitude=table.vector("initial_attitude", _ABSENT),
         initial_rates=table.vector("initial_rates", _ABSENT),

@@ -40,12 +40,15 @@ from pidob_design.design.limits import check_run_size
 from pidob_design.design.report_options import REPORT_SECTIONS, ReportOptions
 from pidob_design.design.requirement_table import Requirements
 from pidob_design.design.simulation import (
+    AUTO_STEP,
+    DEFAULT_TOLERANCE,
     GYRO_DENSITY_TOLERANCE,
     KINEMATICS,
     Divergence,
     MonteCarlo,
     Noise,
     Simulation,
+    check_step,
     gyro_density_conflict,
     gyro_std_from_density,
     noise_period,
@@ -55,9 +58,11 @@ from pidob_design.design.vehicle import AXES, CONFIGURATIONS, RotorData, Vector3
 from pidob_design.errors import DesignError
 
 __all__ = [
+    "AUTO_STEP",
     "AXES",
     "CONFIGURATIONS",
     "CONTROL_LAWS",
+    "DEFAULT_TOLERANCE",
     "DISTURBANCE_MODELS",
     "GYRO_DENSITY_TOLERANCE",
     "KINEMATICS",
@@ -84,6 +89,7 @@ __all__ = [
     "Vector3",
     "Vehicle",
     "check_design_name",
+    "check_step",
     "gyro_density_conflict",
     "gyro_std_from_density",
     "noise_period",
@@ -173,7 +179,11 @@ class Design:
             check.fail("description", f"expected a string, got {describe_value(self.description)}")
         simulation = self.simulation
         check_run_size(
-            simulation.duration, simulation.step, simulation.sample_rate, self.montecarlo.samples
+            simulation.duration,
+            simulation.largest_step,
+            simulation.sample_rate,
+            self.montecarlo.samples,
+            automatic=simulation.explicit_step is None,
         )
 
     @property

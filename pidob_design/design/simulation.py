@@ -8,25 +8,58 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import Any, Literal
 
-from pidob_design.design.limits import MAX_SAMPLES, MAX_SEED, check_run_size
-from pidob_design.design.validation import FieldChecker
+from pidob_design.design.limits import (
+    LARGEST_AUTO_STEP,
+    MAX_SAMPLES,
+    MAX_SEED,
+    check_run_size,
+)
+from pidob_design.design.validation import FieldChecker, check_number, describe_value
 from pidob_design.design.vehicle import Vector3
 from pidob_design.errors import DesignError
 
 __all__ = [
+    "AUTO_STEP",
+    "DEFAULT_TOLERANCE",
     "GYRO_DENSITY_TOLERANCE",
     "KINEMATICS",
     "Divergence",
     "MonteCarlo",
     "Noise",
     "Simulation",
+    "check_step",
     "gyro_density_conflict",
     "gyro_std_from_density",
     "noise_period",
 ]
 
 KINEMATICS: tuple[str, ...] = ("paper", "full")
+
+AUTO_STEP = "auto"
+"""``simulation.step = "auto"``: the largest step that meets ``simulation.tolerance``
+(:func:`pidob_design.sim.step_selection.resolve_step`, docs/theory.md section 14)."""
+
+DEFAULT_TOLERANCE = 1e-6
+"""Default ``simulation.tolerance``: largest estimated attitude error of an automatic step, rad."""
+
+
+def check_step(value: Any, key: str = "simulation.step") -> float | str:
+    """Return ``value`` if it is a positive number of seconds or ``"auto"``, else refuse it.
+
+    Raises
+    ------
+    DesignError
+        Under ``key``, in one line.
+    """
+    if value == AUTO_STEP and isinstance(value, str):
+        return AUTO_STEP
+    if isinstance(value, str | bool) or not isinstance(value, int | float):
+        raise DesignError(
+            key, f'expected a positive number of seconds or "auto", got {describe_value(value)}'
+        )
+    return check_number(value, key, positive=True)
 
 
 @dataclass(frozen=True)
@@ -65,9 +98,12 @@ GYRO_DENSITY_TOLERANCE = 1e-3
 """Relative disagreement allowed between ``simulation.noise.gyro`` and ``gyro_density``."""
 
 
-def noise_period(sample_rate: float | None, step: float) -> float:
-    """h in s: the period at which sensor noise is drawn (a tick, else an integration step)."""
-    return 1.0 / sample_rate if sample_rate else step
+def noise_period(sample_rate: float | None, step: float | str) -> float | None:
+    """h in s: the period at which sensor noise is drawn (a tick, else an integration step);
+    None in continuous time with ``step = "auto"``, where no step is known before the run."""
+    if sample_rate:
+        return 1.0 / sample_rate
+    return None if step == AUTO_STEP else float(step)
 
 
 def gyro_std_from_density(density: float, period: float) -> float:
@@ -134,8 +170,13 @@ class Simulation:
     ----------
     duration : float
         Simulated time in s.
-    step : float
-        Integrator step in s.
+    step : float or "auto"
+        Integrator step in s, or ``"auto"`` (the default): the largest step whose estimated
+        attitude error is at most ``tolerance`` (docs/theory.md section 14). In continuous time
+        sensor noise is drawn once per step, so noise there needs an explicit step.
+    tolerance : float
+        Largest estimated attitude error of an automatic step, rad (default 1e-6); unused
+        with an explicit step.
     kinematics : {"paper", "full"}
         ``paper``: Euler rates equal body rates (eq. 6); ``full``: ZYX Euler kinematics.
     initial_attitude, initial_rates : Vector3
@@ -160,7 +201,8 @@ class Simulation:
     """
 
     duration: float = 10.0
-    step: float = 1e-3
+    step: float | Literal["auto"] = AUTO_STEP
+    tolerance: float = DEFAULT_TOLERANCE
     kinematics: str = "paper"
     initial_attitude: Vector3 = (0.0, 0.0, 0.0)
     initial_rates: Vector3 = (0.0, 0.0, 0.0)
@@ -176,7 +218,8 @@ class Simulation:
     def __post_init__(self) -> None:
         check = FieldChecker(self, "simulation")
         check.number("duration", positive=True)
-        check.number("step", positive=True)
+        check_step(self.step, check.key("step"))
+        check.number("tolerance", positive=True)
         check.choice("kinematics", KINEMATICS)
         for name in (
             "initial_attitude",
@@ -188,24 +231,64 @@ class Simulation:
             check.vector(name)
         check.number("sample_rate", positive=True, optional=True)
         check.instance_of("noise", Noise)
-        conflict = gyro_density_conflict(self.noise, noise_period(self.sample_rate, self.step))
-        if conflict is not None:
-            raise DesignError("simulation.noise.gyro", conflict)
+        period = noise_period(self.sample_rate, self.step)
+        if period is None:
+            self._refuse_noise_without_step()
+        else:
+            conflict = gyro_density_conflict(self.noise, period)
+            if conflict is not None:
+                raise DesignError("simulation.noise.gyro", conflict)
         check.number("transient", nonnegative=True)
         check.integer("seed", maximum=MAX_SEED)
         check.instance_of("divergence", Divergence)
-        if self.step > self.duration:
-            check.fail("step", f"{self.step:g} s exceeds the duration")
-        check_run_size(self.duration, self.step, self.sample_rate)
+        step = self.explicit_step
+        if step is not None and step > self.duration:
+            check.fail("step", f"{step:g} s exceeds the duration")
+        check_run_size(self.duration, self.largest_step, self.sample_rate, automatic=step is None)
         if self.transient >= self.duration:
             check.fail("transient", f"{self.transient:g} s is not before the end")
+
+    @property
+    def explicit_step(self) -> float | None:
+        """The step given in the design, s; None for ``step = "auto"``."""
+        return None if self.step == AUTO_STEP else float(self.step)
+
+    @property
+    def largest_step(self) -> float:
+        """The largest step a run can take, s: the explicit step, else the largest candidate of
+        the automatic search (one sample period, or :data:`LARGEST_AUTO_STEP`)."""
+        if self.explicit_step is not None:
+            return self.explicit_step
+        if self.sample_rate:
+            return 1.0 / self.sample_rate
+        return min(LARGEST_AUTO_STEP, self.duration)
+
+    def _refuse_noise_without_step(self) -> None:
+        """Continuous-time noise is drawn once per integration step: its σ, and its bandwidth
+        1/(2h), would follow a step chosen for accuracy alone, so it needs an explicit step."""
+        noise = self.noise
+        given = [
+            name
+            for name, value in (
+                ("gyro_density", noise.gyro_density),
+                ("gyro", noise.gyro),
+                ("attitude", noise.attitude),
+            )
+            if value
+        ]
+        if given:
+            raise DesignError(
+                f"simulation.noise.{given[0]}",
+                'continuous-time noise is drawn every integration step, which step = "auto" '
+                "leaves to simulation.tolerance; set simulation.step or simulation.sample_rate",
+            )
 
     def with_sample_rate(self, sample_rate: float | None) -> Simulation:
         """A copy at ``sample_rate`` (Hz, None: continuous); a gyro noise given as a density
         keeps its density, so its per-sample σ = D √(f_s/2) follows the new rate."""
         noise = self.noise
-        if noise.gyro_density is not None:
-            period = noise_period(sample_rate, self.step)
+        period = noise_period(sample_rate, self.step)
+        if noise.gyro_density is not None and period is not None:
             noise = replace(noise, gyro=gyro_std_from_density(noise.gyro_density, period))
         return replace(self, sample_rate=sample_rate, noise=noise)
 

@@ -27,6 +27,7 @@ from pidob_design.sim.divergence import DivergenceRule
 from pidob_design.sim.engine import mismatch_epsilon
 from pidob_design.sim.integrator import plan_steps
 from pidob_design.sim.metrics import settling_band
+from pidob_design.sim.step_selection import resolve_step
 
 __all__ = [
     "NOISE_DRAW_LIMIT",
@@ -158,7 +159,7 @@ def simulation_payload(design: Design) -> dict[str, Any]:
         metric windows and the design's mismatch ε (:func:`mismatch_epsilon`).
     """
     simulation = design.simulation
-    plan = plan_steps(simulation.duration, simulation.step, simulation.sample_rate)
+    plan = plan_steps(simulation.duration, resolve_step(design).step, simulation.sample_rate)
     sampled = simulation.sample_rate is not None
     model = ClosedLoopModel(design, "composite", np.zeros((1, 3)), sampled=sampled)
     initial = model.initial_state()[0]
@@ -265,7 +266,7 @@ def _loop(design: Design) -> dict[str, Any]:
         "gyro_std": design.simulation.noise.gyro,
         "noise_period": None if rate is None else 1.0 / rate,
         "noise_step": plan_steps(
-            design.simulation.duration, design.simulation.step, design.simulation.sample_rate
+            design.simulation.duration, resolve_step(design).step, design.simulation.sample_rate
         ).step,
     }
 

@@ -99,7 +99,10 @@ def _notes(payload: dict[str, Any]) -> tuple[str, str]:
     if payload["ts"]["source"] == "sample_rate":
         ts = "Tₛ = 1/simulation.sample_rate of the design."
     else:
-        ts = "The design runs the observer in continuous time; Tₛ starts at simulation.step."
+        ts = (
+            "The design runs the observer in continuous time; Tₛ starts at the integration "
+            "step (simulation.step, or the step chosen by simulation.tolerance)."
+        )
     return b_zeta, ts
 
 

@@ -272,7 +272,9 @@ def explorer_payload(design: Design) -> dict[str, Any]:
     if sample_rate:
         ts = {"value": 1.0 / sample_rate, "source": "sample_rate"}
     else:
-        ts = {"value": design.simulation.step, "source": "step"}
+        from pidob_design.sim.step_selection import resolve_step  # runs the step search
+
+        ts = {"value": resolve_step(design).step, "source": "step"}
 
     wn = [math.sqrt(value) for value in observer.k2 if value > 0.0] or [1.0]
     damping = design.requirements.min_damping_ratio

@@ -31,14 +31,9 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
 
-from pidob_design.lazy import lazy_import
-
-# only the transfer functions need python-control; the matrices and poles are numpy alone, so
-# that the stability check of ``pidob validate`` loads neither it nor scipy.signal
-control = lazy_import("control")
+from pidob_design.lti.loop_margins import StateSpace
 
 __all__ = ["AxisLoop", "LoopMatrices", "zoh_input_matrix"]
 
@@ -51,18 +46,93 @@ class _Held:
     integral: Array
 
 
+_SERIES_TERMS = 20
+
+
+def _phi_functions(argument: float) -> tuple[float, float, float]:
+    """(φ₁, φ₂, φ₃)(z), φₖ(z) = Σₙ zⁿ/(n + k)!, so that φ₁ = (eᶻ − 1)/z and φₖ₊₁ = (φₖ − 1/k!)/z.
+
+    The series is summed for |z| ≤ 1 (20 terms: truncation below 1e-19) and the recursion used
+    beyond, where it loses at most a few digits' worth of ε-machine to cancellation.
+    """
+    if abs(argument) <= 1.0:
+        sums = []
+        for order in (1, 2, 3):
+            term = 1.0 / math.factorial(order)
+            total = term
+            for index in range(1, _SERIES_TERMS):
+                term *= argument / (index + order)
+                total += term
+            sums.append(total)
+        return sums[0], sums[1], sums[2]
+    first = math.expm1(argument) / argument
+    second = (first - 1.0) / argument
+    return first, second, (second - 0.5) / argument
+
+
+def _plant_zoh(inertia: float, motor_time_constant: float, duration: float) -> _Held:
+    """Exact ZOH of the axis plant over ``duration``: (e^{At}, ∫₀ᵗ e^{Aσ} dσ [B_u, E_d]).
+
+    Double integrator (x, w) with torque u/J and disturbance d held; with a motor lag T_m,
+    τ̇ₐ = (u − τₐ)/T_m adds e^{−t/T_m} terms, written with z = −t/T_m and the φ-functions of
+    :func:`_phi_functions` so that neither a short period nor a long lag cancels:
+    w(t) − w₀ = (t φ₁ τₐ₀ + λt² φ₂ u)/J and x(t) − x₀ − w₀t = (t² φ₂ τₐ₀ + λt³ φ₃ u)/J,
+    λ = 1/T_m (docs/theory.md §8).
+    """
+    t, gain = duration, 1.0 / inertia
+    if motor_time_constant <= 0.0:
+        transition = np.array([[1.0, t], [0.0, 1.0]])
+        integral = np.array([[0.5 * gain * t * t, 0.5 * t * t], [gain * t, t]])
+        return _Held(transition, integral)
+    rate = 1.0 / motor_time_constant
+    first, second, third = _phi_functions(-rate * t)
+    transition = np.array(
+        [
+            [1.0, t, gain * t * t * second],
+            [0.0, 1.0, gain * t * first],
+            [0.0, 0.0, math.exp(-rate * t)],
+        ]
+    )
+    integral = np.array(
+        [
+            [gain * rate * t**3 * third, 0.5 * t * t],
+            [gain * rate * t * t * second, t],
+            [rate * t * first, 0.0],
+        ]
+    )
+    return _Held(transition, integral)
+
+
+_TAYLOR_DEGREE = 16
+
+
 def _zoh_pair(state_matrix: Array, input_matrix: Array, duration: float) -> _Held:
-    """(e^{At}, ∫₀ᵗ e^{Aσ} dσ B) for t = ``duration``, from one exponential."""
+    """(e^{At}, ∫₀ᵗ e^{Aσ} dσ B) for t = ``duration``, from the exponential of [[A, B], [0, 0]]t.
+
+    The exponential of this small matrix is its Taylor series of degree 16 after scaling by 2⁻ˢ
+    to a 1-norm ≤ 1/2 (truncation below 1e-19), then squared s times. For these 4 × 4 to 6 × 6
+    matrices that is a few dozen numpy products, where scipy.linalg.expm's Padé code pays the
+    BLAS thread start-up on every call; the tests compare the two at rtol 1e-12.
+    """
     n, m = input_matrix.shape
     augmented = np.zeros((n + m, n + m))
     augmented[:n, :n] = state_matrix
     augmented[:n, n:] = input_matrix
-    exponential = scipy.linalg.expm(augmented * duration)
+    augmented *= duration
+    norm = float(np.max(np.sum(np.abs(augmented), axis=0)))
+    squarings = max(0, math.ceil(math.log2(norm / 0.5))) if norm > 0.5 else 0
+    augmented /= 2.0**squarings
+    identity = np.eye(n + m)
+    exponential = identity + augmented / _TAYLOR_DEGREE
+    for degree in range(_TAYLOR_DEGREE - 1, 0, -1):
+        exponential = identity + (augmented @ exponential) / degree
+    for _ in range(squarings):
+        exponential = exponential @ exponential
     return _Held(exponential[:n, :n], exponential[:n, n:])
 
 
 def zoh_input_matrix(state_matrix: Array, input_matrix: Array, duration: float) -> Array:
-    """Return ∫₀ᵗ e^{Aσ} dσ B for t = ``duration`` (the ZOH input matrix), via one expm.
+    """Return ∫₀ᵗ e^{Aσ} dσ B for t = ``duration`` (the ZOH input matrix).
 
     Parameters
     ----------
@@ -219,7 +289,7 @@ class AxisLoop:
         return LoopMatrices(a, b, c, e, attitude, None, (*names, "rate estimate ω̂", "estimate d̂"))
 
     def _sampled(self) -> LoopMatrices:
-        plant_a, plant_b, plant_e, names = self._plant()
+        plant_a, _, _, names = self._plant()
         size = plant_a.shape[0]
         plant_row, observer_row = self._law_rows(size)
         gain = self._observer_gain
@@ -231,11 +301,11 @@ class AxisLoop:
         fraction = self.computation_delay / period - ticks
         if fraction < 1e-12:
             fraction = 0.0
-        inputs = np.hstack((plant_b, plant_e))
-        held = _zoh_pair(plant_a, inputs, (1.0 - fraction) * period)
+        lag = self.motor_time_constant
+        held = _plant_zoh(self.inertia, lag, (1.0 - fraction) * period)
         late = held.integral[:, :1]
         if fraction > 0.0:
-            first = _zoh_pair(plant_a, inputs, fraction * period)
+            first = _plant_zoh(self.inertia, lag, fraction * period)
             transition = held.transition @ first.transition
             early = held.transition @ first.integral[:, :1]
             disturbance = held.integral[:, 1:] + held.transition @ first.integral[:, 1:]
@@ -279,22 +349,22 @@ class AxisLoop:
             (*names, *delay_names, "rate estimate ω̂", "estimate d̂"),
         )  # fmt: skip
 
-    def loop_transfer(self) -> control.StateSpace:
+    def loop_transfer(self) -> StateSpace:
         """L = −(actuator input → law output), the loop broken at the torque input."""
         matrices = self.matrices()
-        timebase = 0 if matrices.sample_period is None else matrices.sample_period
-        return control.ss(matrices.A, matrices.B, -matrices.C, np.zeros((1, 1)), timebase)
+        return StateSpace(
+            matrices.A, matrices.B, -matrices.C, np.zeros((1, 1)), matrices.sample_period
+        )
 
-    def disturbance_to_attitude(self) -> control.StateSpace:
+    def disturbance_to_attitude(self) -> StateSpace:
         """The closed loop from d (rad/s², held per period when sampled) to x (rad)."""
         matrices = self.matrices()
-        timebase = 0 if matrices.sample_period is None else matrices.sample_period
-        return control.ss(
+        return StateSpace(
             matrices.closed_loop_matrix,
             matrices.disturbance_input,
             matrices.attitude_output,
             np.zeros((1, 1)),
-            timebase,
+            matrices.sample_period,
         )
 
     def closed_loop_poles(self) -> NDArray[np.complex128]:

@@ -13,9 +13,10 @@ and returns does not end the interval).
 
 **Motor lag and sample period.** These enter the sampled loop through matrix exponentials, not
 affinely; the interval is found by stepping the parameter outward from the design value by
-8 % steps until the loop is unstable, then bisecting (brentq, relative tolerance 1e-10); the
-lower end is searched in steps of 30 % down to 10⁻³ × the design value. A lower end of 0 means
-stable there and in the limit of no lag (T_m → 0) or of continuous time (T → 0).
+8 % steps until the loop is unstable, then refined by Brent's method (relative tolerance
+1e-10); the lower end is searched in steps of 30 % down to 10⁻³ × the design value. A lower
+end of 0 means stable there and in the limit of no lag (T_m → 0) or of continuous time
+(T → 0).
 """
 
 from __future__ import annotations
@@ -27,8 +28,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.polynomial import polynomial
 
-from pidob_design.lazy import lazy_import
+from pidob_design.lti.loop_margins import bilinear_polynomial, imaginary_axis_parts
 from pidob_design.lti.loop_model import AxisLoop
+from pidob_design.lti.root_search import find_root
 
 __all__ = [
     "StabilityInterval",
@@ -37,8 +39,6 @@ __all__ = [
     "motor_lag_interval",
     "sample_period_interval",
 ]
-
-scipy_optimize = lazy_import("scipy.optimize")
 
 _STEP_UP = 1.08
 _STEP_DOWN = 0.7
@@ -87,25 +87,6 @@ class StabilityInterval:
         return self.high / self.nominal
 
 
-def _bilinear(coefficients: np.ndarray) -> np.ndarray:
-    """q(w) = (1 − w)ⁿ p((1 + w)/(1 − w)) for p of degree n (ascending coefficients)."""
-    degree = coefficients.size - 1
-    result = np.zeros(degree + 1)
-    for power, value in enumerate(coefficients):
-        term = polynomial.polymul(
-            polynomial.polypow([1.0, 1.0], power), polynomial.polypow([1.0, -1.0], degree - power)
-        )
-        result[: term.size] += value * term
-    return result
-
-
-def _imaginary_axis_parts(coefficients: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Real polynomials R, I in ω with p(jω) = R(ω) + j I(ω) (ascending coefficients)."""
-    powers = np.arange(coefficients.size)
-    rotation = 1j**powers
-    return (coefficients * rotation).real, (coefficients * rotation).imag
-
-
 def epsilon_crossings(loop: AxisLoop) -> list[float]:
     """Every ε > −1 at which a closed-loop pole lies on the stability boundary.
 
@@ -132,7 +113,7 @@ def epsilon_crossings(loop: AxisLoop) -> list[float]:
     p0 = np.poly(constant / scale)[::-1]
     p1 = np.poly((constant + slope) / scale)[::-1] - p0
     if loop.sampled:
-        q0, q1 = _bilinear(p0), _bilinear(p1)
+        q0, q1 = bilinear_polynomial(p0), bilinear_polynomial(p1)
         values = (
             [-polynomial.polyval(-1.0, p0) / polynomial.polyval(-1.0, p1)]
             if polynomial.polyval(-1.0, p1)
@@ -141,8 +122,8 @@ def epsilon_crossings(loop: AxisLoop) -> list[float]:
     else:
         q0, q1 = p0, p1
         values = []
-    r0, i0 = _imaginary_axis_parts(q0)
-    r1, i1 = _imaginary_axis_parts(q1)
+    r0, i0 = imaginary_axis_parts(q0)
+    r1, i1 = imaginary_axis_parts(q1)
     condition = polynomial.polysub(polynomial.polymul(r0, i1), polynomial.polymul(i0, r1))
     condition = polynomial.polytrim(condition, tol=1e-14 * max(np.max(np.abs(condition)), 1e-300))
     roots = polynomial.polyroots(condition) if condition.size > 1 else np.array([0.0])
@@ -162,7 +143,7 @@ def epsilon_crossings(loop: AxisLoop) -> list[float]:
 
 
 def _polish(measure: Callable[[float], float], guess: float, lower_limit: float) -> float:
-    """Refine a root of ``measure`` near ``guess`` by brentq when a small bracket exists."""
+    """Refine a root of ``measure`` near ``guess`` by Brent's method when a small bracket exists."""
     for width in (1e-9, 1e-7, 1e-5, 1e-3):
         step = width * max(1.0, abs(guess))
         low, high = max(guess - step, lower_limit + 1e-12), guess + step
@@ -174,7 +155,13 @@ def _polish(measure: Callable[[float], float], guess: float, lower_limit: float)
             return low
         if f_low * f_high < 0.0:
             return float(
-                scipy_optimize.brentq(measure, low, high, rtol=_RELATIVE_TOLERANCE, xtol=1e-15)
+                find_root(
+                    measure,
+                    low,
+                    high,
+                    absolute_tolerance=1e-15,
+                    relative_tolerance=_RELATIVE_TOLERANCE,
+                )
             )
     return guess
 
@@ -223,10 +210,13 @@ def _outward(
 
 
 def _bisect(measure: Callable[[float], float], stable: float, unstable: float) -> float:
-    """The boundary between a stable and an unstable value (brentq on the measure)."""
+    """The boundary between a stable and an unstable value (Brent's method on the measure)."""
     return float(
-        scipy_optimize.brentq(
-            measure, min(stable, unstable), max(stable, unstable), rtol=_RELATIVE_TOLERANCE
+        find_root(
+            measure,
+            min(stable, unstable),
+            max(stable, unstable),
+            relative_tolerance=_RELATIVE_TOLERANCE,
         )
     )
 

@@ -331,11 +331,12 @@ def design_noise_intensity(design: Design) -> float:
     the gyro given as a one-sided density D (``simulation.noise.gyro_density``,
     σ = D/√(2h)) this is W = D²/2 whatever h.
     """
-    sigma = design.simulation.noise.gyro
-    if sigma <= 0.0:
-        return 1.0
     simulation = design.simulation
-    return sigma * sigma * noise_period(simulation.sample_rate, simulation.step)
+    sigma = simulation.noise.gyro
+    period = noise_period(simulation.sample_rate, simulation.step)
+    if sigma <= 0.0 or period is None:  # no noise in continuous time with step "auto"
+        return 1.0
+    return sigma * sigma * period
 
 
 def analyze_observer(

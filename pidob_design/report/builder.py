@@ -26,6 +26,7 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from datetime import datetime
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -35,7 +36,8 @@ from pidob_design.errors import PidobError
 from pidob_design.report import results as results_io
 from pidob_design.report.blocks import Callout, SectionContext
 from pidob_design.report.context import RenderContext
-from pidob_design.report.figures import Figure, report_style
+from pidob_design.report.figure_pool import draw_tasks, free_cores
+from pidob_design.report.figures import Figure
 from pidob_design.report.pdf import html_to_pdf
 from pidob_design.report.render import Document, render_html
 from pidob_design.report.sections import (
@@ -59,6 +61,7 @@ __all__ = [
     "build_reports",
     "compute_report",
     "draw_figures",
+    "prepare_shared",
     "render_report_html",
     "stderr_progress",
     "write_folder",
@@ -226,15 +229,28 @@ def compute_report(
     return ComputedReport(design, present, outcomes, text, parsed, companion_files)
 
 
-def draw_figures(computed: ComputedReport, stopwatch: Stopwatch) -> dict[str, Figure]:
-    """Draw every section's figures, keyed by figure key."""
+def draw_figures(
+    computed: ComputedReport, stopwatch: Stopwatch, *, workers: int = 1
+) -> dict[str, Figure]:
+    """Draw every section's figures, keyed by figure key.
+
+    Parameters
+    ----------
+    computed : ComputedReport
+    stopwatch : Stopwatch
+    workers : int
+        Processes the sections' figures are drawn in (see
+        :func:`pidob_design.report.figure_pool.draw_tasks`); the figures are the same either way.
+    """
+    tasks = [
+        partial(section.figures, computed.results, computed.outcomes[section.key].artifacts)
+        for section in computed.sections
+        if section.figures is not None and section_usable(computed.results, section.key)
+    ]
     figures: dict[str, Figure] = {}
-    with stopwatch.stage("figures"), report_style():
-        for section in computed.sections:
-            if section.figures is None or not section_usable(computed.results, section.key):
-                continue
-            artifacts = computed.outcomes[section.key].artifacts
-            for figure in section.figures(computed.results, artifacts):
+    with stopwatch.stage("figures"):
+        for drawn in draw_tasks(tasks, workers):
+            for figure in drawn:
                 if figure.key in figures:
                     raise ValueError(f"duplicate figure key {figure.key!r}")
                 figures[figure.key] = figure
@@ -336,7 +352,7 @@ def build_report(
     """
     stopwatch = Stopwatch(design.slug, progress)
     computed = compute_report(design, stopwatch, now=now)
-    figures = draw_figures(computed, stopwatch)
+    figures = draw_figures(computed, stopwatch, workers=free_cores())
     files: dict[str, bytes] = {"results.json": computed.results_text.encode("utf-8")}
     files.update(computed.companion_files)
     for figure in figures.values():
@@ -365,6 +381,24 @@ def build_report(
         sections=tuple(item.key for item in computed.sections),
         timings=tuple(stopwatch.timings),
     )
+
+
+def prepare_shared(designs: Sequence[Design], progress: ProgressCallback | None = None) -> None:
+    """Run, once in this process, the design-independent work of every section present.
+
+    :func:`build_reports` calls it before forking its workers, which then inherit the results
+    (each section's ``shared`` fills in-process caches); the workers' stage timings no longer
+    include it, so it is timed and announced here as ``shared: <stage>``.
+    """
+    stopwatch = Stopwatch("(all designs)", progress)
+    done: set[str] = set()
+    for design in designs:
+        for section in design_sections(design):
+            if section.shared is None or section.key in done:
+                continue
+            done.add(section.key)
+            with stopwatch.stage(f"shared: {section.stage or section.key}"):
+                section.shared()
 
 
 def _interrupt(signum: int, frame: object) -> None:
@@ -417,6 +451,7 @@ def build_reports(
     jobs = min(len(designs), jobs or os.cpu_count() or 1)
     if jobs <= 1 or "fork" not in multiprocessing.get_all_start_methods():
         return [build_report(design, out, progress=progress, pdf=pdf) for design in designs]
+    prepare_shared(designs, progress)
     context = multiprocessing.get_context("fork")
     queue = context.Queue()
     pending = list(enumerate(designs))

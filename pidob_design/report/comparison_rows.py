@@ -58,7 +58,7 @@ ASPECTS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
     ),
     (
         "sampling",
-        ("simulation.sample_rate", "simulation.step"),
+        ("simulation.sample_rate", "simulation.step", "simulation.tolerance"),
         ("loop", "simulation", "monte carlo"),
     ),
     ("noise", ("simulation.noise.",), ("simulation", "monte carlo")),

@@ -46,9 +46,9 @@ def _kernel_module() -> Any:
 
 
 def _layout_module() -> Any:
-    from pidob_design.sim import kernel_model
+    from pidob_design.sim import kernel_layout
 
-    return kernel_model
+    return kernel_layout
 
 
 def compiled_unavailable(model: ClosedLoopModel) -> str | None:
@@ -152,14 +152,15 @@ def _pack(
                                                1.0 / design.simulation.sample_rate)  # fmt: skip
         observer[:, 0] = model.controller.observer.rate_estimate
         observer[:, 1] = model.controller.observer.disturbance_estimate
+    # the loop's constants go to the kernel as tuples (kernel_layout's docstring)
     return {
         "flags": flags,
         "scalars": scalars,
-        "vectors": vectors,
-        "per_sample": per_sample,
-        "mixer": mixer,
-        "zoh": zoh,
-        "observer": observer,
+        "vectors": tuple(vectors.ravel().tolist()),
+        "per_sample": per_sample.reshape(model.samples, 12),
+        "mixer": tuple(mixer.ravel().tolist()),
+        "zoh": tuple(zoh.ravel().tolist()),
+        "observer": observer.reshape(model.samples, 6),
         "timed_terms": timed,
     }
 
@@ -287,9 +288,10 @@ def integrate_compiled(
         monitor.value,
     )
     column_axes = np.asarray(model.column_axes, dtype=np.int64)
-    work = np.zeros((8, layout.SIGNAL_WIDTH))
-    work[7] = np.nan
+    lanes = np.zeros(layout.ROWS * layout.LANES)
     packed["scalars"][layout.S_ESTIMATION_START] = estimation_start
+    flags = tuple(packed["flags"].tolist())
+    scalars = tuple(packed["scalars"].tolist())
     noisy = noise is not None
     stretch = points_total if not noisy else int(max(64, _MAX_BUFFER // (6 * samples)))
     if progress is not None:
@@ -310,16 +312,16 @@ def integrate_compiled(
         kernel.run_points(
             first,
             last,
-            packed["flags"],
-            packed["scalars"],
+            flags,
+            scalars,
             packed["vectors"],
-            packed["per_sample"],
             packed["mixer"],
             packed["zoh"],
             _timed_values(times[first:last], plan.step, packed["timed_terms"]),
             column_axes,
             monitor.band,
             state,
+            packed["per_sample"],
             packed["observer"],
             held,
             noise_block,
@@ -332,7 +334,7 @@ def integrate_compiled(
             slot_of_point[first:last],
             offsets,
             traces,
-            work,
+            lanes,
         )
         if monitor.diverged.all():
             reached = np.flatnonzero(times[first:last] >= monitor.time.max())

@@ -348,7 +348,12 @@ def _run_batch(
         estimation_start = simulation.transient
     else:
         estimation_start = float(estimation_settling_time)
-    plan = plan_steps(simulation.duration, simulation.step, simulation.sample_rate)
+    # the design's step, explicit or chosen by accuracy (docs/theory.md section 14); the search
+    # runs this function at explicit steps only
+    from pidob_design.sim.step_selection import resolve_step
+
+    choice = resolve_step(design)
+    plan = plan_steps(simulation.duration, choice.step, simulation.sample_rate)
     model = ClosedLoopModel(
         design, controller, epsilon, parameters, sampled=simulation.sample_rate is not None
     )
@@ -381,7 +386,7 @@ def _run_batch(
         notes.append(fallback)
     if abs(plan.duration - simulation.duration) > 1e-9:
         notes.append(f"run length rounded to {plan.duration:g} s (whole controller periods)")
-    if plan.step < simulation.step * (1 - 1e-12):
+    if plan.step < choice.step * (1 - 1e-12):
         notes.append(f"integration step {plan.step:g} s (divides the run or the sample period)")
     run["plan"] = plan
     run["model"] = model
@@ -406,6 +411,7 @@ def _run_batch(
         time=read_only(run["time"]),
         traces={name: read_only(array) for name, array in run["traces"].items()},
         notes=tuple(notes),
+        step_choice=choice,
     )
     return result, run
 
@@ -579,5 +585,6 @@ def simulate(
         max_abs_pitch=float(run["max_pitch"][0]),
         gimbal_warning_at=float(warning) if np.isfinite(warning) else None,
         notes=tuple(notes),
+        step_choice=batch.step_choice,
         **traces,
     )

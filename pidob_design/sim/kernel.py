@@ -1,20 +1,31 @@
 """The compiled closed-loop kernel: RK4, law, observer, mixer and divergence checks per sample.
 
-:func:`run_points` integrates one stretch of integration points for every sample of a batch,
-sample after sample, in scalar code compiled by numba. It is the loop of
-:func:`pidob_design.sim.engine._integrate` and the right-hand side of
-:meth:`~pidob_design.sim.closedloop.ClosedLoopModel.evaluate` written out per sample, with the
-same operations in the same order, so that:
+:func:`run_points` integrates one stretch of integration points for every sample of a batch. It
+is the loop of :func:`pidob_design.sim.engine._integrate` and the right-hand side of
+:meth:`~pidob_design.sim.closedloop.ClosedLoopModel.evaluate`, compiled by numba.
 
-- a sample's result does not depend on the batch it runs in, nor on how the run is cut into
-  stretches: each sample is its own sequence of scalar IEEE operations (no fast-math, no
-  reassociation, no fused multiply-add);
-- it equals the numpy engine to rounding: the arithmetic is the same, and only the
-  transcendental functions (sin, cos, tan, tanh) may round differently in numpy's vectorised
-  loops than in the C library called here, by about one unit in the last place per call.
+Layout: the samples are taken :data:`~pidob_design.sim.kernel_layout.LANES` at a time (a
+block; lanes past the batch's end repeat its last sample and are discarded). A block's state,
+RK4 stages, slopes, held controller values and intermediate signals are rows of one flat buffer
+with the sample innermost (row r, lane s at ``r * LANES + s``), and every arithmetic step of the
+right-hand side and of the RK4 combination is a loop over the lanes of a row, which LLVM's loop
+vectoriser turns into SIMD instructions. The per-point bookkeeping (divergence checks, metrics,
+trace recording) stays a scalar loop over the block's samples.
 
-The loop's per-sample functions (right-hand side, tick, packed layout) are in
-:mod:`pidob_design.sim.kernel_model`; the arguments are packed by
+Why a sample's result does not depend on its batch, its lane or the stretches a run is cut into:
+each lane performs the same sequence of IEEE-754 double operations on its own data, whether the
+compiler emits a SIMD instruction (the same operation on each lane) or its scalar form (the loop's
+remainder); numba compiles without fast-math, so there is no reassociation and no fused
+multiply-add (LLVM fuses only operations marked contractable, and numba marks none). sin and cos
+are computed in that same plain arithmetic (:func:`~pidob_design.sim.kernel_layout.sin_cos`), tanh
+by the C library lane by lane; no vector math library enters.
+
+It equals the numpy engine to rounding: the operations per sample are the numpy model's in the
+same order; only the transcendental functions differ, numpy's vectorised sin, cos, tan and tanh
+from the kernel's by about one unit in the last place per call.
+
+The per-block functions (right-hand side, tick) are in :mod:`pidob_design.sim.kernel_model`,
+the buffer layout in :mod:`pidob_design.sim.kernel_layout`; the arguments are packed by
 :mod:`pidob_design.sim.compiled_engine`.
 """
 
@@ -22,7 +33,7 @@ from __future__ import annotations
 
 import math
 
-from pidob_design.sim.kernel_model import (
+from pidob_design.sim.kernel_layout import (
     F_FULL_KINEMATICS,
     F_GROWTH_RUN,
     F_GROWTH_WINDOWS,
@@ -31,7 +42,35 @@ from pidob_design.sim.kernel_model import (
     F_STEPS,
     F_SUBSTEPS,
     F_TORQUE_LIMIT,
+    H_COUNT,
     H_NOISE,
+    LANES,
+    M_COUNT,
+    M_MAX_ESTIMATION,
+    M_MAX_LATE,
+    M_PEAK_SPEED,
+    M_PEAK_TORQUE,
+    M_PENDING,
+    M_PENDING_SATURATED,
+    M_PREVIOUS_SIGN,
+    M_SATURATED,
+    M_SETTLE,
+    M_SIGN_CHANGES,
+    M_SQUARES,
+    M_SQUARES_LATE,
+    MAX_WIDTH,
+    R_BAND,
+    R_HELD,
+    R_METRICS,
+    R_OBSERVER,
+    R_PER_SAMPLE,
+    R_SIGNALS,
+    R_SLOPES,
+    R_STAGE,
+    R_STATE,
+    R_STEPPING,
+    R_SUSPECT,
+    R_WINDOW,
     S_ATTITUDE_LIMIT,
     S_ESTIMATION_START,
     S_GIMBAL_STOP,
@@ -45,29 +84,14 @@ from pidob_design.sim.kernel_model import (
     SIGNAL_WIDTH,
     V_TARGET,
     V_TORQUE_LIMIT,
-    evaluate,
     jit,
     jit_inline,
-    sign_of,
-    tick,
+    lane_count,
 )
+from pidob_design.sim.kernel_model import evaluate, sign_of, tick
 
 __all__ = ["M_COUNT", "run_points"]
 
-# rows of the accumulated metrics, shape (M_COUNT, samples, 4) (MetricAccumulator fields)
-M_SETTLE = 0  # settle_time
-M_PENDING = 1  # pending (0 or 1): the last point was outside the band
-M_MAX_LATE = 2  # max_late
-M_SQUARES = 3  # square_sum
-M_SQUARES_LATE = 4  # square_sum_late
-M_PEAK_TORQUE = 5  # peak_torque
-M_MAX_ESTIMATION = 6  # max_estimation
-M_SIGN_CHANGES = 7  # sign_changes
-M_PREVIOUS_SIGN = 8  # previous_sign (NaN before the first late point)
-M_PEAK_SPEED = 9  # peak_speed
-M_SATURATED = 10  # saturated_points
-M_PENDING_SATURATED = 11  # _pending_saturated
-M_COUNT = 12
 
 # divergence causes, indices into divergence.CAUSES
 _NON_FINITE, _STATE_LIMIT, _GIMBAL, _ENVELOPE, _TORQUE, _GROWTH = range(6)
@@ -111,24 +135,27 @@ def _close_window(flags, scalars, band, sample, t, closed, peak, history, monito
 
 
 @jit
-def _check_state(flags, scalars, column_axes, sample, t, state, monitor) -> None:
-    """DivergenceMonitor.check_state for one sample's state after a step."""
-    width = state.shape[0]
+def _check_state(flags, scalars, column_axes, sample, t, lanes, s, width, monitor) -> None:
+    """DivergenceMonitor.check_state for lane ``s`` (``sample``) after a step."""
     limit = scalars[S_STATE_LIMIT]
     for column in range(width):
-        if not math.isfinite(state[column]):
-            _record(monitor, sample, t, _NON_FINITE, column_axes[column], column, state[column])
+        value = lanes[(R_STATE + column) * LANES + s]
+        if not math.isfinite(value):
+            _record(monitor, sample, t, _NON_FINITE, column_axes[column], column, value)
             return
     for column in range(width):
-        if abs(state[column]) > limit:
-            _record(monitor, sample, t, _STATE_LIMIT, column_axes[column], column, state[column])
+        value = lanes[(R_STATE + column) * LANES + s]
+        if abs(value) > limit:
+            _record(monitor, sample, t, _STATE_LIMIT, column_axes[column], column, value)
             return
-    if flags[F_FULL_KINEMATICS] and abs(state[1]) >= scalars[S_GIMBAL_STOP]:
-        _record(monitor, sample, t, _GIMBAL, column_axes[1], 1, state[1])
+    pitch = lanes[(R_STATE + 1) * LANES + s]
+    if flags[F_FULL_KINEMATICS] and abs(pitch) >= scalars[S_GIMBAL_STOP]:
+        _record(monitor, sample, t, _GIMBAL, column_axes[1], 1, pitch)
         return
     for column in range(2):
-        if abs(state[column]) > scalars[S_ATTITUDE_LIMIT]:
-            _record(monitor, sample, t, _ENVELOPE, column_axes[column], column, state[column])
+        value = lanes[(R_STATE + column) * LANES + s]
+        if abs(value) > scalars[S_ATTITUDE_LIMIT]:
+            _record(monitor, sample, t, _ENVELOPE, column_axes[column], column, value)
             return
 
 
@@ -143,42 +170,118 @@ def _maximum(current, value):
 
 
 @jit_inline
-def _accumulate(flags, scalars, vectors, band, sample, t, values, metrics) -> None:
-    """MetricAccumulator.update for one point of one sample (signals in ``values``)."""
+def _accumulate(flags, scalars, vectors, t, lanes) -> None:
+    """MetricAccumulator.update for one point of every lane: the signal rows into the metric
+    rows (``R_METRICS + 4 * M_* + column``)."""
     late = t >= scalars[S_TRANSIENT]
+    estimating = t >= scalars[S_ESTIMATION_START]
+    band = R_BAND * LANES
     for axis in range(3):
-        error = vectors[V_TARGET, axis] - values[axis]
-        magnitude = abs(error)
-        if magnitude > band[sample]:
-            metrics[M_PENDING, sample, axis] = 1.0
-        elif metrics[M_PENDING, sample, axis] != 0.0:
-            metrics[M_SETTLE, sample, axis] = t
-            metrics[M_PENDING, sample, axis] = 0.0
-        squared = error * error
-        metrics[M_SQUARES, sample, axis] += squared
+        target = vectors[3 * V_TARGET + axis]
+        attitude = (R_SIGNALS + axis) * LANES
+        rate_error = (R_SIGNALS + 27 + axis) * LANES
+        torque = (R_SIGNALS + 24 + axis) * LANES
+        estimation = (R_SIGNALS + 15 + axis) * LANES
+        settle = (R_METRICS + 4 * M_SETTLE + axis) * LANES
+        pending = (R_METRICS + 4 * M_PENDING + axis) * LANES
+        max_late = (R_METRICS + 4 * M_MAX_LATE + axis) * LANES
+        squares = (R_METRICS + 4 * M_SQUARES + axis) * LANES
+        squares_late = (R_METRICS + 4 * M_SQUARES_LATE + axis) * LANES
+        peak_torque = (R_METRICS + 4 * M_PEAK_TORQUE + axis) * LANES
+        max_estimation = (R_METRICS + 4 * M_MAX_ESTIMATION + axis) * LANES
+        sign_changes = (R_METRICS + 4 * M_SIGN_CHANGES + axis) * LANES
+        previous_sign = (R_METRICS + 4 * M_PREVIOUS_SIGN + axis) * LANES
+        for s in range(lane_count(lanes)):
+            error = target - lanes[attitude + s]
+            magnitude = abs(error)
+            outside = magnitude > lanes[band + s]
+            was_pending = lanes[pending + s] != 0.0
+            lanes[settle + s] = t if (not outside and was_pending) else lanes[settle + s]
+            lanes[pending + s] = 1.0 if outside else (0.0 if was_pending else lanes[pending + s])
+            squared = error * error
+            lanes[squares + s] += squared
+            lanes[peak_torque + s] = _maximum(lanes[peak_torque + s], abs(lanes[torque + s]))
         if late:
-            metrics[M_MAX_LATE, sample, axis] = _maximum(
-                metrics[M_MAX_LATE, sample, axis], magnitude
-            )
-            metrics[M_SQUARES_LATE, sample, axis] += squared
-            sign = sign_of(values[27 + axis])
-            if sign * metrics[M_PREVIOUS_SIGN, sample, axis] < 0.0:
-                metrics[M_SIGN_CHANGES, sample, axis] += 1.0
-            metrics[M_PREVIOUS_SIGN, sample, axis] = sign
-        metrics[M_PEAK_TORQUE, sample, axis] = _maximum(
-            metrics[M_PEAK_TORQUE, sample, axis], abs(values[24 + axis])
-        )
-        if t >= scalars[S_ESTIMATION_START]:
-            metrics[M_MAX_ESTIMATION, sample, axis] = _maximum(
-                metrics[M_MAX_ESTIMATION, sample, axis], abs(values[15 + axis])
-            )
+            for s in range(lane_count(lanes)):
+                error = target - lanes[attitude + s]
+                magnitude = abs(error)
+                lanes[max_late + s] = _maximum(lanes[max_late + s], magnitude)
+                lanes[squares_late + s] += error * error
+                sign = sign_of(lanes[rate_error + s])
+                changed = sign * lanes[previous_sign + s] < 0.0
+                lanes[sign_changes + s] += 1.0 if changed else 0.0
+                lanes[previous_sign + s] = sign
+        if estimating:
+            for s in range(lane_count(lanes)):
+                value = abs(lanes[estimation + s])
+                lanes[max_estimation + s] = _maximum(lanes[max_estimation + s], value)
     if flags[F_MIXER]:
         for rotor in range(4):
-            metrics[M_PEAK_SPEED, sample, rotor] = _maximum(
-                metrics[M_PEAK_SPEED, sample, rotor], values[30 + rotor]
-            )
-            metrics[M_SATURATED, sample, rotor] += metrics[M_PENDING_SATURATED, sample, rotor]
-            metrics[M_PENDING_SATURATED, sample, rotor] = values[34 + rotor]
+            speed, saturated = (R_SIGNALS + 30 + rotor) * LANES, (R_SIGNALS + 34 + rotor) * LANES
+            peak_speed = (R_METRICS + 4 * M_PEAK_SPEED + rotor) * LANES
+            saturated_points = (R_METRICS + 4 * M_SATURATED + rotor) * LANES
+            pending_saturated = (R_METRICS + 4 * M_PENDING_SATURATED + rotor) * LANES
+            for s in range(lane_count(lanes)):
+                lanes[peak_speed + s] = _maximum(lanes[peak_speed + s], lanes[speed + s])
+                lanes[saturated_points + s] += lanes[pending_saturated + s]
+                lanes[pending_saturated + s] = lanes[saturated + s]
+
+
+@jit_inline
+def _flag_suspects(flags, scalars, lanes, width) -> None:
+    """Suspect row = 1.0 where a lane's state would trip :func:`_check_state` (a lane loop;
+    the check itself then runs only for those lanes)."""
+    suspect = R_SUSPECT * LANES
+    limit, attitude_limit = scalars[S_STATE_LIMIT], scalars[S_ATTITUDE_LIMIT]
+    for s in range(lane_count(lanes)):
+        lanes[suspect + s] = 0.0
+    for column in range(width):
+        row = (R_STATE + column) * LANES
+        bound = attitude_limit if column < 2 and attitude_limit < limit else limit
+        for s in range(lane_count(lanes)):
+            inside = abs(lanes[row + s]) <= bound  # False for NaN
+            lanes[suspect + s] = lanes[suspect + s] if inside else 1.0
+    if flags[F_FULL_KINEMATICS]:
+        row, stop = (R_STATE + 1) * LANES, scalars[S_GIMBAL_STOP]
+        for s in range(lane_count(lanes)):
+            lanes[suspect + s] = 1.0 if abs(lanes[row + s]) >= stop else lanes[suspect + s]
+
+
+@jit_inline
+def _stage(lanes, width, slope, factor) -> None:
+    """Stage rows = state rows + factor · slope rows, for every lane."""
+    for column in range(width):
+        row = (R_STATE + column) * LANES
+        stage, slope_row = (R_STAGE + column) * LANES, (slope + column) * LANES
+        for s in range(lane_count(lanes)):
+            lanes[stage + s] = lanes[row + s] + factor * lanes[slope_row + s]
+
+
+@jit_inline
+def _step(flags, scalars, vectors, mixer, timed, point, lanes, width, half, step, sixth) -> None:
+    """One RK4 step (integrator.rk4_step's operations) of every lane from the state rows and
+    k1; the lanes whose stepping row is 1.0 take it, the others keep their state."""
+    slope1, slope2 = R_SLOPES, R_SLOPES + MAX_WIDTH
+    slope3, slope4 = R_SLOPES + 2 * MAX_WIDTH, R_SLOPES + 3 * MAX_WIDTH
+    _stage(lanes, width, slope1, half)
+    evaluate(flags, scalars, vectors, mixer, timed, point, 1, lanes, R_STAGE, slope2, False)
+    _stage(lanes, width, slope2, half)
+    evaluate(flags, scalars, vectors, mixer, timed, point, 1, lanes, R_STAGE, slope3, False)
+    _stage(lanes, width, slope3, step)
+    evaluate(flags, scalars, vectors, mixer, timed, point, 2, lanes, R_STAGE, slope4, False)
+    stepping = R_STEPPING * LANES
+    for column in range(width):
+        row = (R_STATE + column) * LANES
+        first, second = (slope1 + column) * LANES, (slope2 + column) * LANES
+        third, fourth = (slope3 + column) * LANES, (slope4 + column) * LANES
+        for s in range(lane_count(lanes)):
+            total = lanes[second + s] + lanes[third + s]
+            total *= 2.0
+            total += lanes[first + s]
+            total += lanes[fourth + s]
+            total *= sixth
+            moved = total + lanes[row + s]
+            lanes[row + s] = moved if lanes[stepping + s] == 1.0 else lanes[row + s]
 
 
 @jit
@@ -188,13 +291,13 @@ def run_points(
     flags,
     scalars,
     vectors,
-    per_sample,
     mixer,
     zoh,
     timed,
     column_axes,
     band,
     state,
+    per_sample,
     observer,
     held,
     noise,
@@ -207,7 +310,7 @@ def run_points(
     slot_of_point,
     offsets,
     traces,
-    work,
+    lanes,
 ) -> None:
     """Integrate points ``first`` … ``last − 1`` of every sample in place.
 
@@ -220,12 +323,8 @@ def run_points(
     ----------
     first, last : int
         Point range of this stretch (rows 0 … last − first − 1 of the per-point arrays).
-    flags, scalars, vectors, per_sample : ndarray
-        The packed loop (module docstring).
-    mixer : ndarray, shape (2, 4, 4)
-        B⁻¹ and, in rows 0–2 of the second slab, the torque rows of B.
-    zoh : ndarray, shape (2, 3, 2, 2)
-        Φ and Γ of the sampled observer per axis.
+    flags, scalars, vectors, mixer, zoh : tuple
+        The loop's constants (:mod:`~pidob_design.sim.kernel_layout`).
     timed : ndarray, shape (points, 3, 1 + terms, 3)
         Time-only parts of d at t, t + h/2 and t + h: (0.2 sin t, 0.2 sin 2t, 0) and each
         timed term.
@@ -235,9 +334,11 @@ def run_points(
         Settling band per sample, rad.
     state : ndarray, shape (samples, n)
         State at point ``first``; left at point ``last`` (or at the divergence).
-    observer : ndarray, shape (samples, 2, 3)
+    per_sample : ndarray, shape (samples, 12)
+        Observer inertia Ĵ, its gyroscopic coefficients, disturbance scale and bias.
+    observer : ndarray, shape (samples, 6)
         Sampled observer's (ω̂, d̂) between ticks.
-    held : ndarray, shape (samples, 20)
+    held : ndarray, shape (samples, H_COUNT)
         Held over a tick (the ``H_*`` columns): noise, command, observer torque, rotor
         speeds and saturation flags.
     noise : ndarray, shape (samples, draws, 6)
@@ -260,8 +361,8 @@ def run_points(
         Column of ``traces`` for each signal column (CHANNEL_ORDER), −1 to skip.
     traces : ndarray, shape (samples, slots, width)
         Kept signals.
-    work : ndarray, shape (8, 38)
-        Work rows: signals of a point, state, stage state, four slopes, NaN.
+    lanes : ndarray, shape (ROWS * LANES,)
+        Work buffer of one block of samples (the ``R_*`` rows).
     """
     samples, width = state.shape
     step = scalars[S_STEP]
@@ -277,93 +378,122 @@ def run_points(
     peak, history = growth
     diverged, time = monitor[0], monitor[1]
     tolerance = 1.0 + scalars[S_TORQUE_TOLERANCE]
-    values = work[0]
-    x, stage = work[1], work[2]
-    slope1, slope2, slope3, slope4 = work[3], work[4], work[5], work[6]
     start_index, start_closed = window_state[0], window_state[1]
-    for sample in range(samples):
-        window_index, closed = start_index, start_closed
-        for column in range(width):
-            x[column] = state[sample, column]
+    stepping = R_STEPPING * LANES
+    for block in range(0, samples, LANES):
+        count = min(LANES, samples - block)
+        for s in range(LANES):  # lanes past the batch's end repeat its last sample
+            sample = block + min(s, count - 1)
+            for column in range(width):
+                lanes[(R_STATE + column) * LANES + s] = state[sample, column]
+            for column in range(H_COUNT):
+                lanes[(R_HELD + column) * LANES + s] = held[sample, column]
+            for column in range(12):
+                lanes[(R_PER_SAMPLE + column) * LANES + s] = per_sample[sample, column]
+            for column in range(6):
+                lanes[(R_OBSERVER + column) * LANES + s] = observer[sample, column]
+            lanes[R_WINDOW * LANES + s] = start_index
+            lanes[(R_WINDOW + 1) * LANES + s] = start_closed
+            lanes[R_BAND * LANES + s] = band[sample]
+            for row in range(M_COUNT):
+                for column in range(4):
+                    lanes[(R_METRICS + 4 * row + column) * LANES + s] = metrics[row, sample, column]
         for index in range(first, last):
             point = index - first
             t = index * step
             slot = slot_of_point[point]
-            if diverged[sample] and time[sample] < t:
+            ticking = index < steps and index % substeps == 0
+            draw = draw_of_point[point]
+            for s in range(count):
+                sample = block + s
+                if diverged[sample] and time[sample] < t:
+                    lanes[stepping + s] = -1.0  # stopped: no tick, NaN signals
+                    continue
+                lanes[stepping + s] = 0.0
+                if ticking and draw >= 0:
+                    for column in range(6):
+                        lanes[(R_HELD + H_NOISE + column) * LANES + s] = noise[sample, draw, column]
+            if ticking and sampled:
+                tick(flags, scalars, vectors, mixer, zoh, timed, point, lanes)
+            evaluate(flags, scalars, vectors, mixer, timed, point, 0, lanes, R_STATE, R_SLOPES,
+                     True)  # fmt: skip
+            moving = False
+            for s in range(count):
+                sample = block + s
+                if lanes[stepping + s] < 0.0:
+                    for column in range(SIGNAL_WIDTH):
+                        lanes[(R_SIGNALS + column) * LANES + s] = math.nan
+                        if slot >= 0 and offsets[column] >= 0:
+                            traces[sample, slot, offsets[column]] = math.nan
+                    continue
+                if not diverged[sample]:
+                    if flags[F_TORQUE_LIMIT]:
+                        for axis in range(3):
+                            torque = lanes[(R_SIGNALS + 24 + axis) * LANES + s]
+                            if abs(torque) > vectors[3 * V_TORQUE_LIMIT + axis] * tolerance:
+                                _record(monitor, sample, t, _TORQUE, axis, -1, torque)
+                                break
+                    window_index = int(lanes[R_WINDOW * LANES + s])
+                    closed = int(lanes[(R_WINDOW + 1) * LANES + s])
+                    if window > 0 and t >= transient:
+                        current = min(int((t - transient) / window), windows - 1)
+                        if current != window_index:
+                            if window_index >= 0:
+                                closed += 1
+                                _close_window(flags, scalars, band, sample, t, closed, peak,
+                                              history, monitor)  # fmt: skip
+                            window_index = current
+                            for axis in range(3):
+                                peak[sample, axis] = 0.0
+                        for axis in range(3):
+                            attitude = lanes[(R_STATE + axis) * LANES + s]
+                            error = abs(vectors[3 * V_TARGET + axis] - attitude)
+                            if error > peak[sample, axis]:
+                                peak[sample, axis] = error
+                    if index == steps and window_index >= 0:
+                        window_index = -1
+                        closed += 1
+                        _close_window(flags, scalars, band, sample, t, closed, peak, history,
+                                      monitor)  # fmt: skip
+                    lanes[R_WINDOW * LANES + s] = window_index
+                    lanes[(R_WINDOW + 1) * LANES + s] = closed
                 if slot >= 0:
                     for column in range(SIGNAL_WIDTH):
                         if offsets[column] >= 0:
-                            traces[sample, slot, offsets[column]] = math.nan
-                _accumulate(flags, scalars, vectors, band, sample, t, work[7], metrics)
+                            value = lanes[(R_SIGNALS + column) * LANES + s]
+                            traces[sample, slot, offsets[column]] = value
+                if not (diverged[sample] or index == steps):
+                    lanes[stepping + s] = 1.0
+                    moving = True
+            _accumulate(flags, scalars, vectors, t, lanes)
+            if not moving:
                 continue
-            if index < steps and index % substeps == 0:
-                draw = draw_of_point[point]
-                if draw >= 0:
-                    for column in range(6):
-                        held[sample, H_NOISE + column] = noise[sample, draw, column]
-                if sampled:
-                    tick(flags, scalars, vectors, per_sample, mixer, zoh, sample, timed, point, x,
-                          observer, held)  # fmt: skip
-            evaluate(flags, scalars, vectors, per_sample, mixer, sample, timed, point, 0, x,
-                      held, slope1, values, True)  # fmt: skip
-            if not diverged[sample]:
-                if flags[F_TORQUE_LIMIT]:
-                    for axis in range(3):
-                        if abs(values[24 + axis]) > vectors[V_TORQUE_LIMIT, axis] * tolerance:
-                            _record(monitor, sample, t, _TORQUE, axis, -1, values[24 + axis])
-                            break
-                if window > 0 and t >= transient:
-                    current = min(int((t - transient) / window), windows - 1)
-                    if current != window_index:
-                        if window_index >= 0:
-                            closed += 1
-                            _close_window(flags, scalars, band, sample, t, closed, peak, history,
-                                          monitor)  # fmt: skip
-                        window_index = current
-                        for axis in range(3):
-                            peak[sample, axis] = 0.0
-                    for axis in range(3):
-                        error = abs(vectors[V_TARGET, axis] - x[axis])
-                        if error > peak[sample, axis]:
-                            peak[sample, axis] = error
-                if index == steps and window_index >= 0:
-                    window_index = -1
-                    closed += 1
-                    _close_window(flags, scalars, band, sample, t, closed, peak, history, monitor)
-            _accumulate(flags, scalars, vectors, band, sample, t, values, metrics)
-            if slot >= 0:
-                for column in range(SIGNAL_WIDTH):
-                    if offsets[column] >= 0:
-                        traces[sample, slot, offsets[column]] = values[column]
-            if diverged[sample] or index == steps:
-                continue
+            _step(flags, scalars, vectors, mixer, timed, point, lanes, width, half, step, sixth)
+            _flag_suspects(flags, scalars, lanes, width)
+            for s in range(count):
+                if lanes[stepping + s] != 1.0:
+                    continue
+                sample = block + s
+                if lanes[R_SUSPECT * LANES + s] != 0.0:
+                    _check_state(flags, scalars, column_axes, sample, t + step, lanes, s, width,
+                                 monitor)  # fmt: skip
+                pitch = abs(lanes[(R_STATE + 1) * LANES + s])
+                if not diverged[sample] and pitch > pitch_record[0, sample]:
+                    pitch_record[0, sample] = pitch
+                warning = scalars[S_GIMBAL_WARNING]
+                if full and math.isnan(pitch_record[1, sample]) and pitch >= warning:
+                    pitch_record[1, sample] = t + step
+        for s in range(count):
+            sample = block + s
             for column in range(width):
-                stage[column] = x[column] + half * slope1[column]
-            evaluate(flags, scalars, vectors, per_sample, mixer, sample, timed, point, 1, stage,
-                      held, slope2, values, False)  # fmt: skip
-            for column in range(width):
-                stage[column] = x[column] + half * slope2[column]
-            evaluate(flags, scalars, vectors, per_sample, mixer, sample, timed, point, 1, stage,
-                      held, slope3, values, False)  # fmt: skip
-            for column in range(width):
-                stage[column] = x[column] + step * slope3[column]
-            evaluate(flags, scalars, vectors, per_sample, mixer, sample, timed, point, 2, stage,
-                      held, slope4, values, False)  # fmt: skip
-            for column in range(width):
-                total = slope2[column] + slope3[column]
-                total *= 2.0
-                total += slope1[column]
-                total += slope4[column]
-                total *= sixth
-                x[column] = total + x[column]
-            _check_state(flags, scalars, column_axes, sample, t + step, x, monitor)
-            pitch = abs(x[1])
-            if not diverged[sample] and pitch > pitch_record[0, sample]:
-                pitch_record[0, sample] = pitch
-            if full and math.isnan(pitch_record[1, sample]) and pitch >= scalars[S_GIMBAL_WARNING]:
-                pitch_record[1, sample] = t + step
-        for column in range(width):
-            state[sample, column] = x[column]
+                state[sample, column] = lanes[(R_STATE + column) * LANES + s]
+            for column in range(H_COUNT):
+                held[sample, column] = lanes[(R_HELD + column) * LANES + s]
+            for column in range(6):
+                observer[sample, column] = lanes[(R_OBSERVER + column) * LANES + s]
+            for row in range(M_COUNT):
+                for column in range(4):
+                    metrics[row, sample, column] = lanes[(R_METRICS + 4 * row + column) * LANES + s]
     for index in range(first, last):
         t = index * step
         if window > 0 and t >= transient:

@@ -23,6 +23,7 @@ from typing import Any, TextIO
 import numpy as np
 from numpy.typing import NDArray
 
+from pidob_design.design.limits import check_run_size
 from pidob_design.design.schema import AXES, Design
 from pidob_design.display import format_number, html_block, html_table
 from pidob_design.errors import UsageError
@@ -32,6 +33,8 @@ from pidob_design.sim.engine import simulate_batch
 from pidob_design.sim.metrics import Metrics
 from pidob_design.sim.results import read_only
 from pidob_design.sim.sampling import MonteCarloSamples, draw_samples
+from pidob_design.sim.step_choice import StepChoice
+from pidob_design.sim.step_selection import resolve_step
 
 __all__ = [
     "ENVELOPE_PERCENTILES",
@@ -148,6 +151,8 @@ class MonteCarloResult:
         Axis of the divergence (0 roll, 1 pitch, 2 yaw; −1 none or a rotor).
     divergence_rule : DivergenceRule or None
         The rule the samples were judged by.
+    step_choice : StepChoice or None
+        How the step was found: explicit or chosen by accuracy, and what limited it.
     """
 
     design_name: str
@@ -168,6 +173,7 @@ class MonteCarloResult:
     divergence_reason: tuple[str | None, ...] = ()
     diverged_axis: NDArray[np.int64] | None = None
     divergence_rule: DivergenceRule | None = None
+    step_choice: StepChoice | None = None
 
     @property
     def diverged_count(self) -> int:
@@ -250,6 +256,7 @@ class MonteCarloResult:
             data["axes"][name] = entry
         data["worst_case"] = None if self.worst is None else self.worst.to_dict()
         data["notes"] = list(self.notes)
+        data["step_choice"] = None if self.step_choice is None else self.step_choice.to_dict()
         return data
 
     def _repr_html_(self) -> str:
@@ -430,8 +437,10 @@ def run_montecarlo(
         else disturbance_bias,
     )
     simulation = design.simulation
+    choice = resolve_step(design)
+    check_run_size(simulation.duration, choice.step, simulation.sample_rate, count)
     if record_every is None:
-        record_every = max(1, round(simulation.duration / simulation.step / 1000))
+        record_every = max(1, round(simulation.duration / choice.step / 1000))
     report = ProgressBar("montecarlo") if progress is True else (progress or None)
     start = time.monotonic()
     parts = []
@@ -498,6 +507,7 @@ def run_montecarlo(
         divergence_reason=reasons,
         diverged_axis=read_only(diverged_axis),
         divergence_rule=DivergenceRule.from_design(design),
+        step_choice=choice,
     )
 
 

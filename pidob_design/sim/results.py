@@ -15,6 +15,7 @@ from pidob_design.design.schema import AXES
 from pidob_design.display import format_number, html_block, html_table
 from pidob_design.serialisation import csv_text, data_frame, finite_or_none
 from pidob_design.sim.metrics import Metrics
+from pidob_design.sim.step_choice import StepChoice
 
 __all__ = ["BatchResult", "SimulationResult", "read_only"]
 
@@ -103,6 +104,8 @@ class SimulationResult:
         First time |θ| passed 80° (``full`` kinematics).
     notes : tuple of str
         What was skipped or adjusted, in words.
+    step_choice : StepChoice or None
+        How the step was found: explicit or chosen by accuracy, and what limited it.
     """
 
     design_name: str
@@ -136,6 +139,7 @@ class SimulationResult:
     max_abs_pitch: float = 0.0
     gimbal_warning_at: float | None = None
     notes: tuple[str, ...] = field(default=())
+    step_choice: StepChoice | None = None
 
     @property
     def attitude_error(self) -> Array:
@@ -166,6 +170,7 @@ class SimulationResult:
         }
         data.update(metrics)
         data["notes"] = list(self.notes)
+        data["step_choice"] = None if self.step_choice is None else self.step_choice.to_dict()
         return data
 
     def trace_table(self) -> tuple[list[str], Array]:
@@ -244,6 +249,8 @@ class BatchResult:
     traces : dict of str to ndarray (samples, points, width)
         The recorded channels (read-only); NaN after a sample diverged.
     notes : tuple of str
+    step_choice : StepChoice or None
+        How the step was found: explicit or chosen by accuracy, and what limited it.
     """
 
     design_name: str
@@ -266,6 +273,7 @@ class BatchResult:
     divergence_cause: tuple[str | None, ...] = ()
     divergence_reason: tuple[str | None, ...] = ()
     diverged_value: Array | None = None
+    step_choice: StepChoice | None = None
 
     @property
     def samples(self) -> int:
@@ -295,4 +303,5 @@ class BatchResult:
             "divergence_reason": list(self.divergence_reason),
             "metrics": self.metrics.to_dict(),
             "notes": list(self.notes),
+            "step_choice": None if self.step_choice is None else self.step_choice.to_dict(),
         }

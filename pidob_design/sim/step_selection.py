@@ -1,7 +1,8 @@
-"""The largest integration step that meets an attitude tolerance, found by step doubling.
+"""The largest integration step that meets an attitude tolerance, found by step doubling
+(docs/theory.md section 14).
 
-For a candidate step h the batch is run at h and at h/2 over the same samples; with RK4 of
-order p the error of the h run is estimated by Richardson's rule,
+For a candidate step h the runs are integrated at h and at h/2 over the same samples; with RK4
+of order p the error of the h run is estimated by Richardson's rule,
 
     e(h) ≈ max |Θ_h − Θ_{h/2}| · 2^p / (2^p − 1),
 
@@ -18,71 +19,51 @@ What limits the step, and is reported as a constraint:
 - **switching law**: the pure sign law is discontinuous in continuous time; RK4 is then first
   order across switchings (:mod:`pidob_design.sim.integrator`), so p = 1 in the estimate and
   the accuracy, not stability, sets h;
-- a diverging run at h but not at h/2 rejects h.
+- a run whose divergence differs between h and h/2 (one diverges, the other does not) rejects h;
+- :func:`pidob_design.design.limits.auto_step_floor` (the run-size limit and the search's
+  budget) bounds the search from below.
+
+The automatic step of a design (:func:`resolve_step`) is a property of the design, not of a
+batch: it is chosen on a fixed set of mismatch cases derived from the design
+(:func:`search_epsilon`), noise-free and with the composite controller, so that a Monte Carlo
+sample's result does not depend on the batch size, the chunking or the executor.
 """
 
 from __future__ import annotations
 
+import json
 import math
-from dataclasses import dataclass, replace
+import threading
+from collections import OrderedDict
+from dataclasses import replace
+from itertools import product
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
+from pidob_design.design.limits import LARGEST_AUTO_STEP, auto_step_floor, check_run_size
 from pidob_design.design.schema import Design
-from pidob_design.errors import UsageError
-from pidob_design.sim.engine import simulate_batch
+from pidob_design.errors import DesignError, UsageError
+from pidob_design.sim.engine import mismatch_epsilon, simulate_batch
+from pidob_design.sim.step_choice import StepChoice
 
-__all__ = ["RK4_STABILITY_LIMIT", "StepChoice", "select_step"]
+__all__ = [
+    "RK4_STABILITY_LIMIT",
+    "StepChoice",
+    "clear_step_cache",
+    "resolve_step",
+    "search_epsilon",
+    "select_step",
+]
 
 RK4_STABILITY_LIMIT = 2.785293563405282
 """|h λ| at which classical RK4 loses stability on the negative real axis (the real root of
 1 + z + z²/2 + z³/6 + z⁴/24 = ±1 with z < 0)."""
 
-_LARGEST_CONTINUOUS_STEP = 0.05
-"""Largest step tried in continuous time, s (a tenth of the fastest bundled transient)."""
-_SMALLEST_STEP = 1e-6
-"""Below this the search gives up, s."""
-
-
-@dataclass(frozen=True)
-class StepChoice:
-    """The chosen step and how it was found.
-
-    Attributes
-    ----------
-    step : float
-        Chosen integration step, s.
-    tolerance : float
-        Attitude tolerance it meets, rad.
-    estimated_error : float
-        Richardson estimate of the attitude error at that step, rad.
-    order : int
-        Order p used in the estimate (4, or 1 for the discontinuous sign law).
-    tried : tuple of (float, float)
-        Every candidate step and its estimated error, largest first.
-    constraints : tuple of str
-        What limited the candidates, in words.
-    """
-
-    step: float
-    tolerance: float
-    estimated_error: float
-    order: int
-    tried: tuple[tuple[float, float], ...]
-    constraints: tuple[str, ...]
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form."""
-        return {
-            "step": self.step,
-            "tolerance": self.tolerance,
-            "estimated_error": self.estimated_error,
-            "order": self.order,
-            "tried": [{"step": step, "estimated_error": error} for step, error in self.tried],
-            "constraints": list(self.constraints),
-        }
+_CACHE_SIZE = 256
+_cache: OrderedDict[str, StepChoice] = OrderedDict()
+_cache_lock = threading.Lock()
 
 
 def _with_step(design: Design, step: float) -> Design:
@@ -93,23 +74,28 @@ def _with_step(design: Design, step: float) -> Design:
     return replace(design, simulation=replace(simulation, step=step, noise=quiet))
 
 
-def _first_candidate(design: Design) -> tuple[float, list[str]]:
+def _first_candidate(design: Design) -> tuple[float, list[str], str]:
+    """The largest candidate step, s, the constraints in words, and what set that candidate."""
     simulation = design.simulation
     constraints: list[str] = []
     if simulation.sample_rate is not None:
         largest = 1.0 / simulation.sample_rate
-        constraints.append(
+        limit = (
             f"sampling: the step divides the sample period {largest:g} s "
             f"({simulation.sample_rate:g} Hz)"
         )
+        constraints.append(limit)
     else:
         # duration / n, so that halving the step halves the plan exactly
-        largest = simulation.duration / math.ceil(simulation.duration / _LARGEST_CONTINUOUS_STEP)
+        largest = simulation.duration / math.ceil(simulation.duration / LARGEST_AUTO_STEP)
+        limit = f"largest continuous-time step {largest:g} s"
     rotor = design.vehicle.rotor
     lag = rotor.motor_time_constant if rotor is not None else 0.0
     if lag > 0:
         stable = RK4_STABILITY_LIMIT * lag
         constraints.append(f"motor lag {lag:g} s: RK4 is stable for h ≤ {stable:.3g} s")
+        if largest > stable:
+            limit = constraints[-1]
         while largest > stable:
             largest /= 2.0
     if _discontinuous(design):
@@ -117,7 +103,7 @@ def _first_candidate(design: Design) -> tuple[float, list[str]]:
             "sign switching law in continuous time: RK4 first order across switchings, "
             "accuracy sets the step"
         )
-    return largest, constraints
+    return largest, constraints, limit
 
 
 def _discontinuous(design: Design) -> bool:
@@ -128,6 +114,31 @@ def _discontinuous(design: Design) -> bool:
         and controller.switching == "sign"
         and design.simulation.sample_rate is None
     )
+
+
+def _difference(coarse: Any, fine: Any) -> float:
+    """max |Θ_h − Θ_{h/2}| over samples, axes and common points (inf when divergence differs)."""
+    if np.any(coarse.diverged != fine.diverged):
+        return math.inf
+    coarse_attitude = coarse.traces["attitude"]
+    fine_attitude = fine.traces["attitude"][:, ::2]
+    points = min(coarse_attitude.shape[1], fine_attitude.shape[1])
+    difference = np.abs(coarse_attitude[:, :points] - fine_attitude[:, :points])
+    if not np.any(np.isfinite(difference)):
+        return math.inf
+    return float(np.nanmax(difference))
+
+
+def _out_of_reach(step: float, error: float, previous: float | None, order: int, tolerance: float,
+                  floor: float) -> bool:  # fmt: skip
+    """Whether the asymptotic error e ∝ h^p (confirmed by the last halving) puts the step that
+    meets the tolerance below the floor, so that further halvings would only cost time."""
+    if previous is None or not (math.isfinite(error) and math.isfinite(previous)) or error <= 0:
+        return False
+    expected = 2.0**-order
+    if not expected / 2.0 <= error / previous <= expected * 2.0:
+        return False
+    return step * (tolerance / error) ** (1.0 / order) < floor
 
 
 def select_step(
@@ -153,13 +164,21 @@ def select_step(
     Returns
     -------
     StepChoice
+
+    Raises
+    ------
+    UsageError
+        A tolerance that is not a positive finite number.
+    DesignError
+        Under ``simulation.tolerance`` when no step down to the run-size floor meets it.
     """
     if not (math.isfinite(tolerance) and tolerance > 0):
         raise UsageError(f"simulation.tolerance: must be a positive number, got {tolerance!r}")
     values = np.zeros((1, 3)) if epsilon is None else np.atleast_2d(np.asarray(epsilon, float))
-    step, constraints = _first_candidate(design)
+    step, constraints, limit = _first_candidate(design)
     order = 1 if _discontinuous(design) else 4
     factor = 2.0**order / (2.0**order - 1.0)
+    floor = auto_step_floor(design.simulation.duration)
     tried: list[tuple[float, float]] = []
 
     def run(size: float) -> Any:
@@ -167,26 +186,105 @@ def select_step(
                               record_every=1)  # fmt: skip
 
     coarse = run(step)
-    while step >= _SMALLEST_STEP:
+    previous: float | None = None
+    while step / 2.0 >= floor:
         fine = run(step / 2.0)
         if fine.step * 2.0 != coarse.step:
             raise RuntimeError("step doubling: the halved step does not halve the plan")
-        coarse_attitude = coarse.traces["attitude"]
-        fine_attitude = fine.traces["attitude"][:, ::2]
-        points = min(coarse_attitude.shape[1], fine_attitude.shape[1])
-        if coarse.diverged.any() and not fine.diverged.all():
-            error = math.inf
-        else:
-            difference = coarse_attitude[:, :points] - fine_attitude[:, :points]
-            with np.errstate(invalid="ignore"):
-                error = float(np.nanmax(np.abs(difference))) * factor
+        error = _difference(coarse, fine) * factor
         tried.append((coarse.step, error))
         if error <= tolerance:
+            limited_by = limit if len(tried) == 1 else (
+                f"accuracy: {tried[-2][0]:g} s gives {tried[-2][1]:.2g} rad")  # fmt: skip
             return StepChoice(coarse.step, tolerance, error, order, tuple(tried),
-                              tuple(constraints))  # fmt: skip
+                              tuple(constraints), "auto", limited_by, len(values))  # fmt: skip
+        if _out_of_reach(coarse.step, error, previous, order, tolerance, floor):
+            break
+        previous = error
         step /= 2.0
         coarse = fine
-    raise UsageError(
-        f"simulation.tolerance: {tolerance:g} rad is not met by any step down to "
-        f"{_SMALLEST_STEP:g} s"
+    last = f"; {tried[-1][1]:.2g} rad at {tried[-1][0]:g} s" if tried else ""
+    why = " (RK4 is first order across the sign law's switchings)" if order == 1 else ""
+    raise DesignError(
+        "simulation.tolerance",
+        f"{tolerance:g} rad needs a step below {floor:g} s, the smallest the search tries "
+        f"for {design.simulation.duration:g} s{last}{why}; raise the tolerance or set "
+        "simulation.step",
     )
+
+
+def search_epsilon(design: Design) -> NDArray[np.float64]:
+    """The mismatch cases the automatic step is chosen on, shape (cases, 3).
+
+    The nominal observer (ε = 0), the design's "with mismatch" ε
+    (:func:`~pidob_design.sim.engine.mismatch_epsilon`) and, with ``mismatch.interval``, its
+    eight corners (every axis at either end), without repeats: fixed by the design, so the
+    step does not depend on which samples a batch holds.
+    """
+    cases = [np.zeros(3), mismatch_epsilon(design)]
+    interval = design.mismatch.interval
+    if interval is not None:
+        cases.extend(np.array(corner, dtype=float) for corner in product(interval, repeat=3))
+    unique: list[NDArray[np.float64]] = []
+    for case in cases:
+        if not any(np.array_equal(case, seen) for seen in unique):
+            unique.append(case)
+    return np.array(unique)
+
+
+def _cache_key(design: Design) -> str:
+    """The design's dynamics as canonical text: every table a run's trajectory depends on,
+    without the noise (the search is noise-free), names, requirements and report options."""
+    data = design.to_dict()
+    simulation = {key: value for key, value in data["simulation"].items() if key != "noise"}
+    parts = {name: data.get(name) for name in ("vehicle", "observer", "controller",
+                                               "disturbance", "mismatch")}  # fmt: skip
+    parts["simulation"] = simulation
+    return json.dumps(parts, sort_keys=True, default=repr)
+
+
+def resolve_step(design: Design) -> StepChoice:
+    """The integration step of ``design``: its explicit ``simulation.step``, or the automatic
+    one (:func:`select_step` on :func:`search_epsilon` at ``simulation.tolerance``).
+
+    The automatic choice is cached in the process, keyed on the design's dynamics, so the
+    chunks of a Monte Carlo run or a campaign share one search. The chosen step is checked
+    against the run-size limit of one run like an explicit one (a Monte Carlo run checks its
+    samples × steps itself).
+
+    Parameters
+    ----------
+    design : Design
+
+    Returns
+    -------
+    StepChoice
+
+    Raises
+    ------
+    DesignError
+        ``simulation.tolerance`` out of reach, or a run beyond the size limits.
+    """
+    simulation = design.simulation
+    explicit = simulation.explicit_step
+    if explicit is not None:
+        return StepChoice.explicit(explicit, simulation.tolerance)
+    key = _cache_key(design)
+    with _cache_lock:
+        choice = _cache.get(key)
+        if choice is not None:
+            _cache.move_to_end(key)
+    if choice is None:
+        choice = select_step(design, search_epsilon(design), simulation.tolerance)
+        with _cache_lock:
+            _cache[key] = choice
+            while len(_cache) > _CACHE_SIZE:
+                _cache.popitem(last=False)
+    check_run_size(simulation.duration, choice.step, simulation.sample_rate)
+    return choice
+
+
+def clear_step_cache() -> None:
+    """Forget every cached automatic step (the next :func:`resolve_step` searches again)."""
+    with _cache_lock:
+        _cache.clear()

@@ -1,10 +1,11 @@
 """Command latency against the bare numerical import, and ``pidob report paper`` stage by stage.
 
-1. ``pidob validate``, ``analyze``, ``bounds`` and ``design --wn 10 --zeta 0.5`` on the paper
-   and small-quad designs, each in a fresh process, interleaved round by round with
-   ``python -c "import numpy, scipy.linalg"`` so that both see the same machine load; best wall
-   time of :data:`ROUNDS`, and its ratio to the bare import (target ≤ 2×). A separate probe
-   process names the heavy libraries each command loads.
+1. ``pidob validate``, ``analyze``, ``bounds``, ``design --wn 10 --zeta 0.5`` and ``loop`` on
+   the paper and small-quad designs, and ``python -c "import pidob_design"``, each in a fresh
+   process, interleaved round by round with ``python -c "import numpy, scipy.linalg"`` so that
+   all see the same machine load; median wall time of :data:`ROUNDS` (with the spread), and
+   its ratio to the bare import's median (target ≤ 2× for the commands, 0.3 s for the
+   import). A separate probe process names the heavy libraries each command loads.
 2. ``pidob report paper --json`` in a fresh process: the wall time of every stage the report
    builder times (from its JSON) with the CPU time of the report process (from its progress
    lines on stderr; wall above CPU is time spent waiting, for the disk or for other processes on
@@ -15,8 +16,8 @@
 from __future__ import annotations
 
 import json
-import math
 import re
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -33,7 +34,10 @@ COMMANDS = {
     "analyze": ["analyze"],
     "bounds": ["bounds"],
     "design": ["design", "--wn", "10", "--zeta", "0.5"],
+    "loop": ["loop"],
 }
+IMPORT = [sys.executable, "-c", "import pidob_design"]
+IMPORT_TARGET = 0.3
 HEAVY = ("control", "scipy.signal", "scipy.optimize", "sympy", "matplotlib", "numba")
 PROGRESS = re.compile(r"^report \S+: (?P<stage>.+?)\s+[\d.]+ s  \(cpu\s+(?P<cpu>[\d.]+) s\)$")
 PROBE = """
@@ -71,21 +75,36 @@ def _heavy_libraries(name: str, design: str) -> str:
 
 
 def command_latency() -> None:
-    """Print best-of-ROUNDS wall times of the commands and their ratio to the bare import."""
-    best = {"bare": math.inf}
+    """Print median wall times of the commands and the import, and their ratio to the bare one."""
     keys = [(name, design) for design in DESIGNS for name in COMMANDS]
+    times: dict[object, list[float]] = {"bare": [], "import": [], **{key: [] for key in keys}}
     for _ in range(ROUNDS):
-        best["bare"] = min(best["bare"], _wall(BARE))
+        times["bare"].append(_wall(BARE))
+        times["import"].append(_wall(IMPORT))
         for key in keys:
-            best[key] = min(best.get(key, math.inf), _wall(_command_line(*key)))
-    bare = best["bare"]
-    print(f'   bare `python -c "import numpy, scipy.linalg"`: {bare:.3f} s (best of {ROUNDS})')
-    print(f"   {'command':<34}{'wall s':>8}{'ratio':>8}  heavy libraries loaded")
+            times[key].append(_wall(_command_line(*key)))
+    median = {key: statistics.median(values) for key, values in times.items()}
+    bare = median["bare"]
+
+    def spread(key: object) -> str:
+        return f"{min(times[key]):.2f}–{max(times[key]):.2f}"
+
+    print(
+        f'   bare `python -c "import numpy, scipy.linalg"`: {bare:.3f} s (median of {ROUNDS}, '
+        f"{spread('bare')})"
+    )
+    print(
+        f"   `import pidob_design`: {median['import']:.3f} s ({spread('import')}; "
+        f"target < {IMPORT_TARGET:g} s)"
+    )
+    print(
+        f"   {'command':<34}{'median s':>9}{'ratio':>8}  {'min–max s':<11} heavy libraries loaded"
+    )
     for name, design in keys:
-        seconds = best[(name, design)]
+        seconds = median[(name, design)]
         label = f"pidob {name} {Path(design).stem}"
         print(
-            f"   {label:<34}{seconds:>8.3f}{seconds / bare:>7.2f}x  "
+            f"   {label:<34}{seconds:>9.3f}{seconds / bare:>7.2f}x  {spread((name, design)):<11} "
             f"{_heavy_libraries(name, design)}"
         )
     print(f"   target: each ≤ {TARGET:g}x the bare import")
@@ -93,7 +112,7 @@ def command_latency() -> None:
 
 def report_stages() -> None:
     """Print the stage timings of ``pidob report paper`` and its total against the bare import."""
-    bare = min(_wall(BARE) for _ in range(3))
+    bare = statistics.median(_wall(BARE) for _ in range(3))
     with tempfile.TemporaryDirectory() as folder:
         start = time.perf_counter()
         completed = subprocess.run(

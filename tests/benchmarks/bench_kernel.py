@@ -1,9 +1,10 @@
 """The compiled kernel against the numpy engine, the chosen step, and Monte Carlo end to end.
 
-1. Cost per sample-step of one 1000-sample batch, paper and small-quad designs, 2 s at the
-   design's step: the numpy loop (``engine._integrate``) and the compiled kernel
-   (``compiled_engine.integrate_compiled``) on the same model, CPU time of this process, best of
-   three, both in this run. Their traces agree to 1e-12 (tests/test_sim_kernel.py).
+1. Cost per sample-step of one 1000-sample batch, paper and small-quad designs, 2 s at
+   h = 1e-3 s: the numpy loop (``engine._integrate``) and the compiled kernel
+   (``compiled_engine.integrate_compiled``, samples 16 lanes at a time) on the same model, CPU
+   time of this process on one core, best of three, both in this run. Their traces agree to
+   1e-12 (tests/test_sim_kernel.py).
 2. The step :func:`~pidob_design.sim.step_selection.select_step` picks for 1e-6 rad on each
    bundled design.
 3. ``pidob montecarlo paper`` in fresh processes, 10 and 1000 samples, at the default step and
@@ -29,7 +30,7 @@ from pidob_design.sim.step_selection import select_step
 
 ROOT = Path(__file__).resolve().parents[2]
 SAMPLES = 1000
-SHORT = ["simulation.duration=2.0", "simulation.transient=1.0"]
+SHORT = ["simulation.duration=2.0", "simulation.transient=1.0", "simulation.step=1e-3"]
 DESIGNS = ("paper", "analysis/high-gain.toml", "analysis/small-quad.toml")
 
 
@@ -46,7 +47,7 @@ def _per_sample_step(source: str) -> tuple[float, float]:
     design = load_design(source, SHORT)
     simulation = design.simulation
     drawn = draw_samples(3, 0, SAMPLES, epsilon=design.mismatch.interval)
-    plan = plan_steps(simulation.duration, simulation.step, simulation.sample_rate)
+    plan = plan_steps(simulation.duration, simulation.explicit_step, simulation.sample_rate)
     noisy = simulation.noise.gyro > 0 or simulation.noise.attitude > 0
 
     def run(integrate) -> None:

@@ -1,48 +1,118 @@
-"""``make bench``: time every stage of ``make report`` against a 60 s budget.
+"""``make bench``: ``make report`` wall time, stage by stage, against the bare numpy import.
 
-Builds the reports of every design in ``analysis/`` exactly as ``make report`` does (one worker
-process per CPU), prints the wall and CPU time of each stage per design, and the total wall
-time as a ratio of the budget (the bundled designs, Monte Carlo included, within 60 s on a
-2-core machine). It measures; it asserts nothing.
+Runs the report command as a user does (``pidob report ... --out DIR`` in a fresh process, one
+worker per CPU) three times in one go:
+
+1. the two bundled designs (``analysis/paper.toml``, ``analysis/high-gain.toml``) with an empty
+   disk cache, as on a fresh machine;
+2. the same two again, the typeset equations now in the cache;
+3. every design in ``analysis/`` (what ``make report`` builds), cache warm.
+
+For each run it prints the wall and CPU time of every stage of every design (read from the
+progress lines on stderr, the stage list of :mod:`pidob_design.report.builder`), the wall time
+of the whole command, its ratio to the bare ``python -c "import numpy, scipy.linalg"`` measured
+in the same run, and its ratio to the 15 s target for the two bundled designs. It measures; it
+asserts nothing.
 """
 
 from __future__ import annotations
 
+import os
+import re
+import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
-from pidob_design.design import load_design
-from pidob_design.report import build_reports
+REPOSITORY = Path(__file__).resolve().parents[2]
+ANALYSIS = REPOSITORY / "analysis"
+BUNDLED = ("paper.toml", "high-gain.toml")
+TARGET = 15.0  # s, the two bundled designs on a 2-core machine
+CACHE_ENVIRONMENT = "PIDOB_CACHE_DIR"  # pidob_design.report.disk_cache.CACHE_ENVIRONMENT
+PROGRESS = re.compile(
+    r"^report (?P<label>.+?): (?P<stage>.+?)\s+(?P<wall>[0-9.]+) s  \(cpu\s+(?P<cpu>[0-9.]+) s\)$"
+)
 
-BUDGET = 60.0  # s, for the bundled designs on a 2-core machine
-ANALYSIS = Path(__file__).resolve().parents[2] / "analysis"
+
+def _bare_import() -> float:
+    """Median wall time (s) of ``python -c "import numpy, scipy.linalg"`` over five runs."""
+    times = []
+    for _ in range(5):
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-c", "import numpy, scipy.linalg"], check=True)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def _report(designs: list[Path], cache: Path) -> tuple[float, dict[str, dict[str, tuple]]]:
+    """Wall time (s) of one ``pidob report`` and its stages: label → stage → (wall, cpu)."""
+    environment = dict(os.environ, **{CACHE_ENVIRONMENT: str(cache)})
+    with tempfile.TemporaryDirectory() as out:
+        command = [sys.executable, "-m", "pidob_design", "report", *map(str, designs)]
+        start = time.perf_counter()
+        finished = subprocess.run(
+            [*command, "--out", out],
+            capture_output=True,
+            text=True,
+            env=environment,
+            cwd=REPOSITORY,
+        )
+        wall = time.perf_counter() - start
+    if finished.returncode != 0:
+        raise RuntimeError(f"pidob report failed:\n{finished.stderr}")
+    stages: dict[str, dict[str, tuple]] = {}
+    for line in finished.stderr.splitlines():
+        match = PROGRESS.match(line.strip())
+        if match:
+            stage = stages.setdefault(match["label"], {})
+            stage[match["stage"].strip()] = (float(match["wall"]), float(match["cpu"]))
+    return wall, stages
+
+
+def _print(title: str, wall: float, stages: dict[str, dict[str, tuple]], bare: float) -> None:
+    labels = list(stages)
+    names = list(dict.fromkeys(name for label in labels for name in stages[label]))
+    print(f"-- {title}")
+    print(f"{'stage':<34}" + "".join(f"{label:>22}" for label in labels))
+    print(f"{'':<34}" + "".join(f"{'wall s':>12}{'cpu s':>10}" for _ in labels))
+    for name in names:
+        cells = [stages[label].get(name) for label in labels]
+        print(
+            f"{name:<34}"
+            + "".join(
+                f"{'—':>12}{'—':>10}" if cell is None else f"{cell[0]:>12.2f}{cell[1]:>10.2f}"
+                for cell in cells
+            )
+        )
+    cpu = sum(cell[1] for label in labels for cell in stages[label].values())
+    print(
+        f"wall {wall:.1f} s (stages' CPU {cpu:.1f} s on {os.cpu_count()} CPUs); "
+        f"{wall / bare:.0f}× the bare import ({bare:.2f} s)"
+    )
 
 
 def main() -> None:
-    """Build the analysis/ reports into a temporary folder and print the stage timings."""
-    designs = [load_design(path) for path in sorted(ANALYSIS.glob("*.toml"))]
-    with tempfile.TemporaryDirectory() as folder:
-        start = time.perf_counter()
-        outputs = build_reports(designs, folder)
-        wall = time.perf_counter() - start
-    stages = list(dict.fromkeys(item.stage for output in outputs for item in output.timings))
-    print(f"{'stage':<28}" + "".join(f"{output.slug:>26}" for output in outputs))
-    print(f"{'':<28}" + "".join(f"{'wall s':>14}{'cpu s':>12}" for _ in outputs))
-    for stage in stages:
-        cells = []
-        for output in outputs:
-            timing = next((item for item in output.timings if item.stage == stage), None)
-            cells.append(
-                f"{'—':>14}{'—':>12}"
-                if timing is None
-                else f"{timing.seconds:>14.2f}{timing.cpu_seconds:>12.2f}"
-            )
-        print(f"{stage:<28}" + "".join(cells))
-    print(
-        f"make report (analysis/*.toml, {len(designs)} designs, parallel): {wall:.1f} s wall; "
-        f"budget {BUDGET:.0f} s; ratio {wall / BUDGET:.2f} of the budget"
-    )
+    """Time the three report builds and print their stages."""
+    bare = _bare_import()
+    bundled = [ANALYSIS / name for name in BUNDLED]
+    every = sorted(ANALYSIS.glob("*.toml"))
+    with tempfile.TemporaryDirectory() as cache:
+        cold, cold_stages = _report(bundled, Path(cache))
+        _print("bundled designs, empty cache", cold, cold_stages, bare)
+        print(f"   {cold / TARGET:.2f} of the {TARGET:.0f} s target")
+        warm, warm_stages = _report(bundled, Path(cache))
+        _print("bundled designs, cache warm", warm, warm_stages, bare)
+        print(f"   {warm / TARGET:.2f} of the {TARGET:.0f} s target")
+        whole, whole_stages = _report(every, Path(cache))
+        _print(
+            f"make report: analysis/*.toml ({len(every)} designs), cache warm",
+            whole,
+            whole_stages,
+            bare,
+        )
+    print(f"load average at the end: {os.getloadavg()[0]:.1f} (other work inflates the wall times)")
 
 
 if __name__ == "__main__":

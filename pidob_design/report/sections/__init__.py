@@ -140,6 +140,10 @@ class Section:
         Name of the compute stage in progress lines and timings.
     findings : callable or None
         ``findings(results) -> list`` of headline sentences for the summary.
+    shared : callable or None
+        ``shared()``: the part of ``compute`` that depends on no design (it fills in-process
+        caches). Several reports built in forked workers run it once in the parent first, so
+        that every worker inherits its result instead of computing it again.
     """
 
     key: str
@@ -152,6 +156,7 @@ class Section:
     compute_rank: int = 0
     stage: str = ""
     findings: Callable[[Mapping[str, Any]], list[Any]] | None = None
+    shared: Callable[[], None] | None = None
 
 
 @dataclass(frozen=True)

@@ -34,6 +34,15 @@ _LAW_LABELS = {
 }
 
 
+def derive() -> None:
+    """Run the derivations once in this process (they are cached and depend on no design)."""
+    observer_error_dynamics()
+    backstepping_error_dynamics()
+    switching_law_dynamics()
+    scaling_laws()
+    derivation_latex()
+
+
 def compute(inputs: SectionInputs) -> SectionOutcome:
     """Run the derivations and keep their LaTeX and their text forms."""
     observer = observer_error_dynamics()
@@ -218,4 +227,5 @@ SECTION = Section(
     compute=compute,
     render=render,
     stage="symbolic derivation",
+    shared=derive,
 )

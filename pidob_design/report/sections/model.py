@@ -16,6 +16,7 @@ from pidob_design.display import format_number, format_quantity, format_vector
 from pidob_design.report.blocks import BulletList, Cell, Paragraph, SectionContext, Subsection
 from pidob_design.report.context import RenderContext
 from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
+from pidob_design.sim.step_selection import resolve_step
 
 __all__ = ["SECTION"]
 
@@ -56,11 +57,28 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
             "mass_given": design.vehicle.mass is not None,
             "actuator_model": design.vehicle.rotor is not None,
             "controller_law": design.controller.law,
+            "step_choice": resolve_step(design).to_dict(),
         }
     )
 
 
-def _units_table(parameters: Mapping[str, Any], context: RenderContext):
+def step_text(choice: Mapping[str, Any]) -> str:
+    """The integration step and what set it, as the report states it (docs/theory.md §14)."""
+    step = format_quantity(choice["step"], "s")
+    if choice["source"] == "explicit":
+        return f"{step}, given by simulation.step"
+    error = choice["estimated_error"]
+    estimate = "not estimated" if error is None else format_quantity(error, "rad")
+    return (
+        f"{step}, chosen by accuracy: estimated attitude error {estimate} ≤ "
+        f"{format_quantity(choice['tolerance'], 'rad')} (simulation.tolerance); "
+        f"limited by {choice['limited_by']}"
+    )
+
+
+def _units_table(
+    parameters: Mapping[str, Any], context: RenderContext, choice: Mapping[str, Any] | None
+):
     vehicle, observer, controller = (
         parameters["vehicle"],
         parameters["observer"],
@@ -127,6 +145,12 @@ def _units_table(parameters: Mapping[str, Any], context: RenderContext):
             "controller and observer rate (zero-order hold)",
             "Hz",
             format_number(rate) if rate else "continuous",
+        ),
+        (
+            "h",
+            "RK4 integration step",
+            "s",
+            step_text(choice) if choice else format_number(simulation["step"]),
         ),
         (
             "σ_gyro",
@@ -297,7 +321,7 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
             Subsection(
                 "Units and assumptions",
                 (
-                    _units_table(parameters, context),
+                    _units_table(parameters, context, model.get("step_choice")),
                     Paragraph(Markup("<strong>Assumptions.</strong>")),
                     BulletList(tuple(assumptions)),
                 ),

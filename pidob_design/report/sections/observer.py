@@ -30,6 +30,7 @@ from pidob_design.report.figures import (
     plot_pole_map,
 )
 from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
+from pidob_design.sim.step_selection import resolve_step
 from pidob_design.symbolic import bridge
 
 __all__ = ["BODE_RESPONSES", "SECTION", "ObserverArtifacts", "frequency_responses"]
@@ -89,7 +90,7 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
     """Analyse the observer; check it at the controller rate (or the integration step)."""
     design = inputs.design
     sampled = design.simulation.sample_rate is not None
-    period = 1.0 / design.simulation.sample_rate if sampled else design.simulation.step
+    period = 1.0 / design.simulation.sample_rate if sampled else resolve_step(design).step
     analysis = analyze_observer(design, sample_period=period)
     data = analysis.to_dict()
     axes = data["axes"]

@@ -103,12 +103,26 @@ _STATUS = {
 }
 
 
+def _step_cell(simulation: Mapping[str, Any], choice: Mapping[str, Any] | None) -> str:
+    """The integration step: the resolved one, marked "auto" when chosen by accuracy."""
+    if choice is not None and choice["source"] == "auto":
+        return (
+            f"{format_quantity(choice['step'], 's')} (auto, "
+            f"≤ {format_quantity(choice['tolerance'], 'rad')})"
+        )
+    if simulation["step"] == "auto":
+        return f"auto (≤ {format_quantity(simulation['tolerance'], 'rad')})"
+    return format_quantity(simulation["step"], "s")
+
+
 def verdict_status(verdict: str) -> Status:
     """Badge of one verdict (its word: "pass", "fail", "not evaluated", "not applicable")."""
     return _STATUS[verdict]
 
 
-def parameter_rows(parameters: Mapping[str, Any]) -> list[tuple[str, str, str]]:
+def parameter_rows(
+    parameters: Mapping[str, Any], step_choice: Mapping[str, Any] | None = None
+) -> list[tuple[str, str, str]]:
     """(group, parameter, value) rows describing a resolved design."""
     vehicle = parameters["vehicle"]
     observer = parameters["observer"]
@@ -179,7 +193,7 @@ def parameter_rows(parameters: Mapping[str, Any]) -> list[tuple[str, str, str]]:
             "Simulation",
             "Duration, step, kinematics",
             f"{format_quantity(simulation['duration'], 's')}, "
-            f"{format_quantity(simulation['step'], 's')}, {simulation['kinematics']}",
+            f"{_step_cell(simulation, step_choice)}, {simulation['kinematics']}",
         ),
         (
             "Simulation",
@@ -347,7 +361,12 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
     parameter_table = context.table(
         "Design parameters (resolved: preset, file, overrides and defaults).",
         ("Group", "Parameter", "Value"),
-        [(Cell(g), Cell(p), Cell(v, numeric=True)) for g, p, v in parameter_rows(parameters)],
+        [
+            (Cell(g), Cell(p), Cell(v, numeric=True))
+            for g, p, v in parameter_rows(
+                parameters, (results.get("model") or {}).get("step_choice")
+            )
+        ],
         widths=("16%", "36%", "48%"),
         compact=True,
     )

@@ -56,14 +56,22 @@ from pidob_design.sim.engine import mismatch_epsilon, simulate
 from pidob_design.sim.montecarlo import divergence_summary, run_montecarlo
 from pidob_design.sim.paper import paper_figures
 from pidob_design.sim.results import SimulationResult
+from pidob_design.sim.step_selection import resolve_step
 
 __all__ = ["SECTION", "switching_variant"]
 
 
 def switching_variant(design: Design) -> Design:
-    """The design with the paper's proof law α2 = β/|z2| (pure sign), everything else equal."""
+    """The design with the paper's proof law α2 = β/|z2| (pure sign), everything else equal.
+
+    The step stays the design's own (explicit, or chosen for the design's law): in continuous
+    time RK4 is first order across the sign law's switchings, so no affordable step meets
+    ``simulation.tolerance`` there (docs/theory.md section 14); the run shows whether and when
+    the loop leaves the region of attraction, which does not hinge on 1e-6 rad accuracy.
+    """
     controller = replace(design.controller, law="switching", switching="sign", boundary_layer=0.0)
-    return replace(design, controller=controller)
+    simulation = replace(design.simulation, step=resolve_step(design).step)
+    return replace(design, controller=controller, simulation=simulation)
 
 
 def _run_label(name: str, epsilon: Any) -> str:
