@@ -348,12 +348,12 @@ def integrate_compiled(
     monitor.window_index, monitor.closed = int(window_state[0]), int(window_state[1])
     if progress is not None:
         progress(1.0)
-    kept = stored_index <= stop
+    kept = int(np.searchsorted(stored_index, stop, side="right"))  # stored_index is sorted
     return {
         "metrics": accumulator.result(),
         "monitor": monitor,
-        "time": times[stored_index[kept]],
-        "traces": {name: traces[:, kept, slices[name]] for name in recorded},
+        "time": times[stored_index[:kept]],
+        "traces": {name: traces[:, :kept, slices[name]] for name in recorded},
         "max_pitch": pitch_record[0].copy(),
         "gimbal_warning": pitch_record[1].copy(),
         "stop": stop,

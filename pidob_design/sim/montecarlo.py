@@ -362,7 +362,14 @@ def _counts(causes: tuple[str | None, ...], diverged: NDArray[np.bool_]) -> dict
 
 
 def _nan_percentiles(values: Array, percentiles: tuple[float, ...]) -> Array:
-    """Percentiles along axis 0 ignoring NaN; NaN where a column is all NaN (never settled)."""
+    """Percentiles along axis 0 ignoring NaN; NaN where a column is all NaN (never settled).
+
+    Without NaN this is :func:`numpy.percentile` (the same linear interpolation between the
+    same order statistics, so equal to the bit), which sorts all columns at once where
+    :func:`numpy.nanpercentile` works column by column.
+    """
+    if not np.isnan(values).any():
+        return np.percentile(values, percentiles, axis=0)
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="All-NaN slice", category=RuntimeWarning)
         return np.nanpercentile(values, percentiles, axis=0)

@@ -2,9 +2,11 @@
 
 1. **Per sample.** ``pidob montecarlo paper --samples N --json`` in fresh processes for
    N = 10 and N = 1000, interleaved round by round with the bare
-   ``python -c "import numpy, scipy.linalg"`` so that all see the same machine load (median
-   wall time of :data:`ROUNDS`). The marginal cost per sample is
-   (t₁₀₀₀ − t₁₀) / 990: start-up, the step choice and the cached kernel's loading cancel. The
+   ``python -c "import numpy, scipy.linalg"`` so that all see the same machine load. The
+   marginal cost per sample is (t₁₀₀₀ − t₁₀) / 990 in CPU time of the child process (user +
+   system), the least of :data:`ROUNDS`: start-up, the step choice and the cached kernel's
+   loading cancel, and CPU time, unlike wall time, is not inflated by other work on a shared
+   machine (the marginal is a few tenths of a second, below the wall-time noise). The
    command runs with its defaults, so it measures whatever step the design resolves to.
 2. **Baseline.** One ``scipy.integrate.solve_ivp`` RK45 per sample on the same closed loop,
    written out in plain Python floats (paper eqs. 3, 11–13 and 15 with the paper's
@@ -13,8 +15,8 @@
    atol = rtol × 1e-2 rad, below every attitude that matters) and the loosest one whose largest
    attitude deviation from a DOP853 reference (rtol 1e-10, atol 1e-12, on the project's numpy
    model) over the check samples is within the tool's tolerance is kept. The loop is timed
-   (wall, median of :data:`ROUNDS`) on :data:`LOOP_SAMPLES` of the command's own samples and
-   its cost per sample is compared with the tool's marginal cost. Target ≥ 50× (aim 100×).
+   (CPU time, the least of :data:`ROUNDS`) on :data:`LOOP_SAMPLES` of the command's own samples
+   and its cost per sample is compared with the tool's marginal cost. Target ≥ 50× (aim 100×).
 3. **Accuracy of the tool's samples.** The same samples (ε, disturbance dispersion and noise
    seeds drawn by :func:`pidob_design.sim.montecarlo.run_montecarlo` at the command's default
    seed), integrated by the engine at the step the command used with every step recorded,
@@ -22,14 +24,15 @@
    ``simulation.tolerance``. The JSON of ``pidob montecarlo`` carries summaries, not per-sample
    traces, hence the Python API here. The check samples are the first few and the worst case.
 4. **End to end.** The whole ``pidob montecarlo paper --samples 1000`` against the bare
-   import (target ≤ 4×), the kernel having been loaded once before timing (it is cached on
-   disk, not rebuilt per run).
+   import (wall, medians; target ≤ 4×), the kernel having been loaded once before timing (it
+   is cached on disk, not rebuilt per run).
 """
 
 from __future__ import annotations
 
 import importlib.util
 import json
+import resource
 import statistics
 import subprocess
 import sys
@@ -45,7 +48,7 @@ from pidob_design.sim.engine import simulate_batch
 from pidob_design.sim.montecarlo import run_montecarlo
 
 ROOT = Path(__file__).resolve().parents[2]
-ROUNDS = 3
+ROUNDS = 5
 SMALL, LARGE = 10, 1000
 LOOP_SAMPLES = 8
 CHECK_SAMPLES = 5
@@ -68,28 +71,36 @@ def _command(samples: int) -> list[str]:
             str(samples), "--json"]  # fmt: skip
 
 
-def _wall(command: list[str]) -> tuple[float, str]:
-    """Wall time of one fresh process in s, and its stdout; a failing command stops the bench."""
-    start = time.perf_counter()
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def _run(command: list[str]) -> tuple[dict[str, float], str]:
+    """Wall and CPU time of one fresh process in s, and its stdout; a failure stops the bench."""
+    cpu, start = _children_cpu(), time.perf_counter()
     completed = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, check=True)
-    return time.perf_counter() - start, completed.stdout
+    wall = time.perf_counter() - start
+    return {"wall": wall, "cpu": _children_cpu() - cpu}, completed.stdout
 
 
 def command_times() -> dict[str, object]:
-    """Median wall times of the bare import and the two command sizes, interleaved."""
+    """Wall medians and least CPU times of the bare import and the two sizes, interleaved."""
     # loads (or, on a fresh checkout, compiles and caches) the kernel
-    warm_up = _wall(_command(SMALL))[0]
-    times: dict[str, list[float]] = {"bare": [], "small": [], "large": []}
+    warm_up = _run(_command(SMALL))[0]["wall"]
+    times: dict[str, list[dict[str, float]]] = {"bare": [], "small": [], "large": []}
     output = ""
     for _ in range(ROUNDS):
-        times["bare"].append(_wall(BARE)[0])
-        times["small"].append(_wall(_command(SMALL))[0])
-        seconds, output = _wall(_command(LARGE))
-        times["large"].append(seconds)
+        times["bare"].append(_run(BARE)[0])
+        times["small"].append(_run(_command(SMALL))[0])
+        measured, output = _run(_command(LARGE))
+        times["large"].append(measured)
     data = json.loads(output)
+    walls = {key: [run["wall"] for run in runs] for key, runs in times.items()}
     return {
-        "median": {key: statistics.median(values) for key, values in times.items()},
-        "spread": {key: (min(values), max(values)) for key, values in times.items()},
+        "median": {key: statistics.median(values) for key, values in walls.items()},
+        "spread": {key: (min(values), max(values)) for key, values in walls.items()},
+        "cpu": {key: min(run["cpu"] for run in runs) for key, runs in times.items()},
         "step": float(data["step"]),
         "seed": int(data["seed"]),
         "step_source": data.get("step_choice", {}).get("source", "explicit"),
@@ -122,7 +133,8 @@ def main() -> None:
     measured = command_times()
     median, spread = measured["median"], measured["spread"]
     step, seed = measured["step"], measured["seed"]
-    marginal = (median["large"] - median["small"]) / (LARGE - SMALL)
+    cpu = measured["cpu"]
+    marginal = (cpu["large"] - cpu["small"]) / (LARGE - SMALL)
 
     result = run_montecarlo(design, LARGE, seed)
     if not np.isclose(result.step, step, rtol=0.0, atol=1e-15):
@@ -175,11 +187,11 @@ def main() -> None:
     rtol, baseline_error = chosen
     loop_times = []
     for _ in range(ROUNDS):
-        start = time.perf_counter()
+        start = time.process_time()
         for index in range(LOOP_SAMPLES):
             solve(index, rtol)
-        loop_times.append((time.perf_counter() - start) / LOOP_SAMPLES)
-    per_sample = statistics.median(loop_times)
+        loop_times.append((time.process_time() - start) / LOOP_SAMPLES)
+    per_sample = min(loop_times)
 
     bare = median["bare"]
     print(
@@ -190,16 +202,17 @@ def main() -> None:
     for key, label in (("bare", "bare import"), ("small", f"--samples {SMALL}"),
                        ("large", f"--samples {LARGE}")):  # fmt: skip
         low, high = spread[key]
-        print(f"   {label:<16}{median[key]:>8.2f} s  ({low:.2f}–{high:.2f})")
+        print(f"   {label:<16}{median[key]:>8.2f} s  ({low:.2f}–{high:.2f}), "
+              f"least CPU {cpu[key]:.2f} s")  # fmt: skip
     print(
-        f"   tool per sample (marginal {SMALL}→{LARGE}): {marginal * 1e3:.3f} ms; samples agree "
-        f"with DOP853 (rtol 1e-10) to {tool_error:.2e} rad over {len(check)} samples "
+        f"   tool per sample (marginal {SMALL}→{LARGE}, CPU): {marginal * 1e3:.3f} ms; samples "
+        f"agree with DOP853 (rtol 1e-10) to {tool_error:.2e} rad over {len(check)} samples "
         f"(tolerance {tolerance:g})"
     )
     print(
         f"   solve_ivp RK45 scalar RHS, rtol {rtol:g}, atol {rtol * 1e-2:g} (max |Δ| "
         f"{baseline_error:.2e} rad): {per_sample * 1e3:.2f} ms per sample "
-        f"(wall, median of {ROUNDS} × {LOOP_SAMPLES} samples)"
+        f"(CPU, least of {ROUNDS} × {LOOP_SAMPLES} samples)"
     )
     print(
         f"   ratio per sample: {per_sample / marginal:.0f}x (target ≥ {PER_SAMPLE_TARGET:g}x, "
