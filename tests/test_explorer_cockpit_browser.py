@@ -28,6 +28,7 @@ from pidob_design.design.requirements import judge, judge_worst
 from pidob_design.explorer import build_explorer_page
 from pidob_design.lti.loop_model import AxisLoop
 from pidob_design.sim import simulate
+from pidob_design.sim.step_selection import resolve_step
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 
@@ -228,7 +229,10 @@ def test_late_error_matches_the_python_engine(browser, pages, name, overrides, g
     _set_epsilon(page, epsilon)
     _set_gains(page, k1, k2)
     base = SMALL_QUAD if name == "small-quad" else "paper"
-    design = load_design(base, (*overrides, *_gain_overrides(k1, k2)))
+    # the page keeps the step chosen for its own design's gains (a note on the page says so)
+    page_step = resolve_step(load_design(base, overrides)).step
+    step = (f"simulation.step={page_step!r}",)
+    design = load_design(base, (*overrides, *_gain_overrides(k1, k2), *step))
     runs = {"nominal": [0.0, 0.0, 0.0], "mismatch": epsilon}
     for label, value in runs.items():
         if label == "mismatch" and not any(value):

@@ -319,6 +319,14 @@ def cockpit_context(design: Design, cockpit: dict[str, Any]) -> dict[str, Any]:
     else:
         actuator = "no actuator model"
     notes = [*simulation["notes"]]
+    choice = resolve_step(design)
+    if choice.source == "auto":
+        notes.append(
+            f"The page integrates every gain pair at h = {simulation['step']:g} s, the step "
+            f"chosen for the design's own gains at simulation.tolerance = {choice.tolerance:g} "
+            "rad; pidob simulate chooses the step anew for other gains, so its late errors "
+            "may differ from the page's by about that tolerance."
+        )
     if simulation["noise_note"]:
         notes.append(simulation["noise_note"])
     if simulation["noise"] is not None:

@@ -1,0 +1,75 @@
+"""Figures drawn in worker processes (pidob_design.report.figure_pool): same bytes, same order."""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+
+from pidob_design.report.figure_pool import draw_tasks, free_cores
+from pidob_design.report.figures import Figure, finish, new_figure
+
+pytestmark = pytest.mark.skipif(
+    "fork" not in multiprocessing.get_all_start_methods(), reason="needs the fork start method"
+)
+
+
+def _section(seed: int, count: int) -> Callable[[], list[Figure]]:
+    """A stand-in for a section's figure function: ``count`` seeded random figures."""
+
+    def draw() -> list[Figure]:
+        rng = np.random.default_rng(seed)
+        drawn = []
+        for index in range(count):
+            figure, grid = new_figure(1, 1, height=1.6)
+            grid[0, 0].semilogx(np.logspace(-1, 2, 40), rng.normal(size=40), label="trace")
+            grid[0, 0].set_title(f"section {seed}, figure {index}")
+            drawn.append(finish(figure, f"s{seed}-f{index}", "caption", "alt"))
+        return drawn
+
+    return draw
+
+
+TASKS = [_section(seed, count) for seed, count in ((1, 2), (2, 1), (3, 3), (4, 1))]
+
+
+@pytest.mark.parametrize("workers", [2, 3], ids=["two-workers", "three-workers"])
+def test_pool_draws_the_same_bytes_in_task_order(workers: int) -> None:
+    serial = draw_tasks(TASKS, workers=1)
+    pooled = draw_tasks(TASKS, workers=workers)
+    assert [[item.key for item in drawn] for drawn in pooled] == [
+        ["s1-f0", "s1-f1"],
+        ["s2-f0"],
+        ["s3-f0", "s3-f1", "s3-f2"],
+        ["s4-f0"],
+    ]
+    assert [[(item.svg, item.png) for item in drawn] for drawn in pooled] == [
+        [(item.svg, item.png) for item in drawn] for drawn in serial
+    ]
+
+
+def test_an_error_in_a_worker_reaches_the_caller() -> None:
+    def broken() -> list[Figure]:
+        raise ValueError("figure data missing")
+
+    with pytest.raises(ValueError, match="figure data missing"):
+        draw_tasks([TASKS[1], broken], workers=2)
+
+
+def _report_cores(queue: multiprocessing.Queue) -> None:
+    queue.put(free_cores())
+
+
+def test_free_cores_is_one_inside_a_daemonic_worker() -> None:
+    context = multiprocessing.get_context("fork")
+    queue = context.Queue()
+    process = context.Process(target=_report_cores, args=(queue,), daemon=True)
+    process.start()
+    inside = queue.get(timeout=30)
+    process.join()
+    assert inside == 1
+    expected = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    assert free_cores() == expected
