@@ -71,5 +71,5 @@ def test_free_cores_is_one_inside_a_daemonic_worker() -> None:
     inside = queue.get(timeout=30)
     process.join()
     assert inside == 1
-    expected = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    assert free_cores() == expected
+    available = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    assert 1 <= free_cores() <= available

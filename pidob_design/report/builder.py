@@ -6,7 +6,8 @@ The stages run in this order, each timed and announced by one progress line:
    bounds, simulation and Monte Carlo, audit) and returns JSON-ready results;
 2. **results**: the results are serialised to ``results.json`` and parsed back; everything
    below reads numbers from that parsed copy only;
-3. **figures**: matplotlib figures (SVG and PNG);
+3. **figures**: matplotlib figures (SVG and PNG), spread over the free cores when the report
+   is built alone (:mod:`pidob_design.report.figure_pool`);
 4. **html**: the self-contained page (jinja2, autoescape);
 5. **pdf**: the same page through WeasyPrint (A4);
 6. **write**: the folder ``<out>/<slug>/`` is built under a temporary name and renamed into
@@ -77,11 +78,17 @@ def stderr_progress(line: str) -> None:
 
 @dataclass(frozen=True)
 class StageTiming:
-    """Wall and CPU time of one stage, in s (CPU of this process only)."""
+    """Wall and CPU time of one stage, in s (CPU of this process and its figure workers)."""
 
     stage: str
     seconds: float
     cpu_seconds: float = 0.0
+
+
+def _cpu_seconds() -> float:
+    """CPU time of this process and of its finished children (figure workers), in s."""
+    times = os.times()
+    return time.process_time() + times.children_user + times.children_system
 
 
 class Stopwatch:
@@ -103,9 +110,9 @@ class Stopwatch:
     @contextmanager
     def stage(self, name: str) -> Iterator[None]:
         """Time the body as stage ``name``."""
-        start, cpu = time.perf_counter(), time.process_time()
+        start, cpu = time.perf_counter(), _cpu_seconds()
         yield
-        seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
+        seconds, cpu = time.perf_counter() - start, _cpu_seconds() - cpu
         self.timings.append(StageTiming(name, seconds, cpu))
         if self.progress is not None:
             self.progress(f"report {self.label}: {name:<26} {seconds:6.2f} s  (cpu {cpu:5.2f} s)")

@@ -10,8 +10,10 @@ other cores busy, and a daemonic process may not start children.
 
 from __future__ import annotations
 
+import math
 import multiprocessing
 import os
+import time
 from collections.abc import Callable, Sequence
 
 from pidob_design.report.figures import Figure, report_style
@@ -21,25 +23,41 @@ __all__ = ["FigureTask", "draw_tasks", "free_cores"]
 FigureTask = Callable[[], Sequence[Figure]]
 """Draws the figures of one section (called inside :func:`report_style`)."""
 
+_LOAD_AVERAGE_WINDOW = 60.0
+"""Time constant of the one-minute load average, s."""
+
 _TASKS: tuple[FigureTask, ...] = ()
 """The tasks of the pool being run; forked workers inherit them and receive only an index."""
 
 
 def free_cores() -> int:
-    """How many processes this one may draw figures in: 1 inside a daemonic worker or without fork.
+    """How many processes this one may draw figures in, counting itself.
+
+    The CPUs this process may run on, less those busy with other work by the one-minute load
+    average. The load average also counts this process's own recent running; that share is
+    estimated from its CPU time as the average accumulates it (an exponential average of time
+    constant 60 s), so an otherwise idle machine counts every CPU free. 1 inside a daemonic
+    worker or where processes cannot be forked.
 
     Returns
     -------
     int
-        The number of CPUs this process may run on (at least 1).
+        At least 1, at most the number of CPUs available to this process.
     """
     if multiprocessing.current_process().daemon:
         return 1
     if "fork" not in multiprocessing.get_all_start_methods():
         return 1
     if hasattr(os, "sched_getaffinity"):
-        return max(1, len(os.sched_getaffinity(0)))
-    return max(1, os.cpu_count() or 1)
+        cpus = max(1, len(os.sched_getaffinity(0)))
+    else:
+        cpus = max(1, os.cpu_count() or 1)
+    own_share = 1.0 - math.exp(-time.process_time() / _LOAD_AVERAGE_WINDOW)
+    try:
+        busy_elsewhere = max(0.0, os.getloadavg()[0] - own_share)
+    except OSError:  # no load average on this platform
+        busy_elsewhere = 0.0
+    return max(1, min(cpus, math.floor(cpus - busy_elsewhere + 0.5)))
 
 
 def _draw(index: int) -> list[Figure]:
