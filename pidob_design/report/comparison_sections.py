@@ -293,6 +293,38 @@ def _loop(results: Mapping[str, Any], context: RenderContext) -> SectionContext:
     return SectionContext("loop", "Loop margins", (table, verdict, *limiting))
 
 
+_MONTECARLO_ROWS: tuple[
+    tuple[str, Callable[[Mapping[str, Any]], str], Callable[[Mapping[str, Any]], bool]], ...
+] = (
+    (
+        "ε interval, samples",
+        lambda entry: "[{}, {}], {}".format(
+            format_number(entry["epsilon_interval"][0]),
+            format_number(entry["epsilon_interval"][1]),
+            entry["samples"],
+        ),
+        lambda entry: False,
+    ),
+    (
+        "diverged runs",
+        lambda entry: f"{entry['diverged']} of {entry['samples']}",
+        lambda entry: bool(entry["diverged"]),
+    ),
+    (
+        "95th percentile of the late error, worst axis",
+        lambda entry: format_quantity(entry["p95_worst_axis"], "rad"),
+        lambda entry: False,
+    ),
+    (
+        "worst surviving run, late error",
+        lambda entry: format_quantity(entry["worst_case"], "rad"),
+        lambda entry: False,
+    ),
+)
+"""The Monte Carlo rows of the comparison: quantity, its text from a campaign's summary, and
+whether it is highlighted (a diverged run)."""
+
+
 def _montecarlo(results: Mapping[str, Any], context: RenderContext) -> SectionContext:
     data = results["comparison"]["montecarlo"]
     labels = data["designs"]
@@ -302,61 +334,20 @@ def _montecarlo(results: Mapping[str, Any], context: RenderContext) -> SectionCo
         campaigns = [data["campaigns"][label].get(key) for label in labels]
         if not any(campaigns):
             continue
-        rows.append(
-            (
-                Cell(f"{name}: ε interval, samples"),
-                *(
-                    Cell(
-                        "[{}, {}], {}".format(
-                            format_number(entry["epsilon_interval"][0]),
-                            format_number(entry["epsilon_interval"][1]),
-                            entry["samples"],
+        for quantity, text, highlight in _MONTECARLO_ROWS:
+            rows.append(
+                (
+                    Cell(f"{name}: {quantity}"),
+                    *(
+                        Cell(
+                            text(entry) if entry else "—",
+                            numeric=True,
+                            highlight=bool(entry and highlight(entry)),
                         )
-                        if entry
-                        else "—",
-                        numeric=True,
-                    )
-                    for entry in campaigns
-                ),
+                        for entry in campaigns
+                    ),
+                )
             )
-        )
-        rows.append(
-            (
-                Cell(f"{name}: diverged runs"),
-                *(
-                    Cell(
-                        f"{entry['diverged']} of {entry['samples']}" if entry else "—",
-                        numeric=True,
-                        highlight=bool(entry and entry["diverged"]),
-                    )
-                    for entry in campaigns
-                ),
-            )
-        )
-        rows.append(
-            (
-                Cell(f"{name}: 95th percentile of the late error, worst axis"),
-                *(
-                    Cell(
-                        format_quantity(entry["p95_worst_axis"], "rad") if entry else "—",
-                        numeric=True,
-                    )
-                    for entry in campaigns
-                ),
-            )
-        )
-        rows.append(
-            (
-                Cell(f"{name}: worst surviving run, late error"),
-                *(
-                    Cell(
-                        format_quantity(entry["worst_case"], "rad") if entry else "—",
-                        numeric=True,
-                    )
-                    for entry in campaigns
-                ),
-            )
-        )
     table = context.table(
         "Monte Carlo over the observer's inertia-model error ε: statistics over the runs that "
         "did not diverge, and the divergence count beside them (highlighted where any "

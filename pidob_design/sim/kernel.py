@@ -87,6 +87,7 @@ from pidob_design.sim.kernel_layout import (
     jit,
     jit_inline,
     lane_count,
+    unsigned,
 )
 from pidob_design.sim.kernel_model import evaluate, sign_of, tick
 
@@ -139,21 +140,21 @@ def _check_state(flags, scalars, column_axes, sample, t, lanes, s, width, monito
     """DivergenceMonitor.check_state for lane ``s`` (``sample``) after a step."""
     limit = scalars[S_STATE_LIMIT]
     for column in range(width):
-        value = lanes[(R_STATE + column) * LANES + s]
+        value = lanes[unsigned((R_STATE + column) * LANES + s)]
         if not math.isfinite(value):
             _record(monitor, sample, t, _NON_FINITE, column_axes[column], column, value)
             return
     for column in range(width):
-        value = lanes[(R_STATE + column) * LANES + s]
+        value = lanes[unsigned((R_STATE + column) * LANES + s)]
         if abs(value) > limit:
             _record(monitor, sample, t, _STATE_LIMIT, column_axes[column], column, value)
             return
-    pitch = lanes[(R_STATE + 1) * LANES + s]
+    pitch = lanes[unsigned((R_STATE + 1) * LANES + s)]
     if flags[F_FULL_KINEMATICS] and abs(pitch) >= scalars[S_GIMBAL_STOP]:
         _record(monitor, sample, t, _GIMBAL, column_axes[1], 1, pitch)
         return
     for column in range(2):
-        value = lanes[(R_STATE + column) * LANES + s]
+        value = lanes[unsigned((R_STATE + column) * LANES + s)]
         if abs(value) > scalars[S_ATTITUDE_LIMIT]:
             _record(monitor, sample, t, _ENVELOPE, column_axes[column], column, value)
             return
@@ -192,29 +193,37 @@ def _accumulate(flags, scalars, vectors, t, lanes) -> None:
         sign_changes = (R_METRICS + 4 * M_SIGN_CHANGES + axis) * LANES
         previous_sign = (R_METRICS + 4 * M_PREVIOUS_SIGN + axis) * LANES
         for s in range(lane_count(lanes)):
-            error = target - lanes[attitude + s]
+            error = target - lanes[unsigned(attitude + s)]
             magnitude = abs(error)
-            outside = magnitude > lanes[band + s]
-            was_pending = lanes[pending + s] != 0.0
-            lanes[settle + s] = t if (not outside and was_pending) else lanes[settle + s]
-            lanes[pending + s] = 1.0 if outside else (0.0 if was_pending else lanes[pending + s])
+            outside = magnitude > lanes[unsigned(band + s)]
+            was_pending = lanes[unsigned(pending + s)] != 0.0
+            lanes[unsigned(settle + s)] = (
+                t if (not outside and was_pending) else lanes[unsigned(settle + s)]
+            )
+            lanes[unsigned(pending + s)] = (
+                1.0 if outside else (0.0 if was_pending else lanes[unsigned(pending + s)])
+            )
             squared = error * error
-            lanes[squares + s] += squared
-            lanes[peak_torque + s] = _maximum(lanes[peak_torque + s], abs(lanes[torque + s]))
+            lanes[unsigned(squares + s)] += squared
+            lanes[unsigned(peak_torque + s)] = _maximum(
+                lanes[unsigned(peak_torque + s)], abs(lanes[unsigned(torque + s)])
+            )
         if late:
             for s in range(lane_count(lanes)):
-                error = target - lanes[attitude + s]
+                error = target - lanes[unsigned(attitude + s)]
                 magnitude = abs(error)
-                lanes[max_late + s] = _maximum(lanes[max_late + s], magnitude)
-                lanes[squares_late + s] += error * error
-                sign = sign_of(lanes[rate_error + s])
-                changed = sign * lanes[previous_sign + s] < 0.0
-                lanes[sign_changes + s] += 1.0 if changed else 0.0
-                lanes[previous_sign + s] = sign
+                lanes[unsigned(max_late + s)] = _maximum(lanes[unsigned(max_late + s)], magnitude)
+                lanes[unsigned(squares_late + s)] += error * error
+                sign = sign_of(lanes[unsigned(rate_error + s)])
+                changed = sign * lanes[unsigned(previous_sign + s)] < 0.0
+                lanes[unsigned(sign_changes + s)] += 1.0 if changed else 0.0
+                lanes[unsigned(previous_sign + s)] = sign
         if estimating:
             for s in range(lane_count(lanes)):
-                value = abs(lanes[estimation + s])
-                lanes[max_estimation + s] = _maximum(lanes[max_estimation + s], value)
+                value = abs(lanes[unsigned(estimation + s)])
+                lanes[unsigned(max_estimation + s)] = _maximum(
+                    lanes[unsigned(max_estimation + s)], value
+                )
     if flags[F_MIXER]:
         for rotor in range(4):
             speed, saturated = (R_SIGNALS + 30 + rotor) * LANES, (R_SIGNALS + 34 + rotor) * LANES
@@ -222,9 +231,11 @@ def _accumulate(flags, scalars, vectors, t, lanes) -> None:
             saturated_points = (R_METRICS + 4 * M_SATURATED + rotor) * LANES
             pending_saturated = (R_METRICS + 4 * M_PENDING_SATURATED + rotor) * LANES
             for s in range(lane_count(lanes)):
-                lanes[peak_speed + s] = _maximum(lanes[peak_speed + s], lanes[speed + s])
-                lanes[saturated_points + s] += lanes[pending_saturated + s]
-                lanes[pending_saturated + s] = lanes[saturated + s]
+                lanes[unsigned(peak_speed + s)] = _maximum(
+                    lanes[unsigned(peak_speed + s)], lanes[unsigned(speed + s)]
+                )
+                lanes[unsigned(saturated_points + s)] += lanes[unsigned(pending_saturated + s)]
+                lanes[unsigned(pending_saturated + s)] = lanes[unsigned(saturated + s)]
 
 
 @jit_inline
@@ -234,17 +245,19 @@ def _flag_suspects(flags, scalars, lanes, width) -> None:
     suspect = R_SUSPECT * LANES
     limit, attitude_limit = scalars[S_STATE_LIMIT], scalars[S_ATTITUDE_LIMIT]
     for s in range(lane_count(lanes)):
-        lanes[suspect + s] = 0.0
+        lanes[unsigned(suspect + s)] = 0.0
     for column in range(width):
         row = (R_STATE + column) * LANES
         bound = attitude_limit if column < 2 and attitude_limit < limit else limit
         for s in range(lane_count(lanes)):
-            inside = abs(lanes[row + s]) <= bound  # False for NaN
-            lanes[suspect + s] = lanes[suspect + s] if inside else 1.0
+            inside = abs(lanes[unsigned(row + s)]) <= bound  # False for NaN
+            lanes[unsigned(suspect + s)] = lanes[unsigned(suspect + s)] if inside else 1.0
     if flags[F_FULL_KINEMATICS]:
         row, stop = (R_STATE + 1) * LANES, scalars[S_GIMBAL_STOP]
         for s in range(lane_count(lanes)):
-            lanes[suspect + s] = 1.0 if abs(lanes[row + s]) >= stop else lanes[suspect + s]
+            lanes[unsigned(suspect + s)] = (
+                1.0 if abs(lanes[unsigned(row + s)]) >= stop else lanes[unsigned(suspect + s)]
+            )
 
 
 @jit_inline
@@ -254,7 +267,9 @@ def _stage(lanes, width, slope, factor) -> None:
         row = (R_STATE + column) * LANES
         stage, slope_row = (R_STAGE + column) * LANES, (slope + column) * LANES
         for s in range(lane_count(lanes)):
-            lanes[stage + s] = lanes[row + s] + factor * lanes[slope_row + s]
+            lanes[unsigned(stage + s)] = (
+                lanes[unsigned(row + s)] + factor * lanes[unsigned(slope_row + s)]
+            )
 
 
 @jit_inline
@@ -275,13 +290,15 @@ def _step(flags, scalars, vectors, mixer, timed, point, lanes, width, half, step
         first, second = (slope1 + column) * LANES, (slope2 + column) * LANES
         third, fourth = (slope3 + column) * LANES, (slope4 + column) * LANES
         for s in range(lane_count(lanes)):
-            total = lanes[second + s] + lanes[third + s]
+            total = lanes[unsigned(second + s)] + lanes[unsigned(third + s)]
             total *= 2.0
-            total += lanes[first + s]
-            total += lanes[fourth + s]
+            total += lanes[unsigned(first + s)]
+            total += lanes[unsigned(fourth + s)]
             total *= sixth
-            moved = total + lanes[row + s]
-            lanes[row + s] = moved if lanes[stepping + s] == 1.0 else lanes[row + s]
+            moved = total + lanes[unsigned(row + s)]
+            lanes[unsigned(row + s)] = (
+                moved if lanes[unsigned(stepping + s)] == 1.0 else lanes[unsigned(row + s)]
+            )
 
 
 @jit
@@ -385,19 +402,21 @@ def run_points(
         for s in range(LANES):  # lanes past the batch's end repeat its last sample
             sample = block + min(s, count - 1)
             for column in range(width):
-                lanes[(R_STATE + column) * LANES + s] = state[sample, column]
+                lanes[unsigned((R_STATE + column) * LANES + s)] = state[sample, column]
             for column in range(H_COUNT):
-                lanes[(R_HELD + column) * LANES + s] = held[sample, column]
+                lanes[unsigned((R_HELD + column) * LANES + s)] = held[sample, column]
             for column in range(12):
-                lanes[(R_PER_SAMPLE + column) * LANES + s] = per_sample[sample, column]
+                lanes[unsigned((R_PER_SAMPLE + column) * LANES + s)] = per_sample[sample, column]
             for column in range(6):
-                lanes[(R_OBSERVER + column) * LANES + s] = observer[sample, column]
-            lanes[R_WINDOW * LANES + s] = start_index
-            lanes[(R_WINDOW + 1) * LANES + s] = start_closed
-            lanes[R_BAND * LANES + s] = band[sample]
+                lanes[unsigned((R_OBSERVER + column) * LANES + s)] = observer[sample, column]
+            lanes[unsigned(R_WINDOW * LANES + s)] = start_index
+            lanes[unsigned((R_WINDOW + 1) * LANES + s)] = start_closed
+            lanes[unsigned(R_BAND * LANES + s)] = band[sample]
             for row in range(M_COUNT):
                 for column in range(4):
-                    lanes[(R_METRICS + 4 * row + column) * LANES + s] = metrics[row, sample, column]
+                    lanes[unsigned((R_METRICS + 4 * row + column) * LANES + s)] = metrics[
+                        row, sample, column
+                    ]
         for index in range(first, last):
             point = index - first
             t = index * step
@@ -407,12 +426,14 @@ def run_points(
             for s in range(count):
                 sample = block + s
                 if diverged[sample] and time[sample] < t:
-                    lanes[stepping + s] = -1.0  # stopped: no tick, NaN signals
+                    lanes[unsigned(stepping + s)] = -1.0  # stopped: no tick, NaN signals
                     continue
-                lanes[stepping + s] = 0.0
+                lanes[unsigned(stepping + s)] = 0.0
                 if ticking and draw >= 0:
                     for column in range(6):
-                        lanes[(R_HELD + H_NOISE + column) * LANES + s] = noise[sample, draw, column]
+                        lanes[unsigned((R_HELD + H_NOISE + column) * LANES + s)] = noise[
+                            sample, draw, column
+                        ]
             if ticking and sampled:
                 tick(flags, scalars, vectors, mixer, zoh, timed, point, lanes)
             evaluate(flags, scalars, vectors, mixer, timed, point, 0, lanes, R_STATE, R_SLOPES,
@@ -420,21 +441,21 @@ def run_points(
             moving = False
             for s in range(count):
                 sample = block + s
-                if lanes[stepping + s] < 0.0:
+                if lanes[unsigned(stepping + s)] < 0.0:
                     for column in range(SIGNAL_WIDTH):
-                        lanes[(R_SIGNALS + column) * LANES + s] = math.nan
+                        lanes[unsigned((R_SIGNALS + column) * LANES + s)] = math.nan
                         if slot >= 0 and offsets[column] >= 0:
                             traces[sample, slot, offsets[column]] = math.nan
                     continue
                 if not diverged[sample]:
                     if flags[F_TORQUE_LIMIT]:
                         for axis in range(3):
-                            torque = lanes[(R_SIGNALS + 24 + axis) * LANES + s]
+                            torque = lanes[unsigned((R_SIGNALS + 24 + axis) * LANES + s)]
                             if abs(torque) > vectors[3 * V_TORQUE_LIMIT + axis] * tolerance:
                                 _record(monitor, sample, t, _TORQUE, axis, -1, torque)
                                 break
-                    window_index = int(lanes[R_WINDOW * LANES + s])
-                    closed = int(lanes[(R_WINDOW + 1) * LANES + s])
+                    window_index = int(lanes[unsigned(R_WINDOW * LANES + s)])
+                    closed = int(lanes[unsigned((R_WINDOW + 1) * LANES + s)])
                     if window > 0 and t >= transient:
                         current = min(int((t - transient) / window), windows - 1)
                         if current != window_index:
@@ -446,7 +467,7 @@ def run_points(
                             for axis in range(3):
                                 peak[sample, axis] = 0.0
                         for axis in range(3):
-                            attitude = lanes[(R_STATE + axis) * LANES + s]
+                            attitude = lanes[unsigned((R_STATE + axis) * LANES + s)]
                             error = abs(vectors[3 * V_TARGET + axis] - attitude)
                             if error > peak[sample, axis]:
                                 peak[sample, axis] = error
@@ -455,15 +476,15 @@ def run_points(
                         closed += 1
                         _close_window(flags, scalars, band, sample, t, closed, peak, history,
                                       monitor)  # fmt: skip
-                    lanes[R_WINDOW * LANES + s] = window_index
-                    lanes[(R_WINDOW + 1) * LANES + s] = closed
+                    lanes[unsigned(R_WINDOW * LANES + s)] = window_index
+                    lanes[unsigned((R_WINDOW + 1) * LANES + s)] = closed
                 if slot >= 0:
                     for column in range(SIGNAL_WIDTH):
                         if offsets[column] >= 0:
-                            value = lanes[(R_SIGNALS + column) * LANES + s]
+                            value = lanes[unsigned((R_SIGNALS + column) * LANES + s)]
                             traces[sample, slot, offsets[column]] = value
                 if not (diverged[sample] or index == steps):
-                    lanes[stepping + s] = 1.0
+                    lanes[unsigned(stepping + s)] = 1.0
                     moving = True
             _accumulate(flags, scalars, vectors, t, lanes)
             if not moving:
@@ -471,13 +492,13 @@ def run_points(
             _step(flags, scalars, vectors, mixer, timed, point, lanes, width, half, step, sixth)
             _flag_suspects(flags, scalars, lanes, width)
             for s in range(count):
-                if lanes[stepping + s] != 1.0:
+                if lanes[unsigned(stepping + s)] != 1.0:
                     continue
                 sample = block + s
-                if lanes[R_SUSPECT * LANES + s] != 0.0:
+                if lanes[unsigned(R_SUSPECT * LANES + s)] != 0.0:
                     _check_state(flags, scalars, column_axes, sample, t + step, lanes, s, width,
                                  monitor)  # fmt: skip
-                pitch = abs(lanes[(R_STATE + 1) * LANES + s])
+                pitch = abs(lanes[unsigned((R_STATE + 1) * LANES + s)])
                 if not diverged[sample] and pitch > pitch_record[0, sample]:
                     pitch_record[0, sample] = pitch
                 warning = scalars[S_GIMBAL_WARNING]
@@ -486,14 +507,16 @@ def run_points(
         for s in range(count):
             sample = block + s
             for column in range(width):
-                state[sample, column] = lanes[(R_STATE + column) * LANES + s]
+                state[sample, column] = lanes[unsigned((R_STATE + column) * LANES + s)]
             for column in range(H_COUNT):
-                held[sample, column] = lanes[(R_HELD + column) * LANES + s]
+                held[sample, column] = lanes[unsigned((R_HELD + column) * LANES + s)]
             for column in range(6):
-                observer[sample, column] = lanes[(R_OBSERVER + column) * LANES + s]
+                observer[sample, column] = lanes[unsigned((R_OBSERVER + column) * LANES + s)]
             for row in range(M_COUNT):
                 for column in range(4):
-                    metrics[row, sample, column] = lanes[(R_METRICS + 4 * row + column) * LANES + s]
+                    metrics[row, sample, column] = lanes[
+                        unsigned((R_METRICS + 4 * row + column) * LANES + s)
+                    ]
     for index in range(first, last):
         t = index * step
         if window > 0 and t >= transient:

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
 
 from pidob_design.sim.results import TRACE_FIELDS
 
@@ -31,6 +32,7 @@ __all__ = [
     "jit_inline",
     "lane_count",
     "sin_cos",
+    "unsigned",
 ]
 
 
@@ -188,6 +190,14 @@ R_BAND = R_MEASURED_PRODUCTS + 3  # 1: settling band, rad
 R_METRICS = R_BAND + 1  # 4 · M_COUNT: the accumulated metrics (kernel.M_*), four columns each
 R_SUSPECT = R_METRICS + 4 * M_COUNT  # 1: 1.0 where the state after a step may have diverged
 ROWS = R_SUSPECT + 1
+
+
+unsigned = np.uint64
+"""Index cast for the ``lanes`` buffer: ``lanes[unsigned(row + s)]``. numba wraps a negative
+signed index (``i + size`` when ``i < 0``), a select per access that the loop vectoriser cannot
+see through when the row is known only at run time (a runtime state width, or the source rows
+of a right-hand-side evaluation): the loop then runs lane by lane. An unsigned index has no
+such wrap, so every lane loop is a plain strided loop and vectorises."""
 
 
 @jit_inline

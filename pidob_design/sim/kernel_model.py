@@ -74,6 +74,7 @@ from pidob_design.sim.kernel_layout import (
     jit_inline,
     lane_count,
     sin_cos,
+    unsigned,
 )
 
 __all__ = ["CHANNEL_ORDER", "SIGNAL_WIDTH", "evaluate", "sign_of", "tick"]
@@ -95,12 +96,12 @@ def _trigonometry(lanes, roll, pitch, tangent) -> None:
     """sin φ, cos φ, sin θ or tan θ (``tangent``, as sin θ / cos θ), cos θ of rows ``roll``,
     ``pitch`` into the trigonometry rows."""
     for s in range(lane_count(lanes)):
-        sine, cosine = sin_cos(lanes[roll * LANES + s])
-        lanes[R_TRIGONOMETRY * LANES + s] = sine
-        lanes[(R_TRIGONOMETRY + 1) * LANES + s] = cosine
-        sine, cosine = sin_cos(lanes[pitch * LANES + s])
-        lanes[(R_TRIGONOMETRY + 2) * LANES + s] = sine / cosine if tangent else sine
-        lanes[(R_TRIGONOMETRY + 3) * LANES + s] = cosine
+        sine, cosine = sin_cos(lanes[unsigned(roll * LANES + s)])
+        lanes[unsigned(R_TRIGONOMETRY * LANES + s)] = sine
+        lanes[unsigned((R_TRIGONOMETRY + 1) * LANES + s)] = cosine
+        sine, cosine = sin_cos(lanes[unsigned(pitch * LANES + s)])
+        lanes[unsigned((R_TRIGONOMETRY + 2) * LANES + s)] = sine / cosine if tangent else sine
+        lanes[unsigned((R_TRIGONOMETRY + 3) * LANES + s)] = cosine
 
 
 @jit_inline
@@ -109,14 +110,17 @@ def _euler_rates(lanes, attitude, rates, out) -> None:
     _trigonometry(lanes, attitude, attitude + 1, True)
     trig = R_TRIGONOMETRY * LANES
     for s in range(lane_count(lanes)):
-        sin_roll, cos_roll = lanes[trig + s], lanes[trig + LANES + s]
-        tan_pitch, cos_pitch = lanes[trig + 2 * LANES + s], lanes[trig + 3 * LANES + s]
-        p, q = lanes[rates * LANES + s], lanes[(rates + 1) * LANES + s]
-        r = lanes[(rates + 2) * LANES + s]
+        sin_roll, cos_roll = lanes[unsigned(trig + s)], lanes[unsigned(trig + LANES + s)]
+        tan_pitch, cos_pitch = (
+            lanes[unsigned(trig + 2 * LANES + s)],
+            lanes[unsigned(trig + 3 * LANES + s)],
+        )
+        p, q = lanes[unsigned(rates * LANES + s)], lanes[unsigned((rates + 1) * LANES + s)]
+        r = lanes[unsigned((rates + 2) * LANES + s)]
         lateral = sin_roll * q + cos_roll * r
-        lanes[out * LANES + s] = p + tan_pitch * lateral
-        lanes[(out + 1) * LANES + s] = cos_roll * q - sin_roll * r
-        lanes[(out + 2) * LANES + s] = lateral / cos_pitch
+        lanes[unsigned(out * LANES + s)] = p + tan_pitch * lateral
+        lanes[unsigned((out + 1) * LANES + s)] = cos_roll * q - sin_roll * r
+        lanes[unsigned((out + 2) * LANES + s)] = lateral / cos_pitch
 
 
 @jit_inline
@@ -125,12 +129,18 @@ def _body_acceleration(lanes, attitude, euler, wanted) -> None:
     _trigonometry(lanes, attitude, attitude + 1, False)
     trig = R_TRIGONOMETRY * LANES
     for s in range(lane_count(lanes)):
-        sin_roll, cos_roll = lanes[trig + s], lanes[trig + LANES + s]
-        sin_pitch, cos_pitch = lanes[trig + 2 * LANES + s], lanes[trig + 3 * LANES + s]
-        roll_rate, pitch_rate = lanes[euler * LANES + s], lanes[(euler + 1) * LANES + s]
-        yaw_rate = lanes[(euler + 2) * LANES + s]
-        v0, v1 = lanes[wanted * LANES + s], lanes[(wanted + 1) * LANES + s]
-        v2 = lanes[(wanted + 2) * LANES + s]
+        sin_roll, cos_roll = lanes[unsigned(trig + s)], lanes[unsigned(trig + LANES + s)]
+        sin_pitch, cos_pitch = (
+            lanes[unsigned(trig + 2 * LANES + s)],
+            lanes[unsigned(trig + 3 * LANES + s)],
+        )
+        roll_rate, pitch_rate = (
+            lanes[unsigned(euler * LANES + s)],
+            lanes[unsigned((euler + 1) * LANES + s)],
+        )
+        yaw_rate = lanes[unsigned((euler + 2) * LANES + s)]
+        v0, v1 = lanes[unsigned(wanted * LANES + s)], lanes[unsigned((wanted + 1) * LANES + s)]
+        v2 = lanes[unsigned((wanted + 2) * LANES + s)]
         mapped0 = v0 - sin_pitch * v2
         mapped1 = cos_roll * v1 + sin_roll * cos_pitch * v2
         mapped2 = -sin_roll * v1 + cos_roll * cos_pitch * v2
@@ -145,9 +155,9 @@ def _body_acceleration(lanes, attitude, euler, wanted) -> None:
             - sin_roll * cos_pitch * roll_rate * yaw_rate
             - cos_roll * sin_pitch * pitch_rate * yaw_rate
         )
-        lanes[wanted * LANES + s] = mapped0 + coriolis0
-        lanes[(wanted + 1) * LANES + s] = mapped1 + coriolis1
-        lanes[(wanted + 2) * LANES + s] = mapped2 + coriolis2
+        lanes[unsigned(wanted * LANES + s)] = mapped0 + coriolis0
+        lanes[unsigned((wanted + 1) * LANES + s)] = mapped1 + coriolis1
+        lanes[unsigned((wanted + 2) * LANES + s)] = mapped2 + coriolis2
 
 
 @jit_inline
@@ -165,33 +175,33 @@ def _wanted(flags, scalars, vectors, lanes, attitude, rates) -> None:
         out = (R_WANTED + axis) * LANES
         if switching == 0:
             for s in range(lane_count(lanes)):
-                attitude_error = target - lanes[row + s]
-                rate_error = alpha_odd * attitude_error - lanes[rate_row + s]
+                attitude_error = target - lanes[unsigned(row + s)]
+                rate_error = alpha_odd * attitude_error - lanes[unsigned(rate_row + s)]
                 feedback = alpha_even * rate_error
-                lanes[out + s] = feedback - alpha_squared * attitude_error
+                lanes[unsigned(out + s)] = feedback - alpha_squared * attitude_error
         elif switching == 1:
             for s in range(lane_count(lanes)):
-                attitude_error = target - lanes[row + s]
-                rate_error = alpha_odd * attitude_error - lanes[rate_row + s]
+                attitude_error = target - lanes[unsigned(row + s)]
+                rate_error = alpha_odd * attitude_error - lanes[unsigned(rate_row + s)]
                 feedback = beta * sign_of(rate_error)
-                lanes[out + s] = feedback - alpha_squared * attitude_error
+                lanes[unsigned(out + s)] = feedback - alpha_squared * attitude_error
         elif switching == 2:
             for s in range(lane_count(lanes)):
-                attitude_error = target - lanes[row + s]
-                rate_error = alpha_odd * attitude_error - lanes[rate_row + s]
+                attitude_error = target - lanes[unsigned(row + s)]
+                rate_error = alpha_odd * attitude_error - lanes[unsigned(rate_row + s)]
                 feedback = beta * math.tanh(rate_error / layer)
-                lanes[out + s] = feedback - alpha_squared * attitude_error
+                lanes[unsigned(out + s)] = feedback - alpha_squared * attitude_error
         else:
             for s in range(lane_count(lanes)):
-                attitude_error = target - lanes[row + s]
-                rate_error = alpha_odd * attitude_error - lanes[rate_row + s]
+                attitude_error = target - lanes[unsigned(row + s)]
+                rate_error = alpha_odd * attitude_error - lanes[unsigned(rate_row + s)]
                 ratio = rate_error / layer
                 if ratio < -1.0:
                     ratio = -1.0
                 elif ratio > 1.0:
                     ratio = 1.0
                 feedback = beta * ratio
-                lanes[out + s] = feedback - alpha_squared * attitude_error
+                lanes[unsigned(out + s)] = feedback - alpha_squared * attitude_error
 
 
 @jit_inline
@@ -211,8 +221,12 @@ def _law_torque(flags, scalars, vectors, lanes) -> None:
         wanted, product = (R_WANTED + axis) * LANES, (R_MEASURED_PRODUCTS + axis) * LANES
         cancelled, out = (R_CANCELLED + axis) * LANES, (R_COMMAND + axis) * LANES
         for s in range(lane_count(lanes)):
-            value = lanes[wanted + s] - gyroscopic * lanes[product + s] - lanes[cancelled + s]
-            lanes[out + s] = inertia * value
+            value = (
+                lanes[unsigned(wanted + s)]
+                - gyroscopic * lanes[unsigned(product + s)]
+                - lanes[unsigned(cancelled + s)]
+            )
+            lanes[unsigned(out + s)] = inertia * value
 
 
 @jit_inline
@@ -246,7 +260,7 @@ def _actuate(flags, scalars, vectors, mixer, lanes) -> None:
             limit = vectors[3 * V_MAX_TORQUE + axis]
             row = (R_APPLIED + axis) * LANES
             for s in range(lane_count(lanes)):
-                lanes[row + s] = _clip(lanes[row + s], limit)
+                lanes[unsigned(row + s)] = _clip(lanes[unsigned(row + s)], limit)
     if not flags[F_MIXER]:
         return
     low, high = scalars[S_THRUST_LOW], scalars[S_THRUST_HIGH]
@@ -259,51 +273,57 @@ def _actuate(flags, scalars, vectors, mixer, lanes) -> None:
         speed_row, thrust_row = (R_HELD + H_SPEED + rotor) * LANES, (R_THRUST + rotor) * LANES
         for s in range(lane_count(lanes)):
             value = hover * m0
-            value = value + lanes[applied + s] * m1
-            value = value + lanes[applied + LANES + s] * m2
-            value = value + lanes[applied + 2 * LANES + s] * m3
-            lanes[saturated_row + s] = 1.0 if (value < low or value > high) else 0.0
+            value = value + lanes[unsigned(applied + s)] * m1
+            value = value + lanes[unsigned(applied + LANES + s)] * m2
+            value = value + lanes[unsigned(applied + 2 * LANES + s)] * m3
+            lanes[unsigned(saturated_row + s)] = 1.0 if (value < low or value > high) else 0.0
             if value < low:
                 value = low
             elif value > high:
                 value = high
-            lanes[speed_row + s] = math.sqrt(value / constant)
-            lanes[thrust_row + s] = value
+            lanes[unsigned(speed_row + s)] = math.sqrt(value / constant)
+            lanes[unsigned(thrust_row + s)] = value
     thrust = R_THRUST * LANES
     for s in range(lane_count(lanes)):
         t0, t1, t2 = _rotor_torque(
-            mixer, lanes[thrust + s], lanes[thrust + LANES + s], lanes[thrust + 2 * LANES + s],
-            lanes[thrust + 3 * LANES + s],
-        )  # fmt: skip
-        lanes[applied + s] = t0
-        lanes[applied + LANES + s] = t1
-        lanes[applied + 2 * LANES + s] = t2
+            mixer,
+            lanes[unsigned(thrust + s)],
+            lanes[unsigned(thrust + LANES + s)],
+            lanes[unsigned(thrust + 2 * LANES + s)],
+            lanes[unsigned(thrust + 3 * LANES + s)],
+        )
+        lanes[unsigned(applied + s)] = t0
+        lanes[unsigned(applied + LANES + s)] = t1
+        lanes[unsigned(applied + 2 * LANES + s)] = t2
 
 
 @jit_inline
 def _copy(lanes, rows, out, count) -> None:
     """Rows ``out`` … = rows ``rows`` … (``count`` rows)."""
     for column in range(count * LANES):
-        lanes[out * LANES + column] = lanes[rows * LANES + column]
+        lanes[unsigned(out * LANES + column)] = lanes[unsigned(rows * LANES + column)]
 
 
 @jit_inline
 def _products(lanes, rates, out) -> None:
     """Rows ``out`` = ω₂ω₃, ω₁ω₃, ω₁ω₂ of rows ``rates``."""
     for s in range(lane_count(lanes)):
-        w0, w1 = lanes[rates * LANES + s], lanes[(rates + 1) * LANES + s]
-        w2 = lanes[(rates + 2) * LANES + s]
-        lanes[out * LANES + s] = w1 * w2
-        lanes[(out + 1) * LANES + s] = w0 * w2
-        lanes[(out + 2) * LANES + s] = w0 * w1
+        w0, w1 = lanes[unsigned(rates * LANES + s)], lanes[unsigned((rates + 1) * LANES + s)]
+        w2 = lanes[unsigned((rates + 2) * LANES + s)]
+        lanes[unsigned(out * LANES + s)] = w1 * w2
+        lanes[unsigned((out + 1) * LANES + s)] = w0 * w2
+        lanes[unsigned((out + 2) * LANES + s)] = w0 * w1
 
 
 @jit_inline
 def _add_noise(lanes, rows, noise, out) -> None:
     """Rows ``out`` = rows ``rows`` + held noise rows ``noise`` (three rows)."""
     for column in range(3 * LANES):
-        value = lanes[rows * LANES + column] + lanes[(R_HELD + noise) * LANES + column]
-        lanes[out * LANES + column] = value
+        value = (
+            lanes[unsigned(rows * LANES + column)]
+            + lanes[unsigned((R_HELD + noise) * LANES + column)]
+        )
+        lanes[unsigned(out * LANES + column)] = value
 
 
 @jit_inline
@@ -315,31 +335,36 @@ def _disturbance(flags, vectors, lanes, attitude, timed, point, stage) -> None:
     if flags[F_PAPER_DISTURBANCE]:
         first, second = timed[point, stage, 0, 0], timed[point, stage, 0, 1]
         for s in range(lane_count(lanes)):
-            tilt = lanes[attitude * LANES + s] + lanes[(attitude + 1) * LANES + s]
-            lanes[out + s] = sin_cos(tilt)[0]
-            lanes[out + LANES + s] = sin_cos(0.5 * tilt)[0]
+            tilt = (
+                lanes[unsigned(attitude * LANES + s)] + lanes[unsigned((attitude + 1) * LANES + s)]
+            )
+            lanes[unsigned(out + s)] = sin_cos(tilt)[0]
+            lanes[unsigned(out + LANES + s)] = sin_cos(0.5 * tilt)[0]
         for s in range(lane_count(lanes)):
-            lanes[out + s] = lanes[out + s] + (0.5 + first)
-            lanes[out + LANES + s] = lanes[out + LANES + s] + (0.5 + second)
-            lanes[out + 2 * LANES + s] = 0.25
+            lanes[unsigned(out + s)] = lanes[unsigned(out + s)] + (0.5 + first)
+            lanes[unsigned(out + LANES + s)] = lanes[unsigned(out + LANES + s)] + (0.5 + second)
+            lanes[unsigned(out + 2 * LANES + s)] = 0.25
     else:
         for column in range(3 * LANES):
-            lanes[out + column] = 0.0
+            lanes[unsigned(out + column)] = 0.0
     for axis in range(3):
         row = out + axis * LANES
         if flags[F_CONSTANT_DISTURBANCE]:
             constant = vectors[3 * V_CONSTANT_DISTURBANCE + axis]
             for s in range(lane_count(lanes)):
-                lanes[row + s] += constant
+                lanes[unsigned(row + s)] += constant
         for term in range(1, timed.shape[2]):
             value = timed[point, stage, term, axis]
             for s in range(lane_count(lanes)):
-                lanes[row + s] = lanes[row + s] + value
+                lanes[unsigned(row + s)] = lanes[unsigned(row + s)] + value
         if flags[F_DISPERSED]:
             scale = (R_PER_SAMPLE + 6 + axis) * LANES
             bias = (R_PER_SAMPLE + 9 + axis) * LANES
             for s in range(lane_count(lanes)):
-                lanes[row + s] = lanes[scale + s] * lanes[row + s] + lanes[bias + s]
+                lanes[unsigned(row + s)] = (
+                    lanes[unsigned(scale + s)] * lanes[unsigned(row + s)]
+                    + lanes[unsigned(bias + s)]
+                )
 
 
 @jit
@@ -371,7 +396,7 @@ def evaluate(flags, scalars, vectors, mixer, timed, point, stage, lanes, source,
             _copy(lanes, R_DISTURBANCE, R_CANCELLED, 3)
         else:
             for column in range(3 * LANES):
-                lanes[R_CANCELLED * LANES + column] = 0.0
+                lanes[unsigned(R_CANCELLED * LANES + column)] = 0.0
         _law_torque(flags, scalars, vectors, lanes)
         _actuate(flags, scalars, vectors, mixer, lanes)
     lag = flags[F_LAG]
@@ -379,27 +404,34 @@ def evaluate(flags, scalars, vectors, mixer, timed, point, stage, lanes, source,
         constant = scalars[S_THRUST_CONSTANT]
         speeds, delivered = (source + 12) * LANES, R_DELIVERED * LANES
         for s in range(lane_count(lanes)):
-            s0, s1 = lanes[speeds + s], lanes[speeds + LANES + s]
-            s2, s3 = lanes[speeds + 2 * LANES + s], lanes[speeds + 3 * LANES + s]
+            s0, s1 = lanes[unsigned(speeds + s)], lanes[unsigned(speeds + LANES + s)]
+            s2, s3 = (
+                lanes[unsigned(speeds + 2 * LANES + s)],
+                lanes[unsigned(speeds + 3 * LANES + s)],
+            )
             q0, q1, q2 = _rotor_torque(
                 mixer, constant * (s0 * s0), constant * (s1 * s1), constant * (s2 * s2),
                 constant * (s3 * s3),
             )  # fmt: skip
-            lanes[delivered + s] = q0
-            lanes[delivered + LANES + s] = q1
-            lanes[delivered + 2 * LANES + s] = q2
+            lanes[unsigned(delivered + s)] = q0
+            lanes[unsigned(delivered + LANES + s)] = q1
+            lanes[unsigned(delivered + 2 * LANES + s)] = q2
         for rotor in range(4):
             command_row = (R_HELD + H_SPEED + rotor) * LANES
             state_row, out = (source + 12 + rotor) * LANES, (target + 12 + rotor) * LANES
             for s in range(lane_count(lanes)):
-                lanes[out + s] = (lanes[command_row + s] - lanes[state_row + s]) / scalars[S_LAG]
+                lanes[unsigned(out + s)] = (
+                    lanes[unsigned(command_row + s)] - lanes[unsigned(state_row + s)]
+                ) / scalars[S_LAG]
     elif lag == 1:
         _copy(lanes, source + 12, R_DELIVERED, 3)
         for axis in range(3):
             applied_row, state_row = (R_APPLIED + axis) * LANES, (source + 12 + axis) * LANES
             out = (target + 12 + axis) * LANES
             for s in range(lane_count(lanes)):
-                lanes[out + s] = (lanes[applied_row + s] - lanes[state_row + s]) / scalars[S_LAG]
+                lanes[unsigned(out + s)] = (
+                    lanes[unsigned(applied_row + s)] - lanes[unsigned(state_row + s)]
+                ) / scalars[S_LAG]
     else:
         _copy(lanes, R_APPLIED, R_DELIVERED, 3)
     if flags[F_FULL_KINEMATICS]:
@@ -420,43 +452,53 @@ def evaluate(flags, scalars, vectors, mixer, timed, point, stage, lanes, source,
         observer_coefficient = (R_PER_SAMPLE + 3 + axis) * LANES
         acceleration_row = (R_ACCELERATION + axis) * LANES
         for s in range(lane_count(lanes)):
-            acceleration = plant_coefficient * lanes[product + s] + lanes[q + s] / plant_inertia
-            acceleration = acceleration + lanes[d + s]
-            lanes[out + s] = lanes[euler + s]
-            lanes[out + 3 * LANES + s] = acceleration
-            lanes[acceleration_row + s] = acceleration
+            acceleration = (
+                plant_coefficient * lanes[unsigned(product + s)]
+                + lanes[unsigned(q + s)] / plant_inertia
+            )
+            acceleration = acceleration + lanes[unsigned(d + s)]
+            lanes[unsigned(out + s)] = lanes[unsigned(euler + s)]
+            lanes[unsigned(out + 3 * LANES + s)] = acceleration
+            lanes[unsigned(acceleration_row + s)] = acceleration
         if sampled:
             for s in range(lane_count(lanes)):
-                lanes[out + 6 * LANES + s] = 0.0
-                lanes[out + 9 * LANES + s] = 0.0
+                lanes[unsigned(out + 6 * LANES + s)] = 0.0
+                lanes[unsigned(out + 9 * LANES + s)] = 0.0
         else:
             measured = (R_MEASURED + axis) * LANES
             for s in range(lane_count(lanes)):
-                model = lanes[observer_coefficient + s] * lanes[measured_product + s]
-                model = model + lanes[o + s] / lanes[observer_inertia + s]
-                innovation = lanes[measured + s] - lanes[x + 6 * LANES + s]
-                estimate = model + gain1 * innovation + lanes[x + 9 * LANES + s]
-                lanes[out + 6 * LANES + s] = estimate
-                lanes[out + 9 * LANES + s] = gain2 * innovation
+                model = (
+                    lanes[unsigned(observer_coefficient + s)]
+                    * lanes[unsigned(measured_product + s)]
+                )
+                model = model + lanes[unsigned(o + s)] / lanes[unsigned(observer_inertia + s)]
+                innovation = lanes[unsigned(measured + s)] - lanes[unsigned(x + 6 * LANES + s)]
+                estimate = model + gain1 * innovation + lanes[unsigned(x + 9 * LANES + s)]
+                lanes[unsigned(out + 6 * LANES + s)] = estimate
+                lanes[unsigned(out + 9 * LANES + s)] = gain2 * innovation
         if not record:
             continue
         target_angle = vectors[3 * V_TARGET + axis]
         alpha_odd = vectors[3 * V_ALPHA_ODD + axis]
         signals, command = (R_SIGNALS + axis) * LANES, (R_COMMAND + axis) * LANES
         for s in range(lane_count(lanes)):
-            observed = lanes[observer_coefficient + s] * lanes[product + s]
-            observed = observed + lanes[o + s] / lanes[observer_inertia + s]
-            lanes[signals + s] = lanes[x + s]
-            lanes[signals + 3 * LANES + s] = lanes[x + 3 * LANES + s]
-            lanes[signals + 6 * LANES + s] = lanes[x + 6 * LANES + s]
-            lanes[signals + 9 * LANES + s] = lanes[d + s]
-            lanes[signals + 12 * LANES + s] = lanes[x + 9 * LANES + s]
-            lanes[signals + 15 * LANES + s] = lanes[d + s] - lanes[x + 9 * LANES + s]
-            lanes[signals + 18 * LANES + s] = lanes[acceleration_row + s] - observed
-            lanes[signals + 21 * LANES + s] = lanes[command + s]
-            lanes[signals + 24 * LANES + s] = lanes[q + s]
-            error = alpha_odd * (target_angle - lanes[x + s])
-            lanes[signals + 27 * LANES + s] = error - lanes[euler + s]
+            observed = lanes[unsigned(observer_coefficient + s)] * lanes[unsigned(product + s)]
+            observed = observed + lanes[unsigned(o + s)] / lanes[unsigned(observer_inertia + s)]
+            lanes[unsigned(signals + s)] = lanes[unsigned(x + s)]
+            lanes[unsigned(signals + 3 * LANES + s)] = lanes[unsigned(x + 3 * LANES + s)]
+            lanes[unsigned(signals + 6 * LANES + s)] = lanes[unsigned(x + 6 * LANES + s)]
+            lanes[unsigned(signals + 9 * LANES + s)] = lanes[unsigned(d + s)]
+            lanes[unsigned(signals + 12 * LANES + s)] = lanes[unsigned(x + 9 * LANES + s)]
+            lanes[unsigned(signals + 15 * LANES + s)] = (
+                lanes[unsigned(d + s)] - lanes[unsigned(x + 9 * LANES + s)]
+            )
+            lanes[unsigned(signals + 18 * LANES + s)] = (
+                lanes[unsigned(acceleration_row + s)] - observed
+            )
+            lanes[unsigned(signals + 21 * LANES + s)] = lanes[unsigned(command + s)]
+            lanes[unsigned(signals + 24 * LANES + s)] = lanes[unsigned(q + s)]
+            error = alpha_odd * (target_angle - lanes[unsigned(x + s)])
+            lanes[unsigned(signals + 27 * LANES + s)] = error - lanes[unsigned(euler + s)]
     if record and flags[F_MIXER]:
         if lag == 2:
             _copy(lanes, source + 12, R_SIGNALS + 30, 4)
@@ -480,7 +522,7 @@ def tick(flags, scalars, vectors, mixer, zoh, timed, point, lanes) -> None:
         _copy(lanes, R_OBSERVER + 3, R_CANCELLED, 3)
     else:
         for column in range(3 * LANES):
-            lanes[R_CANCELLED * LANES + column] = 0.0
+            lanes[unsigned(R_CANCELLED * LANES + column)] = 0.0
     _law_torque(flags, scalars, vectors, lanes)
     _actuate(flags, scalars, vectors, mixer, lanes)
     _copy(lanes, R_COMMAND, R_HELD + H_COMMAND, 3)
@@ -498,16 +540,16 @@ def tick(flags, scalars, vectors, mixer, zoh, timed, point, lanes) -> None:
         coefficient_row = (R_PER_SAMPLE + 3 + axis) * LANES
         applied_row = (R_APPLIED + axis) * LANES
         for s in range(lane_count(lanes)):
-            model = lanes[coefficient_row + s] * lanes[measured_product + s]
-            model = model + lanes[applied_row + s] / lanes[inertia_row + s]
-            forcing_rate = model + gain1 * lanes[measured + s]
-            forcing_disturbance = gain2 * lanes[measured + s]
-            rate, disturbance = lanes[rate_row + s], lanes[disturbance_row + s]
-            lanes[rate_row + s] = (
+            model = lanes[unsigned(coefficient_row + s)] * lanes[unsigned(measured_product + s)]
+            model = model + lanes[unsigned(applied_row + s)] / lanes[unsigned(inertia_row + s)]
+            forcing_rate = model + gain1 * lanes[unsigned(measured + s)]
+            forcing_disturbance = gain2 * lanes[unsigned(measured + s)]
+            rate, disturbance = lanes[unsigned(rate_row + s)], lanes[unsigned(disturbance_row + s)]
+            lanes[unsigned(rate_row + s)] = (
                 phi00 * rate + phi01 * disturbance + gamma00 * forcing_rate
                 + gamma01 * forcing_disturbance
             )  # fmt: skip
-            lanes[disturbance_row + s] = (
+            lanes[unsigned(disturbance_row + s)] = (
                 phi10 * rate + phi11 * disturbance + gamma10 * forcing_rate
                 + gamma11 * forcing_disturbance
             )  # fmt: skip
