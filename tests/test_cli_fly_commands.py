@@ -81,8 +81,19 @@ def test_out_writes_traces_and_comparison(tmp_path: Path, capsys) -> None:
         (["--sample-rate", "nan"], "--sample-rate"),
         (["--controller", "ideal"], "--controller"),
         (["--set", "vehicle.inertia=[1, 2]"], "vehicle.inertia"),
+        (["--epsilon", "0.1", "0.2"], "--epsilon"),
+        (["--epsilon", "-1"], "--epsilon"),
+        (["--epsilon", "0.1", "--mismatch"], "--epsilon"),
     ],
-    ids=["zero-rate", "nan-rate", "ideal-controller", "bad-design"],
+    ids=[
+        "zero-rate",
+        "nan-rate",
+        "ideal-controller",
+        "bad-design",
+        "two-epsilons",
+        "epsilon-minus-one",
+        "epsilon-and-mismatch",
+    ],
 )
 def test_bad_input_is_one_line_and_status_two(arguments: list[str], message: str) -> None:
     result = run_cli("fly", "paper", *arguments)

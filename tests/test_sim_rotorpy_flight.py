@@ -33,7 +33,8 @@ from pidob_design.errors import PidobError, UsageError
 from pidob_design.sim.actuators import SPIN_DIRECTIONS, RotorMixer
 from pidob_design.sim.disturbances import DisturbanceModel
 from pidob_design.sim.engine import simulate
-from pidob_design.sim.rotorpy_flight import DEFAULT_FLIGHT_RATE, compare_flight, fly
+from pidob_design.sim.rotorpy_comparison import compare_flight
+from pidob_design.sim.rotorpy_flight import DEFAULT_FLIGHT_RATE, fly
 from pidob_design.sim.rotorpy_vehicle import (
     DEFAULT_MASS,
     FRAME_FLIP,
@@ -288,6 +289,38 @@ def test_the_design_sample_rate_and_a_given_one(paper_design: Design) -> None:
     np.testing.assert_allclose(np.diff(flight.time), 1 / 200.0)
     given = fly(design, baseline=False, sample_rate=100.0)
     assert given.sample_rate_source == "given" and given.time.size == 51
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        pytest.param((), id="observer-mismatch"),
+        pytest.param(("vehicle.max_torque=[0.05, 0.05, 0.05]",), id="mismatch-and-torque-limit"),
+    ],
+)
+def test_the_flight_flies_the_toolbox_loop_with_epsilon_and_torque_limit(overrides) -> None:
+    """ε reaches the flown observer (Ĵ = J(1 + ε)) and ``vehicle.max_torque`` clips the flown
+    command, as in the toolbox's sampled loop: the reference is ``pidob simulate`` of the same
+    design at the same ε, within the kinematic allowance LATE_RTOL."""
+    epsilon = np.array([0.4, -0.3, 0.2])
+    design = load_design("paper", [*SHORT, *overrides])
+    comparison = compare_flight(design, baseline=False, epsilon=epsilon)
+    flight, toolbox = comparison.flight, comparison.toolbox
+    assert flight.epsilon == tuple(epsilon) and flight.to_dict()["epsilon"] == list(epsilon)
+    np.testing.assert_array_equal(toolbox.epsilon, epsilon)
+    np.testing.assert_allclose(
+        flight.metrics.max_error_after_transient[:2],
+        toolbox.metrics.max_error_after_transient[:2],
+        rtol=LATE_RTOL,
+    )
+    nominal = fly(design, baseline=False)
+    assert not np.allclose(flight.attitude, nominal.attitude, rtol=0, atol=1e-6)
+    if overrides:
+        assert np.abs(flight.torque_command).max() <= 0.05
+        assert np.isclose(np.abs(flight.torque_command[:, :2]).max(), 0.05, rtol=0, atol=1e-15)
+    else:
+        assert np.abs(flight.torque_command[:, :2]).max() > 0.05
 
 
 # ----------------------------------------------------------------------------- refusals

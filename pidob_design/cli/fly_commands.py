@@ -10,7 +10,9 @@ from pathlib import Path
 from pidob_design.atomic import atomic_directory, atomic_write_text
 from pidob_design.cli.common import (
     add_design_argument,
+    add_epsilon_arguments,
     add_json_flag,
+    epsilon_from_args,
     load_design_from_args,
     print_json,
 )
@@ -20,13 +22,13 @@ from pidob_design.design.schema import AXES
 from pidob_design.display import format_number
 from pidob_design.errors import UsageError
 from pidob_design.serialisation import csv_text, to_jsonable
+from pidob_design.sim.engine import mismatch_epsilon
 from pidob_design.sim.metrics import METRIC_LABELS
+from pidob_design.sim.rotorpy_comparison import FlightComparison, compare_flight
 from pidob_design.sim.rotorpy_flight import (
     COMPARED_METRICS,
     DEFAULT_FLIGHT_RATE,
     FLIGHT_CONTROLLERS,
-    FlightComparison,
-    compare_flight,
 )
 from pidob_design.sim.rotorpy_vehicle import RotorpyUnavailableError, rotorpy_available
 
@@ -46,7 +48,8 @@ def _print(comparison: FlightComparison, folder: Path | None) -> None:
     vehicle = flight.vehicle
     print(
         f"{flight.design_name}: flown in rotorpy {flight.rotorpy_version} Multirotor, controller "
-        f"{flight.controller} at {flight.sample_rate:g} Hz for {flight.time[-1]:g} s "
+        f"{flight.controller} at {flight.sample_rate:g} Hz for {flight.time[-1]:g} s, "
+        f"ε = [{', '.join(f'{value:g}' for value in flight.epsilon)}] "
         f"(wall time {flight.elapsed:.1f} s)"
     )
     inertia = ", ".join(f"{value:g}" for value in vehicle.inertia)
@@ -91,13 +94,17 @@ def fly_command(arguments: argparse.Namespace) -> int:
         raise UsageError(f"--sample-rate: must be a positive number of Hz, got {rate:g}")
     if not rotorpy_available():
         raise RotorpyUnavailableError()
+    epsilon = epsilon_from_args(arguments)
     design = load_design_from_args(arguments)
+    if epsilon == "design":
+        epsilon = mismatch_epsilon(design)
     comparison = compare_flight(
         design,
         arguments.controller,
         sample_rate=arguments.sample_rate,
         aerodynamics=not arguments.no_aero,
         baseline=not arguments.no_baseline,
+        epsilon=epsilon,
     )
     if arguments.out is not None:
         _write(comparison, arguments.out)
@@ -128,6 +135,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default="composite",
         help="composite (observer) or none (baseline); default composite",
     )
+    add_epsilon_arguments(parser)
     parser.add_argument(
         "--sample-rate",
         type=float,

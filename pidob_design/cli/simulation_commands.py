@@ -12,7 +12,9 @@ import numpy as np
 from pidob_design.atomic import atomic_directory, atomic_write_text
 from pidob_design.cli.common import (
     add_design_argument,
+    add_epsilon_arguments,
     add_json_flag,
+    epsilon_from_args,
     load_design_from_args,
     print_json,
 )
@@ -34,21 +36,6 @@ __all__ = ["register"]
 
 _ROWS: tuple[str, ...] = (*SUMMARY_METRICS, "chattering_rate")
 """Per-axis metrics of the ``pidob simulate`` table (labels and units from the catalogues)."""
-
-
-def _epsilon(arguments: argparse.Namespace) -> object:
-    if arguments.epsilon is not None and arguments.mismatch:
-        raise UsageError("--epsilon: give either --epsilon or --mismatch, not both")
-    if arguments.mismatch:
-        return "design"
-    if arguments.epsilon is None:
-        return None
-    values = arguments.epsilon
-    if len(values) not in (1, 3):
-        raise UsageError(f"--epsilon: expected 1 or 3 values, got {len(values)}")
-    if any(not math.isfinite(value) or value <= -1.0 for value in values):
-        raise UsageError("--epsilon: each ε must be finite and > −1")
-    return values * 3 if len(values) == 1 else values
 
 
 def _per_axis(values: list[float] | None, option: str, default: float) -> list[float]:
@@ -84,7 +71,7 @@ def simulate_command(arguments: argparse.Namespace) -> int:
     folder = _output_folder(arguments.out, "--out")
     if arguments.noise_seed is not None and arguments.noise_seed < 0:
         raise UsageError(f"--noise-seed: must be non-negative, got {arguments.noise_seed}")
-    epsilon = _epsilon(arguments)
+    epsilon = epsilon_from_args(arguments)
     dispersion = _disturbance(arguments)
     design = load_design_from_args(arguments)
     result = simulate(
@@ -305,18 +292,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default="composite",
         help="composite (observer), none (baseline) or ideal (knows d); default composite",
     )
-    parser.add_argument(
-        "--epsilon",
-        type=float,
-        nargs="+",
-        metavar="EPS",
-        help="observer inertia mismatch ε (1 or 3 values), Ĵ = J(I + diag ε)",
-    )
-    parser.add_argument(
-        "--mismatch",
-        action="store_true",
-        help="use the design's mismatch (mismatch.epsilon, or drawn from mismatch.interval)",
-    )
+    add_epsilon_arguments(parser)
     parser.add_argument(
         "--noise-seed", type=int, help="sensor-noise seed (default simulation.seed)"
     )

@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 import time as wall_clock
 from dataclasses import dataclass, field, replace
-from typing import Any, ClassVar, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -39,15 +39,14 @@ from numpy.typing import ArrayLike, NDArray
 from pidob_design.design.schema import AXES, Design
 from pidob_design.display import html_block, html_table
 from pidob_design.errors import UsageError
-from pidob_design.serialisation import Serialisable, to_jsonable
-from pidob_design.sim.actuators import build_mixer
+from pidob_design.serialisation import to_jsonable
+from pidob_design.sim.actuators import build_mixer, clip_torque
 from pidob_design.sim.controllers import BacksteppingLaw, CompositeController
 from pidob_design.sim.disturbances import DisturbanceModel
-from pidob_design.sim.engine import simulate
 from pidob_design.sim.metrics import SUMMARY_METRICS, MetricAccumulator, Metrics, settling_band
 from pidob_design.sim.observer import PIDisturbanceObserver
 from pidob_design.sim.plant import body_rates_from_euler_rates
-from pidob_design.sim.results import SimulationResult, read_only
+from pidob_design.sim.results import read_only
 from pidob_design.sim.rotorpy_vehicle import (
     FRAME_FLIP,
     FlightVehicle,
@@ -67,10 +66,8 @@ __all__ = [
     "FLIGHT_CONTROLLERS",
     "MAX_BODY_RATE",
     "MIN_TILT_FACTOR",
-    "FlightComparison",
     "FlightController",
     "FlightResult",
-    "compare_flight",
     "design_controller",
     "fly",
 ]
@@ -102,24 +99,48 @@ class FlightController(Protocol):
         ...
 
 
-def design_controller(design: Design, compensation: str = "composite") -> CompositeController:
+def design_controller(
+    design: Design, compensation: str = "composite", epsilon: ArrayLike | None = None
+) -> CompositeController:
     """The design's discrete controller, built as the toolbox's sampled loop builds it.
 
-    Nominal observer (Ĵ = J), the design's initial estimates, and the toolbox's allocation
-    (rotor-speed clipping) when the design has a mixer.
+    The observer's inertia model is Ĵ = J (1 + ε) (nominal for ``epsilon`` None), with the
+    design's initial estimates; the observer is told the torque the toolbox's actuator model
+    delivers: the command clipped to ±``vehicle.max_torque`` when given, then the rotor-speed
+    clipping of the mixer when the design has one
+    (:meth:`pidob_design.sim.closedloop.ClosedLoopModel.actuate`).
     """
     law = BacksteppingLaw.from_design(design)
     simulation = design.simulation
+    mismatch = np.zeros(3) if epsilon is None else np.asarray(epsilon, dtype=float)
     observer = PIDisturbanceObserver(
         design.observer.k1,
         design.observer.k2,
-        law.inertia,
+        tuple(float(value) for value in np.asarray(law.inertia) * (1.0 + mismatch)),
         simulation.initial_rate_estimate,
         simulation.initial_disturbance_estimate,
     )
     mixer, _ = build_mixer(design.vehicle)
-    allocate = None if mixer is None else mixer.delivered_torque
+    limit = design.vehicle.max_torque
+
+    def delivered(command: Array) -> Array:
+        if limit is not None:
+            command = clip_torque(command, limit)
+        return command if mixer is None else mixer.delivered_torque(command)
+
+    allocate = None if mixer is None and limit is None else delivered
     return CompositeController(law, observer, compensation, allocate)
+
+
+def _flight_epsilon(epsilon: ArrayLike | None) -> Array:
+    if epsilon is None:
+        return np.zeros(3)
+    values = np.asarray(epsilon, dtype=float).reshape(-1)
+    if values.size == 1:
+        values = np.repeat(values, 3)
+    if values.size != 3 or not np.all(np.isfinite(values)) or np.any(values <= -1.0):
+        raise UsageError("epsilon: expected 1 or 3 finite values, each > −1")
+    return values
 
 
 @dataclass(frozen=True)
@@ -142,7 +163,8 @@ class FlightResult:
     attitude, rates : ndarray, shape (points, 3)
         ZYX Euler angles in rad and body rates in rad/s (toolbox axes).
     torque_command, torque : ndarray, shape (points, 3)
-        Commanded torque, and the torque rotorpy's rotor speeds deliver, N·m (toolbox axes).
+        Torque commanded to rotorpy (the controller's, clipped to ±``vehicle.max_torque`` when
+        given), and the torque rotorpy's rotor speeds deliver, N·m (toolbox axes).
     disturbance : ndarray, shape (points, 3)
         d at the ticks, rad/s².
     disturbance_estimate : ndarray, shape (points, 3)
@@ -184,6 +206,7 @@ class FlightResult:
     divergence_reason: str | None = None
     notes: tuple[str, ...] = field(default=())
     elapsed: float = 0.0
+    epsilon: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def to_dict(self) -> dict[str, Any]:
         """Metrics and flight description, JSON-ready (metrics keyed like ``pidob simulate``)."""
@@ -194,6 +217,7 @@ class FlightResult:
                 "simulator": f"rotorpy {self.rotorpy_version} Multirotor",
                 "sample_rate": float(self.sample_rate),
                 "sample_rate_source": self.sample_rate_source,
+                "epsilon": list(self.epsilon),
                 "duration": float(self.time[-1]),
                 "vehicle": self.vehicle,
                 "diverged": self.diverged,
@@ -291,6 +315,7 @@ def fly(
     aerodynamics: bool = True,
     baseline: bool = True,
     flight_controller: FlightController | None = None,
+    epsilon: ArrayLike | None = None,
 ) -> FlightResult:
     """Fly the design's discrete controller in rotorpy's Multirotor.
 
@@ -309,6 +334,10 @@ def fly(
         Also fly the no-compensation baseline and fill ``metrics.improvement``.
     flight_controller : FlightController, optional
         Any object with the embedding interface, flown instead of the design's controller.
+    epsilon : array_like, shape (3,) or scalar, optional
+        Inertia-model error of the design's observer, Ĵ = J (1 + ε) (default 0: nominal).
+        The commanded torque is clipped to ±``vehicle.max_torque`` before rotorpy allocates
+        it, as in the toolbox's simulator.
 
     Returns
     -------
@@ -324,6 +353,7 @@ def fly(
         allowed = ", ".join(FLIGHT_CONTROLLERS)
         raise UsageError(f"controller: expected one of {allowed}, got {controller!r}")
     rate, rate_source = _resolve_rate(design, sample_rate)
+    mismatch = _flight_epsilon(epsilon)
     vehicle = flight_vehicle(design, aerodynamics=aerodynamics)
     simulation = design.simulation
     period = 1.0 / rate
@@ -350,7 +380,7 @@ def fly(
     embedded = flight_controller
     label = "custom"
     if embedded is None:
-        embedded = design_controller(design, controller)
+        embedded = design_controller(design, controller, mismatch)
         label = controller
     observer = getattr(embedded, "observer", None)
     noise = simulation.noise
@@ -374,8 +404,9 @@ def fly(
             "velocity",
         )
     }
+    torque_limit = design.vehicle.max_torque
     reason = None
-    command = np.zeros(3)
+    applied = np.zeros(3)
     saturated = np.zeros(4)
     started = wall_clock.perf_counter()
     for tick in range(ticks + 1):
@@ -392,16 +423,17 @@ def fly(
             command = np.asarray(
                 embedded.update(measured_rates, measured_attitude, period), dtype=float
             )
+            applied = command if torque_limit is None else clip_torque(command, torque_limit)
             control = {
                 "cmd_thrust": _collective_thrust(vehicle, plant.g, state),
-                "cmd_moment": FRAME_FLIP * command,
+                "cmd_moment": FRAME_FLIP * applied,
             }
             wanted = plant.get_cmd_motor_speeds(state, control)
             saturated = ((wanted < vehicle.speed_min) | (wanted > vehicle.speed_max)).astype(float)
         speeds = state["rotor_speeds"]
         records["attitude"].append(attitude)
         records["rates"].append(rates)
-        records["command"].append(command)
+        records["command"].append(applied)
         records["torque"].append(FRAME_FLIP * (moment_rows @ (vehicle.thrust_constant * speeds**2)))
         records["disturbance"].append(disturbance(t, attitude[None], rates[None])[0])
         records["speed"].append(speeds.copy())
@@ -457,7 +489,10 @@ def fly(
     if abs(ticks * period - simulation.duration) > 1e-9:
         notes.append(f"flight length rounded to {ticks * period:g} s (whole controller periods)")
     if baseline and label != "none" and not diverged:
-        reference = fly(design, "none", sample_rate=rate, aerodynamics=aerodynamics, baseline=False)
+        reference = fly(
+            design, "none", sample_rate=rate, aerodynamics=aerodynamics, baseline=False,
+            epsilon=mismatch,
+        )  # fmt: skip
         metrics = metrics.with_baseline(reference.metrics.max_error_after_transient)
     return FlightResult(
         design_name=design.name,
@@ -482,104 +517,5 @@ def fly(
         divergence_reason=reason,
         notes=tuple(notes),
         elapsed=elapsed,
+        epsilon=tuple(float(value) for value in mismatch),
     )
-
-
-def _ratio(flown: float | None, toolbox: float | None) -> float | None:
-    if flown is None or toolbox is None or toolbox == 0:
-        return None
-    return flown / toolbox
-
-
-@dataclass(frozen=True)
-class FlightComparison(Serialisable):
-    """A rotorpy flight side by side with the toolbox's run of the same discrete controller.
-
-    Attributes
-    ----------
-    flight : FlightResult
-    toolbox : SimulationResult
-        ``simulate`` of the design at the flown rate (the design itself when it is sampled at
-        that rate).
-    toolbox_sample_rate_changed : bool
-        True when the design runs in continuous time and the toolbox run was sampled at the
-        flown rate so that both fly the same discrete controller.
-    """
-
-    flight: FlightResult
-    toolbox: SimulationResult
-    toolbox_sample_rate_changed: bool
-
-    json_omitted = frozenset({"toolbox_sample_rate_changed"})
-    json_properties = ("ratios", "compared_metrics", "notes")
-    json_keys: ClassVar[dict[str, str]] = {"ratios": "ratio"}
-
-    @property
-    def compared_metrics(self) -> tuple[str, ...]:
-        """The metrics compared (:data:`COMPARED_METRICS`)."""
-        return COMPARED_METRICS
-
-    @property
-    def ratios(self) -> dict[str, dict[str, float | None]]:
-        """flown / toolbox per axis and metric of :data:`COMPARED_METRICS` (None if undefined)."""
-        flown = self.flight.metrics.to_dict()["axes"]
-        toolbox = self.toolbox.metrics.to_dict()["axes"]
-        return {
-            axis: {key: _ratio(flown[axis][key], toolbox[axis][key]) for key in COMPARED_METRICS}
-            for axis in AXES
-        }
-
-    @property
-    def notes(self) -> tuple[str, ...]:
-        """The flight's notes, then how the toolbox run was made."""
-        extra = []
-        if self.toolbox_sample_rate_changed:
-            extra.append(
-                f"toolbox run sampled at the same {self.flight.sample_rate:g} Hz "
-                f"(pidob simulate --set simulation.sample_rate={self.flight.sample_rate:g})"
-            )
-        return (*self.flight.notes, *extra)
-
-    def _repr_html_(self) -> str:
-        flown = self.flight.metrics.to_dict()["axes"]
-        toolbox = self.toolbox.metrics.to_dict()["axes"]
-        ratios = self.ratios
-        rows = [
-            [f"{key} ({axis})", flown[axis][key], toolbox[axis][key], ratios[axis][key]]
-            for key in COMPARED_METRICS
-            for axis in AXES
-        ]
-        title = (
-            f"{self.flight.design_name}: rotorpy {self.flight.rotorpy_version} flight against "
-            f"the toolbox, controller {self.flight.controller} at {self.flight.sample_rate:g} Hz"
-        )
-        table = html_table(["metric", "rotorpy", "toolbox", "ratio"], rows)
-        return html_block(title, table, notes=self.notes)
-
-
-def compare_flight(
-    design: Design,
-    controller: str = "composite",
-    *,
-    sample_rate: float | None = None,
-    aerodynamics: bool = True,
-    baseline: bool = True,
-) -> FlightComparison:
-    """Fly the design in rotorpy and simulate it in the toolbox at the same controller rate.
-
-    Parameters are those of :func:`fly`.
-
-    Returns
-    -------
-    FlightComparison
-    """
-    flight = fly(
-        design, controller, sample_rate=sample_rate, aerodynamics=aerodynamics, baseline=baseline
-    )
-    changed = design.simulation.sample_rate != flight.sample_rate
-    toolbox_design = design
-    if changed:
-        simulation = design.simulation.with_sample_rate(flight.sample_rate)
-        toolbox_design = replace(design, simulation=simulation)
-    toolbox = simulate(toolbox_design, controller, baseline=baseline)
-    return FlightComparison(flight, toolbox, changed)

@@ -1,6 +1,6 @@
 """The independent-plant section: the design's discrete controller flown in rotorpy.
 
-:func:`pidob_design.sim.rotorpy_flight.compare_flight` flies the composite controller and its
+:func:`pidob_design.sim.rotorpy_comparison.compare_flight` flies the composite controller and its
 no-compensation baseline in rotorpy's Multirotor (quaternion 6-DoF dynamics, motors,
 aerodynamics) and simulates the same discrete controller in the toolbox; the section sets the
 metrics side by side with their ratio. Without the optional extra the section says which
@@ -30,7 +30,7 @@ from pidob_design.report.figures import (
 )
 from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
 from pidob_design.serialisation import csv_text
-from pidob_design.sim.rotorpy_flight import FlightComparison, compare_flight
+from pidob_design.sim.rotorpy_comparison import FlightComparison, compare_flight
 from pidob_design.sim.rotorpy_vehicle import RotorpyUnavailableError, rotorpy_available
 
 __all__ = ["SECTION"]
