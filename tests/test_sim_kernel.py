@@ -15,7 +15,11 @@ import pytest
 from pidob_design.design import load_design
 from pidob_design.sim import engine, simulate, simulate_batch
 from pidob_design.sim.closedloop import CHANNELS, ClosedLoopModel
-from pidob_design.sim.compiled_engine import compiled_unavailable, integrate_compiled
+from pidob_design.sim.compiled_engine import (
+    _zoh_matrices,
+    compiled_unavailable,
+    integrate_compiled,
+)
 from pidob_design.sim.integrator import plan_steps
 from pidob_design.sim.sampling import draw_samples
 
@@ -238,3 +242,21 @@ def test_a_sample_is_bit_identical_alone_in_a_batch_of_1000_and_in_stretches(sou
             value = getattr(alone["metrics"], name)
             if isinstance(value, np.ndarray):
                 np.testing.assert_array_equal(value[0], getattr(batch["metrics"], name)[index])
+
+
+def test_shared_observer_discretisation_matches_cont2discrete() -> None:
+    """The sampled observer's (Φ, Γ), computed once per gains and period and shared by the
+    batches, equal scipy.signal.cont2discrete's zero-order hold of ẋ = A x + u,
+    A = [[−k1, 1], [−k2, 0]], and cannot be changed by a caller."""
+    from scipy.signal import cont2discrete
+
+    k1, k2, period = (40.0, 35.0, 40.0), (900.0, 700.0, 900.0), 1.0 / 250.0
+    transition, integral = _zoh_matrices(k1, k2, period)
+    for axis in range(3):
+        system = (np.array([[-k1[axis], 1.0], [-k2[axis], 0.0]]), np.eye(2), np.eye(2), 0.0)
+        phi, gamma, *_ = cont2discrete(system, period, method="zoh")
+        np.testing.assert_allclose(transition[axis], phi, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(integral[axis], gamma, rtol=1e-12, atol=1e-15)
+    assert _zoh_matrices(k1, k2, period)[0] is transition
+    with pytest.raises(ValueError):
+        transition[0, 0, 0] = 0.0

@@ -12,6 +12,7 @@ disturbance given by expressions (their compiled numpy closures are not translat
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -72,6 +73,17 @@ def _constant_and_timed(model: ClosedLoopModel) -> tuple[Array, list]:
         else:
             timed.append(term)
     return constant, timed
+
+
+@functools.lru_cache(maxsize=64)
+def _zoh_matrices(k1: tuple, k2: tuple, period: float) -> tuple[Array, Array]:
+    """:func:`~pidob_design.sim.observer.zoh_observer_matrices`, once per gains and period in
+    a process: the batches of a campaign share them, and each call of scipy's ``expm`` leaves
+    the BLAS worker threads spinning for about 0.1 s of CPU."""
+    transition, integral = zoh_observer_matrices(np.array(k1), np.array(k2), period)
+    transition.setflags(write=False)
+    integral.setflags(write=False)
+    return transition, integral
 
 
 def _pack(
@@ -148,8 +160,11 @@ def _pack(
     zoh = np.zeros((2, 3, 2, 2))
     observer = np.zeros((model.samples, 2, 3))
     if model.sampled:
-        zoh[0], zoh[1] = zoh_observer_matrices(vectors[layout.V_K1], vectors[layout.V_K2],
-                                               1.0 / design.simulation.sample_rate)  # fmt: skip
+        zoh[0], zoh[1] = _zoh_matrices(
+            tuple(vectors[layout.V_K1].tolist()),
+            tuple(vectors[layout.V_K2].tolist()),
+            1.0 / design.simulation.sample_rate,
+        )
         observer[:, 0] = model.controller.observer.rate_estimate
         observer[:, 1] = model.controller.observer.disturbance_estimate
     # the loop's constants go to the kernel as tuples (kernel_layout's docstring)

@@ -9,8 +9,15 @@ block; lanes past the batch's end repeat its last sample and are discarded). A b
 RK4 stages, slopes, held controller values and intermediate signals are rows of one flat buffer
 with the sample innermost (row r, lane s at ``r * LANES + s``), and every arithmetic step of the
 right-hand side and of the RK4 combination is a loop over the lanes of a row, which LLVM's loop
-vectoriser turns into SIMD instructions. The per-point bookkeeping (divergence checks, metrics,
-trace recording) stays a scalar loop over the block's samples.
+vectoriser turns into SIMD instructions. Two things keep those loops vectorised: the buffer is
+indexed with unsigned integers (:data:`~pidob_design.sim.kernel_layout.unsigned`: no
+negative-index wrap per access, which would leave a loop over a run-time number of state
+columns lane by lane), and the right-hand side always reads the stage rows and writes the
+derivative rows (for k1 the state is first copied to the stage rows, and each k is copied to its
+slope rows as the next stage is formed), so that no loop needs a run-time overlap check, whose
+cost sends a 16-trip loop to its scalar path. The per-point bookkeeping (divergence checks,
+metrics, trace recording) stays a scalar loop over the block's samples: switched off, it
+saves about a tenth of the cost; the four right-hand-side evaluations are most of the rest.
 
 Why a sample's result does not depend on its batch, its lane or the stretches a run is cut into:
 each lane performs the same sequence of IEEE-754 double operations on its own data, whether the
@@ -60,6 +67,7 @@ from pidob_design.sim.kernel_layout import (
     M_SQUARES_LATE,
     MAX_WIDTH,
     R_BAND,
+    R_DERIVATIVE,
     R_HELD,
     R_METRICS,
     R_OBSERVER,
@@ -262,28 +270,39 @@ def _flag_suspects(flags, scalars, lanes, width) -> None:
 
 @jit_inline
 def _stage(lanes, width, slope, factor) -> None:
-    """Stage rows = state rows + factor · slope rows, for every lane."""
+    """Slope rows ``slope`` … = the derivative rows; stage rows = state rows + factor · slope,
+    for every lane."""
     for column in range(width):
-        row = (R_STATE + column) * LANES
+        row, derivative = (R_STATE + column) * LANES, (R_DERIVATIVE + column) * LANES
         stage, slope_row = (R_STAGE + column) * LANES, (slope + column) * LANES
         for s in range(lane_count(lanes)):
-            lanes[unsigned(stage + s)] = (
-                lanes[unsigned(row + s)] + factor * lanes[unsigned(slope_row + s)]
-            )
+            value = lanes[unsigned(derivative + s)]
+            lanes[unsigned(slope_row + s)] = value
+            lanes[unsigned(stage + s)] = lanes[unsigned(row + s)] + factor * value
+
+
+@jit_inline
+def _load_stage(lanes, width) -> None:
+    """Stage rows = state rows (the right-hand side reads the stage rows)."""
+    for column in range(width):
+        row, stage = (R_STATE + column) * LANES, (R_STAGE + column) * LANES
+        for s in range(lane_count(lanes)):
+            lanes[unsigned(stage + s)] = lanes[unsigned(row + s)]
 
 
 @jit_inline
 def _step(flags, scalars, vectors, mixer, timed, point, lanes, width, half, step, sixth) -> None:
     """One RK4 step (integrator.rk4_step's operations) of every lane from the state rows and
-    k1; the lanes whose stepping row is 1.0 take it, the others keep their state."""
+    k1 (in the derivative rows); the lanes whose stepping row is 1.0 take it, the others keep
+    their state. k4 is read from the derivative rows."""
     slope1, slope2 = R_SLOPES, R_SLOPES + MAX_WIDTH
-    slope3, slope4 = R_SLOPES + 2 * MAX_WIDTH, R_SLOPES + 3 * MAX_WIDTH
+    slope3, slope4 = R_SLOPES + 2 * MAX_WIDTH, R_DERIVATIVE
     _stage(lanes, width, slope1, half)
-    evaluate(flags, scalars, vectors, mixer, timed, point, 1, lanes, R_STAGE, slope2, False)
+    evaluate(flags, scalars, vectors, mixer, timed, point, 1, lanes, False)
     _stage(lanes, width, slope2, half)
-    evaluate(flags, scalars, vectors, mixer, timed, point, 1, lanes, R_STAGE, slope3, False)
+    evaluate(flags, scalars, vectors, mixer, timed, point, 1, lanes, False)
     _stage(lanes, width, slope3, step)
-    evaluate(flags, scalars, vectors, mixer, timed, point, 2, lanes, R_STAGE, slope4, False)
+    evaluate(flags, scalars, vectors, mixer, timed, point, 2, lanes, False)
     stepping = R_STEPPING * LANES
     for column in range(width):
         row = (R_STATE + column) * LANES
@@ -436,8 +455,8 @@ def run_points(
                         ]
             if ticking and sampled:
                 tick(flags, scalars, vectors, mixer, zoh, timed, point, lanes)
-            evaluate(flags, scalars, vectors, mixer, timed, point, 0, lanes, R_STATE, R_SLOPES,
-                     True)  # fmt: skip
+            _load_stage(lanes, width)
+            evaluate(flags, scalars, vectors, mixer, timed, point, 0, lanes, True)
             moving = False
             for s in range(count):
                 sample = block + s

@@ -163,8 +163,8 @@ MAX_WIDTH = 16
 # rows of the lanes buffer
 R_STATE = 0  # MAX_WIDTH: the state at the current point
 R_STAGE = R_STATE + MAX_WIDTH  # MAX_WIDTH: the RK4 stage state
-R_SLOPES = R_STAGE + MAX_WIDTH  # 4 × MAX_WIDTH: k1 … k4
-R_HELD = R_SLOPES + 4 * MAX_WIDTH  # H_COUNT: values held over a controller tick
+R_SLOPES = R_STAGE + MAX_WIDTH  # 3 × MAX_WIDTH: k1 … k3 (k4 stays in the derivative rows)
+R_HELD = R_SLOPES + 3 * MAX_WIDTH  # H_COUNT: values held over a controller tick
 R_PER_SAMPLE = R_HELD + H_COUNT  # 12: Ĵ, its gyroscopic coefficients, disturbance scale, bias
 R_OBSERVER = R_PER_SAMPLE + 12  # 6: the sampled observer's (ω̂, d̂) between ticks
 R_SIGNALS = R_OBSERVER + 6  # SIGNAL_WIDTH: the signals of the current point
@@ -189,7 +189,8 @@ R_MEASURED_PRODUCTS = R_PRODUCTS + 3  # the same of the measured rates
 R_BAND = R_MEASURED_PRODUCTS + 3  # 1: settling band, rad
 R_METRICS = R_BAND + 1  # 4 · M_COUNT: the accumulated metrics (kernel.M_*), four columns each
 R_SUSPECT = R_METRICS + 4 * M_COUNT  # 1: 1.0 where the state after a step may have diverged
-ROWS = R_SUSPECT + 1
+R_DERIVATIVE = R_SUSPECT + 1  # MAX_WIDTH: the right-hand side of the stage rows
+ROWS = R_DERIVATIVE + MAX_WIDTH
 
 
 unsigned = np.uint64

@@ -35,6 +35,7 @@ from pidob_design.sim.kernel_layout import (
     R_CANCELLED,
     R_COMMAND,
     R_DELIVERED,
+    R_DERIVATIVE,
     R_DISTURBANCE,
     R_HELD,
     R_LAW_RATES,
@@ -46,6 +47,7 @@ from pidob_design.sim.kernel_layout import (
     R_PRODUCTS,
     R_RATES,
     R_SIGNALS,
+    R_STAGE,
     R_STATE,
     R_THRUST,
     R_TRIGONOMETRY,
@@ -368,11 +370,15 @@ def _disturbance(flags, vectors, lanes, attitude, timed, point, stage) -> None:
 
 
 @jit
-def evaluate(flags, scalars, vectors, mixer, timed, point, stage, lanes, source, target,
-             record) -> None:  # fmt: skip
-    """ClosedLoopModel.evaluate for every lane: the state in rows ``source`` …, the
-    derivative into rows ``target`` … and, if ``record``, the 38 signal columns
-    (CHANNEL_ORDER) into the signal rows."""
+def evaluate(flags, scalars, vectors, mixer, timed, point, stage, lanes, record) -> None:
+    """ClosedLoopModel.evaluate for every lane: the state in the stage rows, the derivative
+    into the derivative rows and, if ``record``, the 38 signal columns (CHANNEL_ORDER) into
+    the signal rows.
+
+    Both row blocks are fixed (not arguments): every row of every lane loop is then a
+    compile-time constant, so the vectoriser needs no run-time overlap checks, whose cost
+    would send a 16-trip loop down its scalar path."""
+    source, target = R_STAGE, R_DERIVATIVE
     _disturbance(flags, vectors, lanes, source, timed, point, stage)
     noisy = flags[F_NOISY]
     if noisy:
