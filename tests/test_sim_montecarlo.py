@@ -175,3 +175,13 @@ def test_envelope_percentiles_equal_numpy_nanpercentile_to_the_bit(with_nan: boo
         warnings.simplefilter("ignore", RuntimeWarning)
         reference = np.nanpercentile(values, percentiles, axis=0)
     np.testing.assert_array_equal(_nan_percentiles(values, percentiles), reference)
+
+
+@pytest.mark.parametrize("interval", [(1.0, 1.0), (0.0, 0.0), (-0.25, -0.25)], ids=str)
+def test_a_degenerate_interval_gives_what_its_draw_would(interval) -> None:
+    """Reference: numpy's Generator.uniform(low, low) on the same stream returns low exactly."""
+    from pidob_design.sim.sampling import _uniform, sample_seed_sequence
+
+    sequence = sample_seed_sequence(5, 17).spawn(4)[2]
+    drawn = np.random.default_rng(sequence).uniform(interval[0], interval[1], size=3)
+    np.testing.assert_array_equal(_uniform(sequence, interval), drawn)

@@ -119,7 +119,11 @@ def _interval(value: tuple[float, float] | None, name: str) -> tuple[float, floa
 
 
 def _uniform(sequence: np.random.SeedSequence, interval: tuple[float, float]) -> Array:
-    return np.random.default_rng(sequence).uniform(interval[0], interval[1], size=3)
+    low, high = interval
+    if low == high:
+        # low + (high − low)·U is low exactly: the draw is skipped, not changed
+        return np.full(3, low)
+    return np.random.default_rng(sequence).uniform(low, high, size=3)
 
 
 def draw_samples(
