@@ -21,11 +21,27 @@
     );
   }
 
+  /** The legend row of series ``index`` (uPlot leaves the x series out of a time legend). */
+  function legendRow(u, index) {
+    const rows = u.root.querySelectorAll(".u-legend .u-series");
+    return rows[index - (u.series.length - rows.length)];
+  }
+
+  /** Show or hide a series, and its legend row with it (an empty slot is not listed). */
+  function showSeries(u, index, show) {
+    if (u.series[index].show !== show) {
+      u.setSeries(index, { show: show });
+    }
+    const row = legendRow(u, index);
+    if (row) {
+      row.style.display = show ? "" : "none";
+    }
+  }
+
   /** Recolour a series; uPlot reads series.stroke/fill as functions at draw time. */
   function setColor(u, index, key, color) {
     u.series[index][key] = () => color;
-    const rows = u.root.querySelectorAll(".u-legend .u-series");
-    const row = rows[index - (u.series.length - rows.length)];
+    const row = legendRow(u, index);
     const marker = row && row.querySelector(".u-marker");
     if (marker) {
       marker.style[key === "stroke" ? "borderColor" : "background"] = color;
@@ -176,6 +192,7 @@
     ALL_MET_COLOR: ALL_MET_COLOR,
     axisOptions: axisOptions,
     setColor: setColor,
+    showSeries: showSeries,
     hexAlpha: hexAlpha,
     sizeOf: sizeOf,
     decadeSplits: decadeSplits,

@@ -10,7 +10,7 @@
 
   const M = window.PidobMath;
   const K = window.PidobChartKit;
-  const { AXIS_COLORS, axisOptions, setColor, sizeOf, decadeSplits, logTickValues } = K;
+  const { AXIS_COLORS, axisOptions, setColor, showSeries, sizeOf, decadeSplits, logTickValues } = K;
   const { lineSeries, markerSeries, equalAspectRanges, drawVerticalMarkers, timeValue } = K;
 
   let data = null;
@@ -35,9 +35,7 @@
     if (candidate) {
       setColor(u, index, "stroke", candidate.color);
     }
-    if (u.series[index].show !== Boolean(candidate)) {
-      u.setSeries(index, { show: Boolean(candidate) });
-    }
+    showSeries(u, index, Boolean(candidate));
   }
 
   /** Hidden series, one per candidate slot, for a chart sharing its x values. */

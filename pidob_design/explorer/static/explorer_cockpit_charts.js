@@ -8,7 +8,7 @@
   "use strict";
 
   const K = window.PidobChartKit;
-  const { AXIS_COLORS, axisOptions, sizeOf, lineSeries, markerSeries, equalAspectRanges, setColor } = K;
+  const { AXIS_COLORS, axisOptions, sizeOf, lineSeries, markerSeries, equalAspectRanges, setColor, showSeries } = K;
   const LETTERS = ["A", "B", "C", "D"];
   const CANDIDATES = LETTERS.length;
 
@@ -95,7 +95,7 @@
       if (candidate) {
         setColor(u, series, "stroke", candidate.color);
       }
-      u.setSeries(series, { show: Boolean(candidate) });
+      showSeries(u, series, Boolean(candidate));
     }
     u.setData(rows);
   }
@@ -122,7 +122,7 @@
       if (candidate) {
         setColor(u, 2 + data.axes.length + index, "stroke", candidate.color);
       }
-      u.setSeries(2 + data.axes.length + index, { show: Boolean(candidate) });
+      showSeries(u, 2 + data.axes.length + index, Boolean(candidate));
     }
     let box;
     if (u.sampled) {
