@@ -22,7 +22,6 @@ from pidob_design.design.schema import AXES
 from pidob_design.display import format_number
 from pidob_design.errors import UsageError
 from pidob_design.serialisation import csv_text, to_jsonable
-from pidob_design.sim.engine import mismatch_epsilon
 from pidob_design.sim.metrics import METRIC_LABELS
 from pidob_design.sim.rotorpy_comparison import FlightComparison, compare_flight
 from pidob_design.sim.rotorpy_flight import (
@@ -96,8 +95,6 @@ def fly_command(arguments: argparse.Namespace) -> int:
         raise RotorpyUnavailableError()
     epsilon = epsilon_from_args(arguments)
     design = load_design_from_args(arguments)
-    if epsilon == "design":
-        epsilon = mismatch_epsilon(design)
     comparison = compare_flight(
         design,
         arguments.controller,

@@ -50,7 +50,7 @@ from pidob_design.sim.plant import GIMBAL_STOP_ANGLE, GIMBAL_WARNING_ANGLE
 from pidob_design.sim.results import BatchResult, SimulationResult, read_only
 from pidob_design.sim.sampling import draw_samples
 
-__all__ = ["mismatch_epsilon", "simulate", "simulate_batch"]
+__all__ = ["mismatch_epsilon", "resolve_epsilon", "simulate", "simulate_batch"]
 
 Array = NDArray[np.float64]
 
@@ -79,7 +79,9 @@ def mismatch_epsilon(design: Design) -> Array:
     return np.array(drawn.epsilon[0])
 
 
-def _resolve_epsilon(design: Design, epsilon: ArrayLike | str | None) -> Array:
+def resolve_epsilon(design: Design, epsilon: ArrayLike | str | None) -> Array:
+    """ε of one run, shape (3,): 0 for None, the design's mismatch run ε for ``"design"``
+    (:func:`mismatch_epsilon`), one number for every axis, or three numbers."""
     if epsilon is None:
         return np.zeros(3)
     if isinstance(epsilon, str):
@@ -88,7 +90,10 @@ def _resolve_epsilon(design: Design, epsilon: ArrayLike | str | None) -> Array:
                 f'epsilon: expected "design", a number or three numbers, got {epsilon!r}'
             )
         return mismatch_epsilon(design)
-    value = np.broadcast_to(np.asarray(epsilon, dtype=float), (3,)).copy()
+    value = np.asarray(epsilon, dtype=float).reshape(-1)
+    if value.size not in (1, 3):
+        raise UsageError(f"epsilon: expected 1 or 3 values, got {value.size}")
+    value = np.broadcast_to(value, (3,)).copy()
     if not np.all(np.isfinite(value)) or np.any(value <= -1.0):
         raise UsageError(f"epsilon: each ε must be finite and > −1, got {value.tolist()}")
     return value
@@ -536,7 +541,7 @@ def simulate(
     >>> bool(result.metrics.max_error_after_transient[0] < 5e-3)
     True
     """
-    value = _resolve_epsilon(design, epsilon)
+    value = resolve_epsilon(design, epsilon)
     seed = design.simulation.seed if noise_seed is None else int(noise_seed)
     batch, run = _run_batch(
         design,

@@ -43,6 +43,7 @@ from pidob_design.serialisation import to_jsonable
 from pidob_design.sim.actuators import build_mixer, clip_torque
 from pidob_design.sim.controllers import BacksteppingLaw, CompositeController
 from pidob_design.sim.disturbances import DisturbanceModel
+from pidob_design.sim.engine import resolve_epsilon
 from pidob_design.sim.metrics import SUMMARY_METRICS, MetricAccumulator, Metrics, settling_band
 from pidob_design.sim.observer import PIDisturbanceObserver
 from pidob_design.sim.plant import body_rates_from_euler_rates
@@ -130,17 +131,6 @@ def design_controller(
 
     allocate = None if mixer is None and limit is None else delivered
     return CompositeController(law, observer, compensation, allocate)
-
-
-def _flight_epsilon(epsilon: ArrayLike | None) -> Array:
-    if epsilon is None:
-        return np.zeros(3)
-    values = np.asarray(epsilon, dtype=float).reshape(-1)
-    if values.size == 1:
-        values = np.repeat(values, 3)
-    if values.size != 3 or not np.all(np.isfinite(values)) or np.any(values <= -1.0):
-        raise UsageError("epsilon: expected 1 or 3 finite values, each > −1")
-    return values
 
 
 @dataclass(frozen=True)
@@ -334,8 +324,9 @@ def fly(
         Also fly the no-compensation baseline and fill ``metrics.improvement``.
     flight_controller : FlightController, optional
         Any object with the embedding interface, flown instead of the design's controller.
-    epsilon : array_like, shape (3,) or scalar, optional
-        Inertia-model error of the design's observer, Ĵ = J (1 + ε) (default 0: nominal).
+    epsilon : None, "design", float or array_like of 3
+        Inertia-model error of the design's observer, Ĵ = J (1 + ε), as in ``simulate``:
+        default 0 (nominal); ``"design"`` is the design's mismatch run ε.
         The commanded torque is clipped to ±``vehicle.max_torque`` before rotorpy allocates
         it, as in the toolbox's simulator.
 
@@ -353,7 +344,7 @@ def fly(
         allowed = ", ".join(FLIGHT_CONTROLLERS)
         raise UsageError(f"controller: expected one of {allowed}, got {controller!r}")
     rate, rate_source = _resolve_rate(design, sample_rate)
-    mismatch = _flight_epsilon(epsilon)
+    mismatch = resolve_epsilon(design, epsilon)
     vehicle = flight_vehicle(design, aerodynamics=aerodynamics)
     simulation = design.simulation
     period = 1.0 / rate
