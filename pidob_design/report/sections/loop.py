@@ -43,6 +43,13 @@ _ROWS: tuple[tuple[str, str], ...] = (
 )
 """Rows of the margins table: metric (its unit from METRIC_UNITS) and label."""
 
+_STABLE_INTERVALS: tuple[tuple[str, str, str], ...] = (
+    ("ε with a stable loop", "", "epsilon_stable"),
+    ("Motor lag with a stable loop", "s", "motor_time_constant_stable"),
+    ("Sample period with a stable loop", "s", "sample_period_stable"),
+)
+"""Rows of the stability intervals per axis: label, unit and the loop analysis's key."""
+
 
 def gain_margin_factor(gain_margin: float) -> float:
     """max(gm, 1/gm): the factor by which the loop gain may change either way before the
@@ -167,36 +174,14 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
                 *(Cell(format_number(axes[axis][key]), numeric=True) for axis in AXIS_NAMES),
             )
         )
-    rows.append(
-        (
-            Cell("ε with a stable loop"),
-            Cell(""),
-            *(
-                Cell(_interval_text(axes[axis]["epsilon_stable"]), numeric=True)
-                for axis in AXIS_NAMES
-            ),
+    for label, unit, key in _STABLE_INTERVALS:
+        rows.append(
+            (
+                Cell(label),
+                Cell(unit),
+                *(Cell(_interval_text(axes[axis][key]), numeric=True) for axis in AXIS_NAMES),
+            )
         )
-    )
-    rows.append(
-        (
-            Cell("Motor lag with a stable loop"),
-            Cell("s"),
-            *(
-                Cell(_interval_text(axes[axis]["motor_time_constant_stable"]), numeric=True)
-                for axis in AXIS_NAMES
-            ),
-        )
-    )
-    rows.append(
-        (
-            Cell("Sample period with a stable loop"),
-            Cell("s"),
-            *(
-                Cell(_interval_text(axes[axis]["sample_period_stable"]), numeric=True)
-                for axis in AXIS_NAMES
-            ),
-        )
-    )
     rows.append(
         (
             Cell("Limiting factor"),
