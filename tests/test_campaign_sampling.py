@@ -143,3 +143,10 @@ def test_montecarlo_and_a_one_cell_campaign_draw_and_compute_the_same_bits(tmp_p
                 err_msg=f"{metric}.{name}",
             )
     assert np.unique(columns["epsilon.roll"]).size == 5  # the samples do differ
+
+
+@pytest.mark.parametrize("factor", range(len(FACTORS)), ids=list(FACTORS))
+def test_a_factor_stream_is_the_spawn_child_of_its_sample(factor):
+    spawned = sample_seed_sequence(SEED, 7, cell=2).spawn(len(FACTORS))[factor]
+    built = sample_seed_sequence(SEED, 7, cell=2, factor=factor)
+    np.testing.assert_array_equal(_state(built), _state(spawned))

@@ -179,9 +179,35 @@ def test_envelope_percentiles_equal_numpy_nanpercentile_to_the_bit(with_nan: boo
 
 @pytest.mark.parametrize("interval", [(1.0, 1.0), (0.0, 0.0), (-0.25, -0.25)], ids=str)
 def test_a_degenerate_interval_gives_what_its_draw_would(interval) -> None:
-    """Reference: numpy's Generator.uniform(low, low) on the same stream returns low exactly."""
-    from pidob_design.sim.sampling import _uniform, sample_seed_sequence
+    """Reference: numpy's Generator.uniform(low, low) on the factor's own stream returns low
+    exactly, so skipping the draw changes nothing."""
+    from pidob_design.sim.sampling import FACTORS, draw_samples, sample_seed_sequence
 
-    sequence = sample_seed_sequence(5, 17).spawn(4)[2]
-    drawn = np.random.default_rng(sequence).uniform(interval[0], interval[1], size=3)
-    np.testing.assert_array_equal(_uniform(sequence, interval), drawn)
+    drawn = draw_samples(5, 17, 18, epsilon=interval, disturbance_scale=interval,
+                         disturbance_bias=interval)  # fmt: skip
+    for name in ("epsilon", "disturbance_scale", "disturbance_bias"):
+        factor = FACTORS.index(name)
+        stream = sample_seed_sequence(5, 17).spawn(len(FACTORS))[factor]
+        expected = np.random.default_rng(stream).uniform(interval[0], interval[1], size=3)
+        np.testing.assert_array_equal(getattr(drawn, name)[0], expected, err_msg=name)
+
+
+def test_envelopes_are_numpy_percentiles_over_the_survivors_of_the_batches() -> None:
+    """Reference: numpy.percentile over the survivors of the same samples' traces, integrated
+    in one simulate_batch call of their own (batches of 7 against one batch of 20)."""
+    from pidob_design.sim.engine import simulate_batch
+
+    design = load_design("analysis/small-quad.toml", ["simulation.duration=1.5",
+                                                      "simulation.transient=0.5"])  # fmt: skip
+    result = run_montecarlo(design, samples=20, seed=4, batch_size=7, record_every=3)
+    batch = simulate_batch(design, result.samples.epsilon, result.samples.noise_seeds,
+                           result.samples.disturbance_parameters(), record_every=3,
+                           record=("attitude", "estimation_error"))  # fmt: skip
+    survivors = ~batch.diverged
+    np.testing.assert_array_equal(result.diverged, batch.diverged)
+    for envelope, trace in (
+        (result.attitude_envelope, batch.traces["attitude"]),
+        (result.estimation_error_envelope, np.abs(batch.traces["estimation_error"])),
+    ):
+        expected = np.percentile(trace[survivors], result.percentiles, axis=0)
+        np.testing.assert_array_equal(envelope, expected)

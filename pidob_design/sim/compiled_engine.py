@@ -27,6 +27,7 @@ from pidob_design.sim.integrator import StepPlan
 from pidob_design.sim.metrics import MetricAccumulator, settling_band
 from pidob_design.sim.observer import zoh_observer_matrices
 from pidob_design.sim.plant import GIMBAL_STOP_ANGLE, GIMBAL_WARNING_ANGLE, gyroscopic_coefficients
+from pidob_design.sim.trace_buffer import TraceTarget, recorded_points
 
 __all__ = ["compiled_unavailable", "integrate_compiled"]
 
@@ -239,6 +240,7 @@ def integrate_compiled(
     estimation_start: float,
     divergence_limit: float,
     progress: Callable[[float], None] | None,
+    trace_target: TraceTarget | None = None,
 ) -> dict:
     """Run the whole integration on the compiled kernel; same return value as the numpy loop.
 
@@ -258,6 +260,8 @@ def integrate_compiled(
         Numerical backstop on any state magnitude.
     progress : callable, optional
         Called with the completed fraction.
+    trace_target : TraceTarget, optional
+        Where the traces go (a fresh array when None); the returned traces are views of it.
     """
     kernel, layout = _kernel_module(), _layout_module()
     samples = model.samples
@@ -283,10 +287,13 @@ def integrate_compiled(
     offsets, slices = _offsets(recorded)
     width = sum(model.channels[name] for name in recorded)
     points_total = plan.steps + 1
-    stored_index = np.unique(np.append(np.arange(0, points_total, record_every), plan.steps))
+    stored_index = recorded_points(plan.steps, record_every)
     slot_of_point = np.full(points_total, -1, dtype=np.int64)
     slot_of_point[stored_index] = np.arange(stored_index.size)
-    traces = np.full((samples, stored_index.size, max(1, width)), np.nan)
+    if trace_target is None:
+        trace_target = TraceTarget(np.empty((stored_index.size, max(1, width), samples)))
+    batch_traces = trace_target.batch(stored_index.size, max(1, width), samples)
+    batch_traces[...] = np.nan
     held = np.zeros((samples, layout.H_COUNT))
     window_state = np.array([monitor.window_index, monitor.closed], dtype=np.int64)
     pitch_record = np.empty((2, samples))
@@ -348,7 +355,8 @@ def integrate_compiled(
             metrics,
             slot_of_point[first:last],
             offsets,
-            traces,
+            trace_target.array,
+            trace_target.first,
             lanes,
         )
         if monitor.diverged.all():
@@ -368,7 +376,7 @@ def integrate_compiled(
         "metrics": accumulator.result(),
         "monitor": monitor,
         "time": times[stored_index[:kept]],
-        "traces": {name: traces[:, :kept, slices[name]] for name in recorded},
+        "traces": {name: batch_traces[:kept, slices[name]].transpose(2, 0, 1) for name in recorded},
         "max_pitch": pitch_record[0].copy(),
         "gimbal_warning": pitch_record[1].copy(),
         "stop": stop,

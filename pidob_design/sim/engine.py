@@ -49,6 +49,7 @@ from pidob_design.sim.metrics import MetricAccumulator, Metrics, settling_band
 from pidob_design.sim.plant import GIMBAL_STOP_ANGLE, GIMBAL_WARNING_ANGLE
 from pidob_design.sim.results import BatchResult, SimulationResult, read_only
 from pidob_design.sim.sampling import draw_samples
+from pidob_design.sim.trace_buffer import TraceTarget, channel_slices, recorded_points
 
 __all__ = ["mismatch_epsilon", "resolve_epsilon", "simulate", "simulate_batch"]
 
@@ -138,20 +139,21 @@ class _Recorder:
         record: Sequence[str],
         record_every: int,
         accumulator: MetricAccumulator,
+        trace_target: TraceTarget | None,
     ) -> None:
         samples, channels = model.samples, model.channels
         self.wanted = [name for name in channels if name in {*record, *_METRIC_CHANNELS}]
         width = sum(channels[name] for name in self.wanted)
         self.chunk = int(max(16, min(512, 4e6 // max(1, samples * width))))
         self.times = plan.times
-        self.stored_index = np.unique(
-            np.append(np.arange(0, plan.steps + 1, record_every), plan.steps)
-        )
-        self.stored = {
-            name: np.full((samples, self.stored_index.size, channels[name]), np.nan)
-            for name in record
-            if name in channels
-        }
+        self.stored_index = recorded_points(plan.steps, record_every)
+        slices = channel_slices(channels, record)
+        traced = max(1, sum(channels[name] for name in slices))
+        if trace_target is None:
+            trace_target = TraceTarget(np.empty((self.stored_index.size, traced, samples)))
+        traces = trace_target.batch(self.stored_index.size, traced, samples)
+        traces[...] = np.nan
+        self.stored = {name: traces[:, part].transpose(2, 0, 1) for name, part in slices.items()}
         self.buffers = {
             name: np.empty((channels[name], self.chunk, samples)) for name in self.wanted
         }
@@ -205,6 +207,7 @@ def _integrate(
     estimation_start: float,
     divergence_limit: float,
     progress: Callable[[float], None] | None,
+    trace_target: TraceTarget | None = None,
 ) -> dict:
     samples = model.samples
     times = plan.times
@@ -215,7 +218,7 @@ def _integrate(
     accumulator = MetricAccumulator(
         samples, band, simulation.transient, estimation_start, step, model.mixer is not None
     )
-    recorder = _Recorder(model, plan, record, record_every, accumulator)
+    recorder = _Recorder(model, plan, record, record_every, accumulator, trace_target)
     monitor = DivergenceMonitor(
         samples,
         model.column_axes,
@@ -328,6 +331,7 @@ def _run_batch(
     divergence_limit: float,
     baseline: bool,
     progress: Callable[[float], None] | None,
+    trace_target: TraceTarget | None = None,
 ) -> tuple[BatchResult, dict]:
     _check_controller(controller)
     epsilon = np.asarray(epsilon, dtype=float)
@@ -367,7 +371,15 @@ def _run_batch(
     fallback = compiled_unavailable(model)
     integrate = _integrate if fallback else integrate_compiled
     run = integrate(
-        model, plan, noise, record, record_every, estimation_start, divergence_limit, progress
+        model,
+        plan,
+        noise,
+        record,
+        record_every,
+        estimation_start,
+        divergence_limit,
+        progress,
+        trace_target,
     )
     monitor = run["monitor"]
     metrics = _invalidate(run["metrics"], monitor.diverged)
@@ -414,7 +426,7 @@ def _run_batch(
         diverged_value=read_only(monitor.value),
         max_abs_pitch=read_only(run["max_pitch"]),
         time=read_only(run["time"]),
-        traces={name: read_only(array) for name, array in run["traces"].items()},
+        traces={name: read_only(array, copy=False) for name, array in run["traces"].items()},
         notes=tuple(notes),
         step_choice=choice,
     )
@@ -434,6 +446,7 @@ def simulate_batch(
     divergence_limit: float = DEFAULT_STATE_LIMIT,
     baseline: bool = False,
     progress: Callable[[float], None] | None = None,
+    trace_target: TraceTarget | None = None,
 ) -> BatchResult:
     """Integrate ``len(epsilon)`` closed-loop runs together and return per-sample metrics.
 
@@ -464,6 +477,10 @@ def simulate_batch(
         Also run the no-compensation baseline per sample and fill ``metrics.improvement``.
     progress : callable, optional
         Called with the completed fraction (0–1).
+    trace_target : TraceTarget, optional
+        Columns of a shared (points, width, total) array to write the recorded traces into
+        (:mod:`pidob_design.sim.trace_buffer`); the result's traces are then views of it.
+        Default: an array of the batch's own.
 
     Returns
     -------
@@ -491,6 +508,7 @@ def simulate_batch(
         divergence_limit,
         baseline,
         progress,
+        trace_target,
     )
     return result
 

@@ -346,6 +346,7 @@ def run_points(
     slot_of_point,
     offsets,
     traces,
+    trace_first,
     lanes,
 ) -> None:
     """Integrate points ``first`` … ``last − 1`` of every sample in place.
@@ -395,8 +396,10 @@ def run_points(
         Trace slot of each point, −1 where the point is not kept.
     offsets : ndarray of int, shape (38,)
         Column of ``traces`` for each signal column (CHANNEL_ORDER), −1 to skip.
-    traces : ndarray, shape (samples, slots, width)
-        Kept signals.
+    traces : ndarray, shape (slots, width, total)
+        Kept signals; sample ``s`` of the batch goes to column ``trace_first + s``.
+    trace_first : int
+        Column of the batch's first sample in ``traces``.
     lanes : ndarray, shape (ROWS * LANES,)
         Work buffer of one block of samples (the ``R_*`` rows).
     """
@@ -464,7 +467,7 @@ def run_points(
                     for column in range(SIGNAL_WIDTH):
                         lanes[unsigned((R_SIGNALS + column) * LANES + s)] = math.nan
                         if slot >= 0 and offsets[column] >= 0:
-                            traces[sample, slot, offsets[column]] = math.nan
+                            traces[slot, offsets[column], trace_first + sample] = math.nan
                     continue
                 if not diverged[sample]:
                     if flags[F_TORQUE_LIMIT]:
@@ -501,7 +504,7 @@ def run_points(
                     for column in range(SIGNAL_WIDTH):
                         if offsets[column] >= 0:
                             value = lanes[unsigned((R_SIGNALS + column) * LANES + s)]
-                            traces[sample, slot, offsets[column]] = value
+                            traces[slot, offsets[column], trace_first + sample] = value
                 if not (diverged[sample] or index == steps):
                     lanes[unsigned(stepping + s)] = 1.0
                     moving = True

@@ -28,13 +28,17 @@ from pidob_design.design.schema import AXES, Design
 from pidob_design.display import format_number, html_block, html_table
 from pidob_design.errors import UsageError
 from pidob_design.serialisation import Serialisable, data_frame, finite_or_none, to_jsonable
+from pidob_design.sim.closedloop import CHANNELS
 from pidob_design.sim.divergence import CAUSES, DivergenceRule
 from pidob_design.sim.engine import simulate_batch
+from pidob_design.sim.envelopes import survivor_percentiles
+from pidob_design.sim.integrator import plan_steps
 from pidob_design.sim.metrics import Metrics
 from pidob_design.sim.results import read_only
 from pidob_design.sim.sampling import MonteCarloSamples, draw_samples
 from pidob_design.sim.step_choice import StepChoice
 from pidob_design.sim.step_selection import resolve_step
+from pidob_design.sim.trace_buffer import TraceTarget, channel_slices, recorded_points
 
 __all__ = [
     "ENVELOPE_PERCENTILES",
@@ -375,12 +379,6 @@ def _nan_percentiles(values: Array, percentiles: tuple[float, ...]) -> Array:
         return np.nanpercentile(values, percentiles, axis=0)
 
 
-def _envelope(values: Array, valid: NDArray[np.bool_], percentiles: tuple[float, ...]) -> Array:
-    if not valid.any():
-        return np.full((len(percentiles), *values.shape[1:]), np.nan)
-    return _nan_percentiles(values[valid], percentiles)
-
-
 def run_montecarlo(
     design: Design,
     samples: int | None = None,
@@ -449,6 +447,13 @@ def run_montecarlo(
     if record_every is None:
         record_every = max(1, round(simulation.duration / choice.step / 1000))
     report = ProgressBar("montecarlo") if progress is True else (progress or None)
+    # every batch writes its traces into one (points, width, samples) array, which the
+    # envelopes then sort in place
+    record = ("attitude", "estimation_error")
+    plan = plan_steps(simulation.duration, choice.step, simulation.sample_rate)
+    slices = channel_slices(CHANNELS, record)
+    width = sum(part.stop - part.start for part in slices.values())
+    traces = np.empty((recorded_points(plan.steps, record_every).size, width, count))
     start = time.monotonic()
     parts = []
     for first in range(0, count, batch_size):
@@ -466,9 +471,10 @@ def run_montecarlo(
                 drawn.noise_seeds[rows],
                 drawn.disturbance_parameters(rows),
                 controller,
-                record=("attitude", "estimation_error"),
+                record=record,
                 record_every=record_every,
                 progress=forward,
+                trace_target=TraceTarget(traces, first),
             )
         )
     elapsed = time.monotonic() - start
@@ -479,9 +485,10 @@ def run_montecarlo(
     causes = tuple(cause for part in parts for cause in part.divergence_cause)
     reasons = tuple(reason for part in parts for reason in part.divergence_reason)
     points = min(part.time.size for part in parts)
-    attitude = np.concatenate([part.traces["attitude"][:, :points] for part in parts])
-    error = np.concatenate([np.abs(part.traces["estimation_error"][:, :points]) for part in parts])
     valid = ~diverged
+    error = traces[:, slices["estimation_error"]]
+    np.abs(error, out=error)
+    envelopes = survivor_percentiles(traces[:points], valid, percentiles)
     worst = None
     if valid.any():
         late = np.where(valid[:, None], np.asarray(metrics.max_error_after_transient), -np.inf)
@@ -504,8 +511,8 @@ def run_montecarlo(
         diverged_at=read_only(diverged_at),
         time=read_only(parts[0].time[:points]),
         percentiles=tuple(float(value) for value in percentiles),
-        attitude_envelope=read_only(_envelope(attitude, valid, percentiles)),
-        estimation_error_envelope=read_only(_envelope(error, valid, percentiles)),
+        attitude_envelope=read_only(envelopes[:, :, slices["attitude"]]),
+        estimation_error_envelope=read_only(envelopes[:, :, slices["estimation_error"]]),
         worst=worst,
         step=parts[0].step,
         elapsed=elapsed,

@@ -37,11 +37,15 @@ TRACE_FIELDS: tuple[str, ...] = (
 )
 
 
-def read_only(array: Any) -> Any:
-    """Return a read-only float/bool/int array view of ``array`` (None stays None)."""
+def read_only(array: Any, *, copy: bool = True) -> Any:
+    """Return a read-only array of ``array`` (None stays None).
+
+    A copy by default; ``copy=False`` marks an array the caller owns and will not write
+    again (a view of it stays a view).
+    """
     if array is None:
         return None
-    result = np.array(array)
+    result = np.array(array, copy=copy or None)
     result.setflags(write=False)
     return result
 

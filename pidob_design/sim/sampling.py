@@ -47,15 +47,18 @@ _NOISE_SEED_BITS = 63
 
 
 def sample_seed_sequence(
-    seed: int, sample: int, *, cell: int | None = None
+    seed: int, sample: int, *, cell: int | None = None, factor: int | None = None
 ) -> np.random.SeedSequence:
     """The stream of one sample: spawn child ``sample`` (of cell ``cell`` when given).
 
     Equal to ``SeedSequence(seed).spawn(n)[sample]`` without a cell and to
     ``SeedSequence(seed).spawn(m)[cell].spawn(n)[sample]`` with one, built directly from the
-    spawn key.
+    spawn key. With ``factor`` it is that stream's child ``factor`` (the factor's position in
+    :data:`FACTORS`), equal to ``.spawn(len(FACTORS))[factor]`` of the sample's stream.
     """
     key = (sample,) if cell is None else (cell, sample)
+    if factor is not None:
+        key = (*key, factor)
     return np.random.SeedSequence(seed, spawn_key=key)
 
 
@@ -120,9 +123,6 @@ def _interval(value: tuple[float, float] | None, name: str) -> tuple[float, floa
 
 def _uniform(sequence: np.random.SeedSequence, interval: tuple[float, float]) -> Array:
     low, high = interval
-    if low == high:
-        # low + (high − low)·U is low exactly: the draw is skipped, not changed
-        return np.full(3, low)
     return np.random.default_rng(sequence).uniform(low, high, size=3)
 
 
@@ -174,19 +174,33 @@ def draw_samples(
     scale_interval = _interval(disturbance_scale, "disturbance_scale")
     bias_interval = _interval(disturbance_bias, "disturbance_bias")
     count = stop - start
-    eps = np.empty((count, 3))
     noise = np.empty(count, dtype=np.int64)
-    scale = np.ones((count, 3))
-    bias = np.zeros((count, 3))
+    columns: dict[str, Array] = {}
+    drawn = []
+    for name, interval, nominal in (
+        ("epsilon", epsilon_interval, 0.0),
+        ("disturbance_scale", scale_interval, 1.0),
+        ("disturbance_bias", bias_interval, 0.0),
+    ):
+        if interval is None or interval[0] == interval[1]:
+            # low + (high − low)·U is low exactly: the draw is skipped, not changed
+            columns[name] = np.full((count, 3), nominal if interval is None else interval[0])
+        else:
+            columns[name] = np.empty((count, 3))
+            drawn.append((FACTORS.index(name), columns[name], interval))
+    noise_factor = FACTORS.index("noise_seed")
     for row, sample in enumerate(range(start, stop)):
-        children = sample_seed_sequence(seed, sample, cell=cell).spawn(len(FACTORS))
-        eps[row] = _uniform(children[0], epsilon_interval)
-        state = children[1].generate_state(1, np.uint64)[0]
+        for factor, values, interval in drawn:
+            stream = sample_seed_sequence(seed, sample, cell=cell, factor=factor)
+            values[row] = _uniform(stream, interval)
+        stream = sample_seed_sequence(seed, sample, cell=cell, factor=noise_factor)
+        state = stream.generate_state(1, np.uint64)[0]
         noise[row] = np.int64(state >> np.uint64(64 - _NOISE_SEED_BITS))
-        if scale_interval is not None:
-            scale[row] = _uniform(children[2], scale_interval)
-        if bias_interval is not None:
-            bias[row] = _uniform(children[3], bias_interval)
+    eps, scale, bias = (
+        columns["epsilon"],
+        columns["disturbance_scale"],
+        columns["disturbance_bias"],
+    )
     return MonteCarloSamples(
         seed=int(seed),
         cell=cell,
