@@ -135,3 +135,18 @@ def test_cockpit_payload_carries_the_loop_of_each_axis():
     assert loop["motor_time_constant"] == 0.03
     assert loop["required_epsilon"] == [-0.25, 0.3]
     assert loop["alpha_odd"] == [5.0, 5.0, 4.0] and loop["alpha_even"] == [8.0, 8.0, 6.0]
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [(), ("simulation.step=0.0007", "simulation.duration=6.3")],
+    ids=["auto-step", "step-not-dividing-the-period"],
+)
+@pytest.mark.parametrize("name", ["paper", SMALL_QUAD], ids=["paper", "small-quad"])
+def test_loop_noise_step_is_the_simulations_planned_step(name, overrides):
+    # reference: the engine's plan of the same run (plan_steps), not the raw design step
+    design = load_design(name, overrides)
+    simulation = design.simulation
+    plan = plan_steps(simulation.duration, resolve_step(design).step, simulation.sample_rate)
+    payload = cockpit_payload(design)
+    assert payload["loop"]["noise_step"] == payload["simulation"]["step"] == plan.step

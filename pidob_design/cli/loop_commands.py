@@ -8,13 +8,16 @@ import sys
 
 from pidob_design.cli.common import (
     add_design_argument,
+    add_epsilon_arguments,
     add_json_flag,
+    epsilon_from_args,
     load_design_from_args,
     print_json,
 )
 from pidob_design.design.schema import AXES
 from pidob_design.errors import UsageError
 from pidob_design.lti.loop import analyze_loop
+from pidob_design.sim import mismatch_epsilon
 
 __all__ = ["register"]
 
@@ -38,13 +41,13 @@ def _table(header: list[str], rows: list[list[str]]) -> str:
 
 def loop(arguments: argparse.Namespace) -> int:
     """Analyse the linearised closed loop of a design (optionally with other observer gains)."""
+    epsilon = epsilon_from_args(arguments)
     design = load_design_from_args(arguments)
     k1 = _finite(arguments.k1, "--k1")
     k2 = _finite(arguments.k2, "--k2")
     delay = _finite(arguments.delay, "--delay", nonnegative=True) or 0.0
-    epsilon = _finite(arguments.epsilon, "--epsilon")
-    if epsilon is not None and epsilon <= -1.0:
-        raise UsageError(f"--epsilon: must be > −1 (Ĵ = J(1 + ε) > 0), got {epsilon:g}")
+    if epsilon == "design":
+        epsilon = mismatch_epsilon(design).tolist()
     try:
         analysis = analyze_loop(design, k1=k1, k2=k2, epsilon=epsilon, computation_delay=delay)
     except UsageError as error:
@@ -62,6 +65,9 @@ def loop(arguments: argparse.Namespace) -> int:
     )
     if delay > 0.0:
         timing += f", computation delay {delay:g} s"
+    if epsilon is not None:
+        errors = ", ".join(f"{item.loop.epsilon:g}" for item in analysis.axes)
+        timing += f", observer inertia error ε = [{errors}]"
     sys.stdout.write(
         f"loop analysis of design {design.name!r} ({timing}), broken at the torque input\n\n"
     )
@@ -98,12 +104,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_design_argument(parser)
     parser.add_argument("--k1", type=float, metavar="K", help="override k1 on every axis, 1/s")
     parser.add_argument("--k2", type=float, metavar="K", help="override k2 on every axis, 1/s²")
-    parser.add_argument(
-        "--epsilon",
-        type=float,
-        metavar="E",
-        help="analyse with the observer inertia Ĵ = J(1 + E) on every axis (default 0)",
-    )
+    add_epsilon_arguments(parser)
     parser.add_argument(
         "--delay",
         type=float,

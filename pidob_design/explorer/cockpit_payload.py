@@ -235,8 +235,9 @@ def candidate_template(design: Design) -> dict[str, str]:
     return {"body": tomli_w.dumps(data), "name": design.name, "slug": design.slug}
 
 
-def _loop(design: Design) -> dict[str, Any]:
-    """Per-axis parameters of the linearised loop (:func:`pidob_design.lti.loop.axis_loops`)."""
+def _loop(design: Design, noise_step: float) -> dict[str, Any]:
+    """Per-axis parameters of the linearised loop (:func:`pidob_design.lti.loop.axis_loops`);
+    ``noise_step`` is the integration step of the run's plan, s (:func:`simulation_payload`)."""
     rotor = design.vehicle.rotor
     controller = design.controller
     alpha_even = []
@@ -265,9 +266,7 @@ def _loop(design: Design) -> dict[str, Any]:
         "mismatch_interval": list(design.mismatch.interval),
         "gyro_std": design.simulation.noise.gyro,
         "noise_period": None if rate is None else 1.0 / rate,
-        "noise_step": plan_steps(
-            design.simulation.duration, resolve_step(design).step, design.simulation.sample_rate
-        ).step,
+        "noise_step": noise_step,
     }
 
 
@@ -280,10 +279,11 @@ def cockpit_payload(design: Design) -> dict[str, Any]:
         ``simulation`` (:func:`simulation_payload`), ``loop`` (the per-axis loop parameters)
         and ``candidate`` (:func:`candidate_template`); ``axes`` names the axes.
     """
+    simulation = simulation_payload(design)
     return {
         "axes": list(AXES),
-        "simulation": simulation_payload(design),
-        "loop": _loop(design),
+        "simulation": simulation,
+        "loop": _loop(design, simulation["step"]),
         "candidate": candidate_template(design),
     }
 

@@ -21,6 +21,7 @@ import math
 import numba
 import numpy as np
 
+from pidob_design.sim.kernel_cache import cache_on_disk
 from pidob_design.sim.results import TRACE_FIELDS
 
 __all__ = [
@@ -39,32 +40,32 @@ __all__ = [
 def jit(function):
     """Compile ``function`` with numba, cached on disk when a cache directory is writable.
 
-    numba keeps the machine code next to this file (``__pycache__``) or, when that is
-    read-only, in the user's cache directory (``NUMBA_CACHE_DIR`` if set); with neither it
-    compiles in memory at each process's first call. numba checks only the file that defines a
-    cached function: :func:`pidob_design.sim.kernel.run_points` carries the code of this module
-    and of :mod:`~pidob_design.sim.kernel_model` within it, so an edit here or there must go
-    with an edit of ``kernel.py`` (or a cleared cache).
+    numba keeps the machine code in ``NUMBA_CACHE_DIR`` if set, else next to this file
+    (``__pycache__``) or, when that is read-only, in the user's cache directory; with none
+    writable it compiles in memory at each process's first call. The cache is stamped with all
+    the kernel's sources (:mod:`~pidob_design.sim.kernel_cache`): an edit of ``kernel.py``,
+    ``kernel_model.py`` or this file recompiles every kernel function.
     """
     # Without the reference-counting runtime (``_nrt=False``) arrays passed between the
     # kernel's functions cost nothing; with it every call would pay atomic increments and
     # decrements per array argument, several times the arithmetic. The kernel therefore
     # allocates nothing: its work arrays come from the caller.
     options = {"nogil": True, "error_model": "numpy", "_nrt": False}
-    try:
-        return numba.njit(cache=True, **options)(function)
-    except RuntimeError:
-        return numba.njit(**options)(function)
+    return _cached(numba.njit(**options)(function))
 
 
 def jit_inline(function):
     """:func:`jit`, inlined into its callers at numba's level (small scalar helpers: a call
     would pass every array argument as a structure and cost more than the arithmetic)."""
     options = {"nogil": True, "error_model": "numpy", "_nrt": False, "inline": "always"}
+    return _cached(numba.njit(**options)(function))
+
+
+def _cached(dispatcher):
     try:
-        return numba.njit(cache=True, **options)(function)
-    except RuntimeError:
-        return numba.njit(**options)(function)
+        return cache_on_disk(dispatcher)
+    except RuntimeError:  # no writable cache directory: compile in memory
+        return dispatcher
 
 
 CHANNEL_ORDER: tuple[str, ...] = TRACE_FIELDS

@@ -4,14 +4,29 @@
 from __future__ import annotations
 
 import html
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from pidob_design.display import format_plain
 from pidob_design.serialisation import finite_or_none
 
-__all__ = ["STEP_SOURCES", "StepChoice"]
+__all__ = ["STEP_SOURCES", "StepChoice", "describe_step", "plain_quantity"]
 
 STEP_SOURCES: tuple[str, ...] = ("auto", "explicit")
+
+QuantityFormatter = Callable[[float, str, int], str]
+"""Formats ``(value, unit, significant digits)`` as text, e.g. ``display.format_quantity``."""
+
+_EXACT_DIGITS = 6
+"""Digits of the step and the tolerance: the design's own values, shown as given."""
+_ESTIMATE_DIGITS = 2
+"""Digits of the error estimate: a Richardson estimate is good to its leading digits."""
+
+
+def plain_quantity(value: float, unit: str, digits: int) -> str:
+    """Terminal text for a quantity: ``g`` notation and the unit, ``"0.002 s"``."""
+    return f"{format_plain(value, digits)} {unit}"
 
 
 @dataclass(frozen=True)
@@ -66,22 +81,17 @@ class StepChoice:
             limited_by="simulation.step given in the design",
         )
 
-    def describe(self) -> str:
+    def describe(self, number: QuantityFormatter = plain_quantity) -> str:
         """One line: the step, whether chosen or given, its error estimate and what set it.
+
+        See :func:`describe_step`.
 
         Examples
         --------
         >>> StepChoice.explicit(0.002, 1e-6).describe()
         'step 0.002 s (explicit: simulation.step given in the design)'
         """
-        if self.source == "explicit":
-            return f"step {self.step:g} s (explicit: {self.limited_by})"
-        error = self.estimated_error
-        estimate = "n/a" if error is None else f"{error:.2g}"
-        return (
-            f"step {self.step:g} s (auto: estimated attitude error {estimate} rad ≤ "
-            f"{self.tolerance:g} rad; {self.limited_by})"
-        )
+        return describe_step(self, number)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
@@ -102,3 +112,42 @@ class StepChoice:
 
     def _repr_html_(self) -> str:
         return f"<p>{html.escape(self.describe())}</p>"
+
+
+def describe_step(
+    choice: StepChoice | Mapping[str, Any], number: QuantityFormatter = plain_quantity
+) -> str:
+    """One line: the step, whether chosen or given, its error estimate and what set it.
+
+    Parameters
+    ----------
+    choice : StepChoice or mapping
+        The choice, or its :meth:`StepChoice.to_dict` form (as read back from JSON).
+    number : callable
+        Formats ``(value, unit, significant digits)``; the default is terminal text, a
+        report passes ``display.format_quantity``.
+
+    Returns
+    -------
+    str
+        E.g. ``"step 0.002 s (explicit: simulation.step given in the design)"`` or
+        ``"step 0.001 s (auto: estimated attitude error 3.1e-07 rad ≤ 1e-06 rad;
+        accuracy: …)"`` (docs/theory.md section 14).
+
+    Examples
+    --------
+    >>> describe_step({"step": 0.004, "source": "auto", "estimated_error": 2.5e-7,
+    ...                "tolerance": 1e-6, "limited_by": "sampling"})
+    'step 0.004 s (auto: estimated attitude error 2.5e-07 rad ≤ 1e-06 rad; sampling)'
+    """
+    data = choice.to_dict() if isinstance(choice, StepChoice) else choice
+    step = number(data["step"], "s", _EXACT_DIGITS)
+    if data["source"] == "explicit":
+        return f"step {step} (explicit: {data['limited_by']})"
+    error = data["estimated_error"]
+    estimate = "not estimated" if error is None else number(error, "rad", _ESTIMATE_DIGITS)
+    tolerance = number(data["tolerance"], "rad", _EXACT_DIGITS)
+    return (
+        f"step {step} (auto: estimated attitude error {estimate} ≤ {tolerance}; "
+        f"{data['limited_by']})"
+    )

@@ -16,6 +16,7 @@ from pidob_design.display import format_number, format_quantity, format_vector
 from pidob_design.report.blocks import BulletList, Cell, Paragraph, SectionContext, Subsection
 from pidob_design.report.context import RenderContext
 from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
+from pidob_design.sim.step_choice import describe_step
 from pidob_design.sim.step_selection import resolve_step
 
 __all__ = ["SECTION"]
@@ -59,20 +60,6 @@ def compute(inputs: SectionInputs) -> SectionOutcome:
             "controller_law": design.controller.law,
             "step_choice": resolve_step(design).to_dict(),
         }
-    )
-
-
-def step_text(choice: Mapping[str, Any]) -> str:
-    """The integration step and what set it, as the report states it (docs/theory.md §14)."""
-    step = format_quantity(choice["step"], "s")
-    if choice["source"] == "explicit":
-        return f"{step}, given by simulation.step"
-    error = choice["estimated_error"]
-    estimate = "not estimated" if error is None else format_quantity(error, "rad")
-    return (
-        f"{step}, chosen by accuracy: estimated attitude error {estimate} ≤ "
-        f"{format_quantity(choice['tolerance'], 'rad')} (simulation.tolerance); "
-        f"limited by {choice['limited_by']}"
     )
 
 
@@ -150,7 +137,7 @@ def _units_table(
             "h",
             "RK4 integration step",
             "s",
-            step_text(choice) if choice else format_number(simulation["step"]),
+            describe_step(choice, format_quantity) if choice else format_number(simulation["step"]),
         ),
         (
             "σ_gyro",
