@@ -158,11 +158,18 @@ def style_axes(axes: Axes) -> None:
 def finish(
     figure: MatplotlibFigure, key: str, caption: str, alt: str, width_percent: int = 100
 ) -> Figure:
-    """Render ``figure`` to SVG and PNG deterministically and release it."""
+    """Render ``figure`` to SVG and PNG deterministically and release it.
+
+    The constrained layout runs once; both formats are then drawn at the positions it set
+    (with a layout engine, every ``savefig`` would draw the figure twice, once to lay it out).
+    """
     with matplotlib.rc_context(_STYLE):
         svg_buffer, png_buffer = io.BytesIO(), io.BytesIO()
+        engine = figure.get_layout_engine()
+        if engine is not None:
+            engine.execute(figure)
+            figure.set_layout_engine(None)
         figure.savefig(svg_buffer, format="svg", metadata={"Date": None, "Creator": None})
-        figure.set_layout_engine("none")  # keep the positions the first draw laid out
         figure.savefig(png_buffer, format="png", dpi=150, metadata={"Software": None})
     figure.clear()
     return Figure(
