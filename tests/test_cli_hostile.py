@@ -600,3 +600,28 @@ def test_report_for_unstable_gains_builds_and_says_so(
     page = (folder / "index.html").read_text(encoding="utf-8")
     assert "Verdict: not acceptable as it stands" in page
     assert "the observer is unstable on roll, pitch, yaw" in page
+
+
+@pytest.mark.parametrize("enabled", [True, False], ids=["collector-on", "collector-off"])
+def test_loading_pauses_the_collector_only_for_a_process_command(enabled):
+    """A process's command loads with the collector paused and freezes what it loaded; an
+    in-process call (explicit argv) leaves the collector alone (reference: the gc module's
+    own state, gc.isenabled and gc.get_freeze_count)."""
+    import gc
+
+    from pidob_design.cli import _loading_without_collection
+
+    was = gc.isenabled()
+    try:
+        (gc.enable if enabled else gc.disable)()
+        with _loading_without_collection(process=False):
+            assert gc.isenabled() is enabled
+        frozen = gc.get_freeze_count()
+        with _loading_without_collection(process=True):
+            assert not gc.isenabled()
+            kept = [[] for _ in range(3)]  # noqa: F841 - containers, tracked while loading
+        assert gc.isenabled() is enabled
+        assert gc.get_freeze_count() > frozen
+    finally:
+        gc.unfreeze()
+        (gc.enable if was else gc.disable)()

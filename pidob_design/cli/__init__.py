@@ -9,6 +9,8 @@ on stderr and exit status 2 (``--debug`` shows the traceback instead).
 from __future__ import annotations
 
 import argparse
+import contextlib
+import gc
 import importlib
 import signal
 import sys
@@ -124,6 +126,28 @@ def describe_failure(error: BaseException) -> str:
     return str(error)  # pragma: no cover - only the types above are passed
 
 
+@contextlib.contextmanager
+def _loading_without_collection(process: bool):
+    """Load a command's modules with the cyclic garbage collector paused, then freeze them.
+
+    The modules a command loads (numba's type registries, sympy) are hundreds of thousands of
+    objects that live as long as the process; the collector would trace them again and again,
+    about a seventh of a Monte Carlo command's time. For a process's own command (``process``)
+    they are moved to the permanent generation (:func:`gc.freeze`); in-process callers keep
+    their collector as it was.
+    """
+    enabled = gc.isenabled()
+    if process:
+        gc.disable()
+    try:
+        yield
+    finally:
+        if process:
+            gc.freeze()
+            if enabled:
+                gc.enable()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``pidob`` with ``argv`` (default ``sys.argv[1:]``) and return the exit status."""
     if signal.getsignal(signal.SIGINT) is pidob_design.exit_while_starting:
@@ -132,7 +156,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     debug = "--debug" in arguments
     try:
         command = _command_in(arguments)
-        parser = build_parser(command if command in COMMANDS else "validate")
+        with _loading_without_collection(process=argv is None):
+            parser = build_parser(command if command in COMMANDS else "validate")
         options = parser.parse_args(arguments)
         debug = options.debug or getattr(options, "sub_debug", False)
         check_arguments(parser, options)
