@@ -477,3 +477,20 @@ def test_gyro_noise_from_a_density_has_that_one_sided_psd(rate: float) -> None:
     np.testing.assert_allclose(bands, density**2, rtol=0.10)
     # the analysis's intensity is the two-sided W = σ²h = D²/2
     assert design_noise_intensity(design) == pytest.approx(density**2 / 2, rel=1e-12)
+
+
+@pytest.mark.parametrize("draws", [1, 7, 256, 300], ids=lambda n: f"{n}-draws")
+def test_noise_blocks_hold_the_tick_by_tick_draws(draws):
+    """Reference: the same seeds drawn tick by tick (``_NoiseSource.draw``, one
+    ``standard_normal(6)`` per tick and sample), compared to the bit."""
+    from pidob_design.sim.engine import _NoiseSource
+
+    seeds = [3, 2**62 + 5, 11]
+    ticked = _NoiseSource(seeds, 0.002, 0.05)
+    expected = np.empty((len(seeds), draws, 6))
+    for index in range(draws):
+        attitude, rate = ticked.draw()
+        expected[:, index, 0:3], expected[:, index, 3:6] = attitude, rate
+    block = np.empty((len(seeds), draws, 6))
+    _NoiseSource(seeds, 0.002, 0.05).fill(block)
+    np.testing.assert_array_equal(block, expected)

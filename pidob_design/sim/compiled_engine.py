@@ -250,8 +250,10 @@ def integrate_compiled(
         The loop (any batch size).
     plan : StepPlan
         Step, number of steps and controller substeps.
-    noise : object with ``draw() -> (attitude_noise, rate_noise)``, or None
-        The engine's noise source, drawn once per controller tick as the numpy loop does.
+    noise : object with ``fill(block)``, or None
+        The engine's noise source: ``fill`` writes the next draws of every sample into a
+        (samples, ticks, 6) block, one draw per controller tick, the values the numpy loop
+        draws tick by tick.
     record, record_every : sequence of str, int
         Traces to keep and their decimation.
     estimation_start : float
@@ -326,11 +328,8 @@ def integrate_compiled(
         draw_of_point = np.full(last - first, -1, dtype=np.int64)
         noise_block = np.zeros((samples, ticks.size if noisy else 1, 6))
         if noisy:
-            for draw, index in enumerate(ticks.tolist()):
-                attitude_noise, rate_noise = noise.draw()
-                noise_block[:, draw, 0:3] = attitude_noise
-                noise_block[:, draw, 3:6] = rate_noise
-                draw_of_point[index - first] = draw
+            noise.fill(noise_block)
+            draw_of_point[ticks - first] = np.arange(ticks.size)
         kernel.run_points(
             first,
             last,

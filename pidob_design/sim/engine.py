@@ -115,6 +115,19 @@ class _NoiseSource:
         self.buffer = np.empty((0, 6, len(self.generators)))
         self.position = 0
 
+    def fill(self, block: Array) -> None:
+        """Write the next ``block.shape[1]`` draws of every sample into ``block``.
+
+        ``block`` is C-contiguous, shape (samples, draws, 6): each sample's row of draws is
+        one ``standard_normal`` call on its generator, the same values as that many calls of
+        :meth:`draw`, times the same σ. Not to be mixed with :meth:`draw` on one source.
+        """
+        if self.buffer.shape[0]:
+            raise RuntimeError("fill: this noise source already draws tick by tick")
+        for generator, row in zip(self.generators, block, strict=True):
+            generator.standard_normal(out=row)
+        block *= self.scale[:, 0]
+
     def draw(self) -> tuple[Array, Array]:
         if self.position >= self.buffer.shape[0]:
             draws = [item.standard_normal((self.block, 6)) for item in self.generators]
