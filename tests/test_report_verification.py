@@ -128,3 +128,17 @@ def test_a_design_with_the_paper_sections_names_the_paper_figures(computed, sect
 def test_survivor_limits_of_no_survivor_are_none():
     assert _survivor_limits(np.full((5, 4, 3), np.nan)) is None
     assert _survivor_limits(np.array([[1.0, np.nan]])) == (0.95, 1.05)
+
+
+@pytest.mark.slow
+def test_the_envelope_caption_names_the_worst_sample(section):
+    """Reference: the Monte Carlo result's own worst case (largest late error of a survivor)."""
+    _, artifacts, figures, html = section
+    worst = artifacts.montecarlo.worst
+    late = np.asarray(artifacts.montecarlo.metrics.max_error_after_transient)
+    survivors = ~np.asarray(artifacts.montecarlo.diverged)
+    assert worst.max_error_after_transient == late[survivors].max()
+    caption = figures["verification-montecarlo"].caption.replace("\u00a0", " ")
+    assert f"worst sample (sample {worst.sample}, late |error| " in caption
+    assert f"is on the {worst.axis} axis" in caption
+    assert f"worst sample (sample {worst.sample}, late |error| " in html

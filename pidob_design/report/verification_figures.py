@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from pidob_design.display import format_number
 from pidob_design.report.figures import (
     AXIS_COLOURS,
     AXIS_NAMES,
@@ -260,7 +261,7 @@ def _montecarlo(artifacts: VerificationArtifacts) -> Figure:
             plot.set_ylim(*limits)
         if worst is not None and worst.axis == axis:
             plot.annotate(
-                "worst case",
+                "worst sample",
                 xy=(0.98, 0.92),
                 xycoords="axes fraction",
                 ha="right",
@@ -270,6 +271,14 @@ def _montecarlo(artifacts: VerificationArtifacts) -> Figure:
     grid[0, 0].set_ylabel("attitude  [rad]")
     legend_outside(figure, grid, columns=2)
     design, wide = artifacts.montecarlo, artifacts.envelope
+    worst = design.worst
+    marked = (
+        ""
+        if worst is None
+        else f" The design interval's worst sample (sample {worst.sample}, late |error| "
+        f"{format_number(worst.max_error_after_transient, 3)} rad) is on the {worst.axis} "
+        "axis, marked “worst sample”."
+    )
     return finish(
         figure,
         "verification-montecarlo",
@@ -277,7 +286,7 @@ def _montecarlo(artifacts: VerificationArtifacts) -> Figure:
         "interval (dark) and the wider envelope interval (light); bands are min–max, lines the "
         "median, over the samples that did not diverge "
         f"(design interval: {design.divergence_summary()}; envelope interval: "
-        f"{wide.divergence_summary()}; diverged samples are left out).",
+        f"{wide.divergence_summary()}; diverged samples are left out).{marked}",
         "Monte Carlo attitude envelopes per axis",
     )
 
