@@ -71,3 +71,55 @@ def write_tiny_campaign(
         encoding="utf-8",
     )
     return path
+
+
+SMALL_QUAD = Path(__file__).resolve().parents[1] / "analysis" / "small-quad.toml"
+"""The bundled small quadrotor design (250 Hz sampled loop, 30 ms motor lag, gyro noise)."""
+
+STEP_CAMPAIGN = """\
+name = "steps"
+description = "cells at different integration steps"
+design = "{design}"
+overrides = ["simulation.duration=1.5", "simulation.transient=0.5"]
+
+[[axes]]
+key = "simulation.step"
+values = ["auto", 0.001]
+
+[[axes]]
+key = "simulation.tolerance"
+values = [{tolerances}]
+
+[random]
+samples = 2
+seed = 3
+chunk_size = 1
+
+[[metrics]]
+name = "max_error_after_transient"
+upper = 0.3
+"""
+
+
+def write_step_campaign(
+    folder: Path,
+    *,
+    design: Path | str = "small-quad",
+    tolerances: tuple[float, ...] = (1e-6, 1e-8),
+    filename: str = "steps.toml",
+) -> Path:
+    """Write a 2 × 2 campaign whose cells run at different integration steps: the automatic
+    step (docs/theory.md section 14) at each tolerance, and an explicit 1 ms step; ``design``
+    "small-quad" is the bundled analysis/small-quad.toml (250 Hz, its auto step at 1e-6 rad
+    limited by sampling)."""
+    if design == "small-quad":
+        design = SMALL_QUAD
+    path = folder / filename
+    path.write_text(
+        STEP_CAMPAIGN.format(
+            design=str(design).replace("\\", "/"),
+            tolerances=", ".join(repr(value) for value in tolerances),
+        ),
+        encoding="utf-8",
+    )
+    return path

@@ -10,6 +10,7 @@ import pytest
 
 from pidob_design.campaign.aggregate import RunStatistics, aggregate_campaign
 from pidob_design.campaign.loader import load_campaign
+from pidob_design.campaign.steps import group_steps
 from pidob_design.design import load_design
 from pidob_design.design.schema import AXES
 from pidob_design.errors import UsageError
@@ -137,3 +138,36 @@ def test_a_lower_limit_takes_the_smallest_value_as_the_worst(tmp_path):
     np.testing.assert_array_equal(summary.worst, late.min(axis=1))
     np.testing.assert_array_equal(summary.worst_sample, late.argmin(axis=1))
     np.testing.assert_allclose(summary.pass_rate, (late >= 0.2).mean(axis=1), rtol=0, atol=0)
+
+
+def test_each_cells_step_is_in_the_json_and_grouped(campaign):
+    spec, cells = campaign
+    auto = {
+        "step": 0.004,
+        "source": "auto",
+        "tolerance": 1e-6,
+        "estimated_error": 1.4e-7,
+        "limited_by": "sampling",
+    }
+    explicit = {
+        "step": 0.001,
+        "source": "explicit",
+        "tolerance": 1e-6,
+        "estimated_error": None,
+        "limited_by": "simulation.step given in the design",
+    }
+    steps = [auto, explicit, auto, {**explicit, "tolerance": 1e-8}]
+    result = aggregate_campaign(spec, cells, "fp", _columns(len(cells)), STATISTICS, steps=steps)
+    assert [cell["step"] for cell in result.to_dict()["cells"]] == steps
+    assert result.step_groups() == group_steps(steps)
+    assert [group.cells for group in result.step_groups()] == [(0, 2), (1, 3)]
+    assert "step 0.004 s (auto" in result._repr_html_()
+    with pytest.raises(ValueError, match="steps: 3 entries for 4 cells"):
+        aggregate_campaign(spec, cells, "fp", _columns(len(cells)), STATISTICS, steps=steps[:3])
+
+
+def test_without_a_plan_the_step_is_not_recorded(campaign):
+    spec, cells = campaign
+    result = aggregate_campaign(spec, cells, "fp", _columns(len(cells)), STATISTICS)
+    assert all(cell["step"] is None for cell in result.to_dict()["cells"])
+    assert result.step_groups() == ()

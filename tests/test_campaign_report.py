@@ -15,7 +15,7 @@ from pidob_design.campaign.aggregate import RunStatistics, aggregate_campaign
 from pidob_design.campaign.report import campaign_figures, write_campaign_report
 from pidob_design.design.schema import AXES
 from pidob_design.display import format_number
-from tests.campaign_support import write_tiny_campaign
+from tests.campaign_support import write_step_campaign, write_tiny_campaign
 
 MOMENT = datetime(2024, 6, 11, 12, 0, tzinfo=UTC)
 
@@ -132,3 +132,41 @@ def test_heatmaps_for_one_and_three_axes(tmp_path, axes_text, cells):
     assert set(figures) == {"pass-rate", "worst-0", "worst-1", "worst-2"}
     for figure in figures.values():
         assert figure.svg.startswith(b"<?xml") and figure.png.startswith(b"\x89PNG")
+
+
+def _text(html: str) -> str:
+    """The page's visible text, tags dropped and spaces (no-break ones too) collapsed."""
+    import html as markup
+    import re
+
+    body = re.sub(r"<(style|svg)\b.*?</\1>", " ", html, flags=re.S)
+    return " ".join(markup.unescape(re.sub(r"<[^>]+>", " ", body)).replace("\u00a0", " ").split())
+
+
+def test_a_step_shared_by_every_cell_is_stated_once(report):
+    folder, _ = report
+    text = _text((folder / "index.html").read_text())
+    # the tiny campaign gives simulation.step = 0.002 to every cell
+    assert "All 4 cells run at one integration step 0.002 s (explicit: simulation.step" in text
+    assert "Step (s)" not in text  # no per-cell column when the step does not vary
+    # the summary, and the replay of each cell (all 4 rank among the 5 best)
+    assert text.count("integration step 0.002 s (explicit") == 1 + 4
+
+
+def test_steps_that_differ_are_shown_per_cell(tmp_path):
+    result = run_campaign(load_campaign(write_step_campaign(tmp_path)), tmp_path / "out")
+    write_campaign_report(result, tmp_path / "report", pdf=False, now=MOMENT)
+    text = _text((tmp_path / "report" / "index.html").read_text())
+    data = result.to_dict()
+    # the explicit 1 ms cells share one row whatever their tolerance: 3 distinct steps
+    assert "Integration step of the cells: 3 steps over 4 cells." in text
+    auto = data["cells"][0]["step"]  # small-quad at 1e-6 rad: 1/250 s, set by sampling
+    assert auto["step"] == 0.004
+    error = format_number(auto["estimated_error"], 2).replace("\u00a0", " ")
+    assert f"0.004 auto {error} rad 1 × 10⁻⁶ rad {auto['limited_by']} 0 " in text
+    assert "0.001 explicit — not used simulation.step given in the design 2, 3 " in text
+    # the best-cells table gains a step column, one entry per ranked cell
+    assert "Step (s)" in text
+    best = data["best_cells"][0]
+    step = data["cells"][best]["step"]["step"]
+    assert f"integration step {format_number(step, 6)} s" in text

@@ -4,15 +4,27 @@ from __future__ import annotations
 
 import json
 import shlex
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from pidob_design.campaign import ProcessExecutor, load_campaign, plan_campaign, run_campaign
+from pidob_design.campaign import (
+    ProcessExecutor,
+    load_campaign,
+    plan_campaign,
+    run_campaign,
+    runner,
+)
 from pidob_design.campaign.runner import run_chunk
+from pidob_design.campaign.steps import STEP_FIELDS, step_record
+from pidob_design.campaign.store import ChunkStore
 from pidob_design.cli import main
+from pidob_design.design import design_from_dict, load_design
 from pidob_design.design.schema import AXES
-from tests.campaign_support import write_tiny_campaign
+from pidob_design.errors import UsageError
+from pidob_design.sim.step_selection import clear_step_cache, resolve_step
+from tests.campaign_support import write_step_campaign, write_tiny_campaign
 
 
 def assert_same_columns(first: dict, second: dict) -> None:
@@ -212,3 +224,115 @@ def test_an_improvement_metric_runs_the_baseline(campaign_file, tmp_path):
         rtol=1e-15,
         atol=0,
     )
+
+
+@pytest.fixture(scope="module")
+def step_files(tmp_path_factory):
+    """The 2 × 2 step campaign (auto at 1e-6 and 1e-8 rad, explicit 1 ms) over two designs."""
+    folder = tmp_path_factory.mktemp("steps")
+    return {
+        name: write_step_campaign(folder, design=name, filename=f"{name}.toml")
+        for name in ("small-quad", "paper")
+    }
+
+
+@pytest.mark.parametrize("design", ["small-quad", "paper"])
+def test_each_cell_records_the_step_its_design_resolves(step_files, design):
+    spec = load_campaign(step_files[design])
+    plan = plan_campaign(spec)
+    clear_step_cache()
+    for cell, recorded in zip(plan.cells, plan.steps, strict=True):
+        # reference: the cell's design loaded afresh from its overrides, its step searched anew
+        fresh = resolve_step(load_design(spec.design_reference, cell.overrides))
+        assert recorded == step_record(fresh)
+        assert tuple(recorded) == STEP_FIELDS
+    steps = [step["step"] for step in plan.steps]
+    # cells (auto, 1e-6), (auto, 1e-8), (1 ms, 1e-6), (1 ms, 1e-8): a tighter tolerance, a
+    # smaller automatic step; the explicit cells keep 1 ms
+    assert steps[1] < steps[0] and steps[2:] == [0.001, 0.001]
+    assert [step["source"] for step in plan.steps] == ["auto", "auto", "explicit", "explicit"]
+    for task in plan.tasks:
+        assert task.step == plan.steps[task.cell]
+        assert task.metadata(plan.fingerprint)["step"] == plan.steps[task.cell]
+        pinned = design_from_dict(task.design).simulation
+        assert pinned.explicit_step == plan.steps[task.cell]["step"]
+
+
+def test_the_small_quads_automatic_step_is_its_sample_period(step_files):
+    first, second = plan_campaign(load_campaign(step_files["small-quad"])).steps[:2]
+    # 250 Hz: the first candidate is the period T = 1/250 s, and at 1e-6 rad it is accepted
+    assert first["step"] == 1.0 / 250.0
+    assert first["limited_by"].startswith("sampling")
+    assert 0.0 < first["estimated_error"] <= first["tolerance"] == 1e-6
+    # at 1e-8 rad the period is too coarse and the accuracy sets the step, T/2^k
+    assert second["limited_by"].startswith("accuracy")
+    assert second["estimated_error"] <= second["tolerance"] == 1e-8
+    ratio = first["step"] / second["step"]
+    assert ratio >= 2.0 and ratio == 2.0 ** round(np.log2(ratio))
+
+
+def test_a_chunk_runs_at_its_recorded_step(step_files):
+    plan = plan_campaign(load_campaign(step_files["small-quad"]))
+    task = plan.tasks[0]
+    design = plan.cells[task.cell].design
+    pinned = run_chunk(task)
+    # the design with step = "auto" resolves the same step: the same runs, bit for bit
+    assert_same_columns(pinned, run_chunk(replace(task, design=design.to_dict())))
+    # and the step matters: at half the step the late error moves
+    half = replace(design, simulation=replace(design.simulation, step=task.step["step"] / 2))
+    halved = run_chunk(replace(task, design=half.to_dict()))
+    name = "max_error_after_transient.roll"
+    assert not np.array_equal(halved[name], pinned[name])
+
+
+@pytest.fixture(scope="module")
+def step_run(step_files, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("step-run")
+    return run_campaign(load_campaign(step_files["small-quad"]), folder), folder
+
+
+def test_chunks_and_results_record_each_cells_step(step_files, step_run):
+    result, folder = step_run
+    plan = plan_campaign(load_campaign(step_files["small-quad"]))
+    assert result.steps == plan.steps
+    store = ChunkStore(folder)
+    for task in plan.tasks:
+        metadata, _ = store.read_chunk(task.index)
+        assert metadata["step"] == plan.steps[metadata["cell"]]
+    stored = json.loads((folder / "results.json").read_text())
+    assert [cell["step"] for cell in stored["cells"]] == list(plan.steps)
+
+
+def test_resume_reruns_only_the_chunks_recorded_at_another_step(
+    step_files, step_run, tmp_path, monkeypatch
+):
+    first, _ = step_run
+    spec = load_campaign(step_files["small-quad"])
+    run_campaign(spec, tmp_path)
+    real = runner.resolve_step
+
+    def changed_search(design):
+        # a changed step search (same designs, so the same fingerprint) for the 1e-8 cell
+        choice = real(design)
+        tight = design.simulation.explicit_step is None and design.simulation.tolerance == 1e-8
+        return replace(choice, step=choice.step / 2) if tight else choice
+
+    monkeypatch.setattr(runner, "resolve_step", changed_search)
+    again = run_campaign(spec, tmp_path, resume=True)
+    assert again.fingerprint == first.fingerprint
+    # cell 1 (auto, 1e-8) has chunks 2 and 3 of 8: only they run again
+    assert again.statistics.chunks_run == 2 and again.statistics.chunks_reused == 6
+    assert again.steps[1]["step"] == first.steps[1]["step"] / 2
+    assert again.steps[:1] + again.steps[2:] == first.steps[:1] + first.steps[2:]
+    rows = again.columns["cell"] == 1
+    name = "max_error_after_transient.roll"
+    assert not np.array_equal(again.columns[name][rows], first.columns[name][rows])
+    np.testing.assert_array_equal(again.columns[name][~rows], first.columns[name][~rows])
+
+
+def test_resume_refuses_a_changed_tolerance(step_files, tmp_path):
+    run_campaign(load_campaign(step_files["small-quad"]), tmp_path / "out")
+    # 1e-7 rad instead of 1e-8: the cell's design, so the fingerprint, and its step change
+    changed = load_campaign(write_step_campaign(tmp_path, tolerances=(1e-6, 1e-7)))
+    with pytest.raises(UsageError, match="holds results of a different campaign"):
+        run_campaign(changed, tmp_path / "out", resume=True)

@@ -90,3 +90,28 @@ def test_read_all_concatenates_in_the_order_given_and_names_a_missing_chunk(tmp_
     )
     with pytest.raises(UsageError, match="chunk 3 is missing"):
         store.read_all([0, 3])
+
+
+def test_resume_refuses_a_folder_of_another_store_format(tmp_path):
+    store = ChunkStore(tmp_path)
+    store.start(_manifest(), resume=False)
+    newer = {**_manifest(), "format": 2}
+    with pytest.raises(UsageError) as caught:
+        store.start(newer, resume=True)
+    message = str(caught.value)
+    assert "store format 1, this version writes format 2" in message
+    assert "\n" not in message
+    assert store.read_manifest() == _manifest()  # the refused resume rewrites nothing
+
+
+def test_a_chunk_recorded_at_another_step_is_not_completed(tmp_path):
+    rng = np.random.default_rng(8)
+    store = ChunkStore(tmp_path)
+    store.start(_manifest(), resume=False)
+    auto = {"step": 0.004, "source": "auto", "tolerance": 1e-6, "estimated_error": 1.4e-7,
+            "limited_by": "sampling"}  # fmt: skip
+    store.write_chunk(0, _columns(rng), {**_meta(0), "step": auto})
+    store.write_chunk(1, _columns(rng), {**_meta(1), "step": {**auto, "step": 0.002}})
+    expected = {index: {**_meta(index), "step": auto} for index in range(2)}
+    assert store.completed(expected) == {0}
+    assert store.read_chunk(0)[0]["step"] == auto  # floats round-trip through JSON exactly

@@ -10,8 +10,9 @@ import time
 
 import pytest
 
+from pidob_design.campaign.store import STORE_FORMAT
 from pidob_design.cli import main
-from tests.campaign_support import write_tiny_campaign
+from tests.campaign_support import write_step_campaign, write_tiny_campaign
 from tests.conftest import REPOSITORY, run_cli
 
 
@@ -46,6 +47,9 @@ def test_text_summary_names_the_best_cells_and_replay(tmp_path, capsys):
     assert "best cells" in out
     assert "pidob simulate paper --set simulation.duration=0.6" in out
     assert "--epsilon" in out and "--noise-seed" in out
+    # the tiny campaign's cells share its explicit 2 ms step
+    expected = "step 0.002 s (explicit: simulation.step given in the design)"
+    assert f"integration step, every cell: {expected}" in out.splitlines()
 
 
 @pytest.mark.parametrize(
@@ -88,6 +92,40 @@ def test_resume_refuses_another_campaigns_folder(tmp_path, capsys):
     arguments = ["campaign", str(campaign), "--out", out, "--resume", "--set", "random.seed=3"]
     assert main(arguments) == 2
     assert "holds results of a different campaign" in capsys.readouterr().err
+
+
+def test_text_summary_lists_the_cells_of_each_step(tmp_path, capsys):
+    campaign = write_step_campaign(tmp_path)
+    status = main(["campaign", str(campaign), "--out", str(tmp_path / "o"), "--no-report"])
+    assert status == 0
+    lines = capsys.readouterr().out.splitlines()
+    at = lines.index("integration steps (3 distinct):")
+    listed = lines[at + 1 : at + 4]
+    # small-quad (250 Hz) at 1e-6 rad: the sample period; the explicit cells 2 and 3 share 1 ms
+    assert listed[0].startswith("  cell 0: step 0.004 s (auto: estimated attitude error ")
+    assert listed[0].endswith("sampling: the step divides the sample period 0.004 s (250 Hz))")
+    assert listed[1].startswith("  cell 1: step 0.002 s (auto: ")
+    assert listed[2] == "  cells 2, 3: step 0.001 s (explicit: simulation.step given in the design)"
+
+
+def test_resume_of_an_older_store_format_is_one_line_and_status_2(tmp_path, capsys):
+    campaign = write_tiny_campaign(tmp_path, samples=2, chunk_size=2)
+    out = tmp_path / "o"
+    assert main(["campaign", str(campaign), "--out", str(out), "--no-report", "--json"]) == 0
+    capsys.readouterr()
+    manifest = json.loads((out / "manifest.json").read_text())
+    manifest["format"] = 1  # a folder written before chunks recorded their step
+    (out / "manifest.json").write_text(json.dumps(manifest))
+    chunks = sorted(path.read_bytes() for path in (out / "chunks").iterdir())
+    assert main(["campaign", str(campaign), "--out", str(out), "--resume"]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert error[-1] == (
+        f"error: --resume: {out} was written in store format 1, this version writes format "
+        f"{STORE_FORMAT} (its chunks record their integration step); run without --resume to "
+        "start over"
+    )
+    assert json.loads((out / "manifest.json").read_text())["format"] == 1
+    assert sorted(path.read_bytes() for path in (out / "chunks").iterdir()) == chunks
 
 
 @pytest.mark.slow

@@ -18,7 +18,7 @@ from __future__ import annotations
 import json
 import os
 import shlex
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -34,11 +34,13 @@ from pidob_design.campaign.spec import (
     MetricSpec,
     format_toml_value,
 )
+from pidob_design.campaign.steps import StepGroup, group_steps
 from pidob_design.design.requirements import passes
 from pidob_design.design.schema import AXES
 from pidob_design.display import format_number, html_block, html_table
 from pidob_design.errors import UsageError
 from pidob_design.serialisation import Serialisable, finite_or_none
+from pidob_design.sim.step_choice import describe_step
 
 __all__ = [
     "CampaignResult",
@@ -270,6 +272,10 @@ class CampaignResult:
     diverged : ndarray of int, shape (cells,)
         Diverged samples per cell.
     statistics : RunStatistics
+    steps : tuple of dict or None
+        Each cell's integration step and what set it
+        (:func:`~pidob_design.campaign.steps.step_record`), by cell index; ``None`` when the
+        result was aggregated from columns without a plan.
     """
 
     spec: CampaignSpec
@@ -280,6 +286,7 @@ class CampaignResult:
     pass_rate: Array
     diverged: NDArray[np.int64]
     statistics: RunStatistics = field(compare=False)
+    steps: tuple[dict[str, Any], ...] | None = None
 
     @property
     def primary(self) -> MetricSummary:
@@ -298,6 +305,11 @@ class CampaignResult:
             axis.key: axis.values[int(at)]
             for axis, at in zip(self.spec.axes, position, strict=True)
         }
+
+    def step_groups(self) -> tuple[StepGroup, ...]:
+        """The cells grouped by the step they ran at (:func:`group_steps`); empty when no step
+        was recorded."""
+        return group_steps(self.steps or ())
 
     def best_cells(self, count: int | None = None) -> tuple[int, ...]:
         """Cells ranked by pass rate (high first), then by the primary metric's worst case."""
@@ -321,6 +333,7 @@ class CampaignResult:
                     "overrides": list(self.cell_overrides[cell]),
                     "pass_rate": float(self.pass_rate[cell]),
                     "diverged": int(self.diverged[cell]),
+                    "step": None if self.steps is None else dict(self.steps[cell]),
                 }
                 for cell in range(self.pass_rate.size)
             ],
@@ -344,12 +357,14 @@ class CampaignResult:
             )
             worst = finite_or_none(primary.worst[cell])
             rate = format_number(100.0 * float(self.pass_rate[cell]), 3)
-            rows.append([str(cell), values, f"{rate} %", "diverged" if worst is None else worst])
+            step = "not recorded" if self.steps is None else describe_step(self.steps[cell])
+            worst_text = "diverged" if worst is None else worst
+            rows.append([str(cell), values, f"{rate} %", worst_text, step])
         title = (
             f"Campaign {self.spec.name}: {self.pass_rate.size} cells × "
             f"{self.spec.random.samples} samples"
         )
-        columns = ("cell", "values", "pass rate", f"worst {primary.metric.title}")
+        columns = ("cell", "values", "pass rate", f"worst {primary.metric.title}", "step")
         return html_block(title, html_table(columns, rows))
 
 
@@ -359,6 +374,8 @@ def aggregate_campaign(
     fingerprint: str,
     columns: Mapping[str, NDArray],
     statistics: RunStatistics,
+    *,
+    steps: Sequence[Mapping[str, Any]] | None = None,
 ) -> CampaignResult:
     """Compute every cell's statistics from the stored per-sample columns.
 
@@ -370,8 +387,13 @@ def aggregate_campaign(
     columns : mapping of str to ndarray
         The chunks' columns concatenated in chunk order (cell by cell, samples ascending).
     statistics : RunStatistics
+    steps : sequence of mapping, optional
+        Each cell's recorded integration step (the plan's, which every chunk's metadata
+        repeats), one per cell.
     """
     count, samples = len(cells), spec.random.samples
+    if steps is not None and len(steps) != count:
+        raise ValueError(f"steps: {len(steps)} entries for {count} cells")
     expected_cells = np.repeat(np.arange(count), samples)
     expected_samples = np.tile(np.arange(samples), count)
     if not (
@@ -441,4 +463,5 @@ def aggregate_campaign(
         pass_rate=passed.mean(axis=1),
         diverged=diverged.sum(axis=1).astype(np.int64),
         statistics=statistics,
+        steps=None if steps is None else tuple(dict(step) for step in steps),
     )

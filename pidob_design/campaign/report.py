@@ -3,7 +3,8 @@
 Built from the report layer's pieces (:mod:`pidob_design.report`: blocks, numbered figures and
 tables, the page template, the figure style and WeasyPrint), with these sections:
 
-1. **Summary**: the grid, the random factors, the metrics and their limits, the headline.
+1. **Summary**: the grid, the random factors, the headline, the metrics and their limits, the
+   cells' integration step (:mod:`~pidob_design.campaign.report_steps`).
 2. **Grid**: pass-rate and worst-case heatmaps over the grid (one panel per value of a third
    axis).
 3. **Best cells**: ranked by pass rate, then by the primary metric's worst case.
@@ -31,7 +32,9 @@ from markupsafe import Markup
 from numpy.typing import NDArray
 
 from pidob_design.campaign.aggregate import CampaignResult
+from pidob_design.campaign.report_steps import step_blocks, step_cell, step_text, steps_vary
 from pidob_design.campaign.spec import format_toml_value
+from pidob_design.campaign.store import STORE_FORMAT
 from pidob_design.display import format_number
 from pidob_design.report.blocks import (
     BulletList,
@@ -293,6 +296,7 @@ def _summary(data: dict[str, Any], context: RenderContext) -> SectionContext:
         tone="finding",
         title="Headline",
     )
+    steps = step_blocks(data, context)
     statistics = data["statistics"]
     run = context.table(
         "This run (wall time and throughput vary between runs and machines).",
@@ -314,7 +318,7 @@ def _summary(data: dict[str, Any], context: RenderContext) -> SectionContext:
         key="summary",
         title="Summary",
         lead=campaign["description"] or "A Monte Carlo campaign over a grid of designs.",
-        blocks=(overview, headline, table, run),
+        blocks=(overview, headline, table, *steps, run),
     )
 
 
@@ -344,6 +348,9 @@ def _best(data: dict[str, Any], context: RenderContext) -> SectionContext:
     cells = data["cells"]
     axes = data["campaign"]["axes"]
     header = ["Rank", "Cell", *(axis["label"] for axis in axes), "Pass rate", "Diverged"]
+    varying = steps_vary(cells)
+    if varying:
+        header.append("Step (s)")
     for number, _ in enumerate(data["metrics"], start=1):
         header += [f"M{number} median", f"M{number} worst"]
     rows = []
@@ -356,6 +363,8 @@ def _best(data: dict[str, Any], context: RenderContext) -> SectionContext:
             Cell(_rate(cell["pass_rate"]), True),
             Cell(str(cell["diverged"]), True),
         ]
+        if varying:
+            row.append(step_cell(cell["step"]))
         for metric in data["metrics"]:
             summary = metric["cells"][index]
             row += [
@@ -414,6 +423,7 @@ def _replay(data: dict[str, Any]) -> SectionContext:
             f"{_cell_text(cells[index])}",
             f"value {format_number(record['value'])}, ε = "
             + ", ".join(format_number(value) for value in record["epsilon"]),
+            f"integration {step_text(cells[index]['step'])}",
         ]
         blocks.append(
             Subsection(
@@ -446,8 +456,9 @@ def _provenance(result: CampaignResult, data: dict[str, Any], now: datetime) -> 
         ),
         (
             "Store",
-            "one Parquet file per chunk in chunks/ (row per sample, a column per input, "
-            "metric and axis), written atomically",
+            f"format {STORE_FORMAT}: one Parquet file per chunk in chunks/ (row per sample, a "
+            "column per input, metric and axis), written atomically; its metadata records the "
+            "fingerprint, cell, sample range and integration step, which --resume checks",
         ),
         ("Versions", ", ".join(f"{name} {version}" for name, version in versions.items())),
     ]

@@ -3,7 +3,10 @@
 A *chunk* is samples ``start … stop − 1`` of one grid cell, run as one batched call of
 :func:`pidob_design.sim.simulate_batch` (vectorised over its samples). A chunk task carries the
 cell's resolved design as plain data, so a worker on another machine needs the package but
-not the campaign or design files; the client writes every result to the
+not the campaign or design files. The plan resolves each cell's integration step once
+(:func:`~pidob_design.sim.step_selection.resolve_step`, docs/theory.md section 14) and pins it
+in the task's design, so every chunk of a cell runs at the step its metadata records and no
+worker repeats the step search; the client writes every result to the
 :class:`~pidob_design.campaign.store.ChunkStore` the moment it arrives, so an interruption
 loses only the chunks in flight, and ``resume=True`` runs only the missing ones.
 """
@@ -13,7 +16,7 @@ from __future__ import annotations
 import shutil
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -26,11 +29,14 @@ from pidob_design.campaign.aggregate import CampaignResult, RunStatistics, aggre
 from pidob_design.campaign.executors import Executor, LocalExecutor
 from pidob_design.campaign.sampling import MonteCarloSamples, draw_samples
 from pidob_design.campaign.spec import BASELINE_METRICS, ENGINE_METRICS, CampaignSpec, GridCell
+from pidob_design.campaign.steps import step_record
 from pidob_design.campaign.store import STORE_FORMAT, ChunkStore
 from pidob_design.design import design_from_dict
-from pidob_design.design.schema import AXES
+from pidob_design.design.schema import AXES, Design
+from pidob_design.errors import DesignError
 from pidob_design.sim.engine import simulate_batch
 from pidob_design.sim.results import BatchResult
+from pidob_design.sim.step_selection import resolve_step
 
 __all__ = [
     "CampaignPlan",
@@ -41,6 +47,12 @@ __all__ = [
 ]
 
 Progress = Callable[[int, int], None]
+
+
+def _at_step(design: Design, step: float) -> Design:
+    """``design`` with its integration step given explicitly (the same runs, bit for bit:
+    the engine's step plan depends on the step alone)."""
+    return replace(design, simulation=replace(design.simulation, step=step))
 
 
 @dataclass(frozen=True)
@@ -56,7 +68,8 @@ class ChunkTask:
     start, stop : int
         Sample range within the cell.
     design : dict
-        The cell's resolved design as plain data (``Design.to_dict()``).
+        The cell's resolved design as plain data (``Design.to_dict()``), its
+        ``simulation.step`` pinned to the cell's step.
     seed : int
         Root entropy of the campaign.
     independent : bool
@@ -71,6 +84,9 @@ class ChunkTask:
         Also run the no-compensation baseline (for ``improvement``).
     duration : float
         Simulated time per sample in s (for throughput figures).
+    step : dict
+        The cell's integration step and what set it
+        (:func:`~pidob_design.campaign.steps.step_record`).
     """
 
     index: int
@@ -86,15 +102,18 @@ class ChunkTask:
     controller: str
     baseline: bool
     duration: float
+    step: dict[str, Any] = field(repr=False)
 
     def metadata(self, fingerprint: str) -> dict[str, Any]:
-        """What a stored chunk must say about itself to be reused by ``--resume``."""
+        """What a stored chunk must say about itself to be reused by ``--resume``: a chunk
+        run at another step (say, after a change to the step search) is run again."""
         return {
             "fingerprint": fingerprint,
             "chunk": self.index,
             "cell": self.cell,
             "start": self.start,
             "stop": self.stop,
+            "step": dict(self.step),
         }
 
 
@@ -171,12 +190,16 @@ class CampaignPlan:
         SHA-256 of everything that decides the chunks' contents.
     tasks : tuple of ChunkTask
         Every chunk, cell by cell.
+    steps : tuple of dict
+        Each cell's integration step and what set it
+        (:func:`~pidob_design.campaign.steps.step_record`), by cell index.
     """
 
     spec: CampaignSpec
     cells: tuple[GridCell, ...] = field(repr=False)
     fingerprint: str
     tasks: tuple[ChunkTask, ...] = field(repr=False)
+    steps: tuple[dict[str, Any], ...] = field(repr=False)
 
     @property
     def sample_seconds(self) -> float:
@@ -197,20 +220,28 @@ class CampaignPlan:
 
 
 def plan_campaign(spec: CampaignSpec) -> CampaignPlan:
-    """Validate every cell's design and cut the campaign into chunks.
+    """Validate every cell's design, resolve its integration step, cut it into chunks.
 
     Raises
     ------
     DesignError
-        If a cell's design is refused (the error names the grid axis and value).
+        If a cell's design is refused, or no step meets its ``simulation.tolerance`` (the
+        error names the grid axis and value).
     """
     cells = spec.cells()
     random = spec.random
     baseline = any(metric.name in BASELINE_METRICS for metric in spec.metrics)
     fingerprint = spec.fingerprint(cells, extra={"baseline": baseline})
     tasks = []
+    steps = []
     for cell in cells:
-        data = cell.design.to_dict()
+        try:
+            choice = resolve_step(cell.design)
+        except DesignError as error:
+            raise spec.cell_error(error, cell.position) from None
+        step = step_record(choice)
+        steps.append(step)
+        data = _at_step(cell.design, choice.step).to_dict()
         for start in range(0, random.samples, random.chunk_size):
             tasks.append(
                 ChunkTask(
@@ -227,9 +258,10 @@ def plan_campaign(spec: CampaignSpec) -> CampaignPlan:
                     controller=spec.controller,
                     baseline=baseline,
                     duration=cell.design.simulation.duration,
+                    step=step,
                 )
             )
-    return CampaignPlan(spec=spec, cells=cells, fingerprint=fingerprint, tasks=tuple(tasks))
+    return CampaignPlan(spec, cells, fingerprint, tuple(tasks), tuple(steps))
 
 
 def run_campaign(
@@ -328,6 +360,8 @@ def _run_in(
         wall_time=wall,
         sample_seconds_run=float(sum((t.stop - t.start) * t.duration for t in pending)),
     )
-    result = aggregate_campaign(plan.spec, plan.cells, plan.fingerprint, columns, statistics)
+    result = aggregate_campaign(
+        plan.spec, plan.cells, plan.fingerprint, columns, statistics, steps=plan.steps
+    )
     result.write_json(Path(folder) / "results.json")
     return result

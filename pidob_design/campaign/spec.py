@@ -308,7 +308,7 @@ class CampaignSpec:
             try:
                 design = load_design(self.design_reference, overrides)
             except DesignError as error:
-                raise self._cell_error(error, position) from None
+                raise self.cell_error(error, position) from None
             cells.append(GridCell(index, tuple(position), overrides, design))
         for number, metric in enumerate(self.metrics):
             if metric.requirement is not None and metric.limit(cells[0].design) is None:
@@ -320,7 +320,9 @@ class CampaignSpec:
                 )
         return tuple(cells)
 
-    def _cell_error(self, error: DesignError, position: tuple[int, ...]) -> DesignError:
+    def cell_error(self, error: DesignError, position: tuple[int, ...]) -> DesignError:
+        """``error`` of the cell at ``position`` in campaign terms: the grid axis and value
+        whose key it names, else the base design, located in the campaign file."""
         for number, (axis, at) in enumerate(zip(self.axes, position, strict=True)):
             if error.key == axis.key or error.key.startswith(axis.key + "."):
                 value = format_toml_value(axis.values[at])

@@ -8,8 +8,9 @@ Layout of a campaign folder::
 Why Parquet rather than NPZ: a campaign's raw results are a table (one row per closed-loop run,
 a column per metric and axis) that grows to tens of millions of rows. Parquet is columnar and
 typed (``int64`` seeds, ``bool`` flags, ``float64`` metrics stored bit-exactly), compressed,
-carries key–value metadata in each file (the campaign fingerprint and the chunk's cell and
-sample range, so that ``--resume`` can verify every file it reuses), and the folder of chunk
+carries key–value metadata in each file (the campaign fingerprint, the chunk's cell and
+sample range and the integration step its runs took, so that ``--resume`` can verify every file
+it reuses), and the folder of chunk
 files is one dataset for pandas, polars, DuckDB, Spark or ``pyarrow.dataset`` without any
 conversion or loading everything into memory. NPZ would be numpy-only, untyped beyond dtypes,
 with no per-file metadata and no way to query across files.
@@ -42,8 +43,9 @@ from pidob_design.errors import UsageError
 
 __all__ = ["STORE_FORMAT", "ChunkStore"]
 
-STORE_FORMAT = 1
-"""Version of the on-disk layout; part of the manifest."""
+STORE_FORMAT = 2
+"""Version of the on-disk layout; part of the manifest. 2: each chunk's metadata records the
+integration step of its cell (format 1 chunks do not, so ``--resume`` refuses their folders)."""
 
 _CHUNK_NAME = re.compile(r"^chunk-(\d{6,})\.parquet$")
 _METADATA_KEY = b"pidob.campaign"
@@ -90,12 +92,13 @@ class ChunkStore:
         """Prepare the folder for a run with ``manifest``.
 
         Without ``resume`` every stored chunk is removed first. With ``resume`` the stored
-        manifest must carry the same fingerprint.
+        manifest must carry the same store format and fingerprint.
 
         Raises
         ------
         UsageError
-            If ``resume`` is asked for and the folder holds another campaign's results.
+            If ``resume`` is asked for and the folder holds another campaign's results, or
+            results in another store format.
         """
         self.chunk_folder.mkdir(parents=True, exist_ok=True)
         for stray in self.chunk_folder.glob(".chunk-*"):
@@ -103,6 +106,13 @@ class ChunkStore:
                 stray.unlink()
         if resume:
             stored = self.read_manifest()
+            if stored is not None and stored.get("format") != manifest["format"]:
+                raise UsageError(
+                    f"--resume: {self.folder} was written in store format "
+                    f"{stored.get('format')}, this version writes format {manifest['format']} "
+                    "(its chunks record their integration step); run without --resume to "
+                    "start over"
+                )
             if stored is not None and stored.get("fingerprint") != manifest["fingerprint"]:
                 raise UsageError(
                     f"--resume: {self.folder} holds results of a different campaign (or of "
@@ -128,7 +138,8 @@ class ChunkStore:
         columns : mapping of str to ndarray
             One entry per column.
         metadata : mapping
-            JSON-safe metadata stored in the file (fingerprint, cell, sample range).
+            JSON-safe metadata stored in the file (fingerprint, cell, sample range,
+            integration step).
         """
         arrow, parquet = self._arrow, self._parquet
         table = arrow.table({name: np.asarray(value) for name, value in columns.items()})

@@ -154,6 +154,7 @@ def _print_summary(result: CampaignResult, out: Path, report: tuple[str, ...] | 
     else:
         print(f"all {statistics.chunks} chunks reused from the store")
     print(f"pass rate: {result.pass_rate.min():.1%} to {result.pass_rate.max():.1%} over the grid")
+    _print_steps(result)
     print(f"best cells (pass rate, worst {primary.metric.title}):")
     for cell in best:
         values = ", ".join(f"{key}={value}" for key, value in result.cell_values(cell).items())
@@ -167,6 +168,24 @@ def _print_summary(result: CampaignResult, out: Path, report: tuple[str, ...] | 
     print(f"  {primary.worst_records[worst_cell].replay}")
     if report is not None:
         print(f"report: {out / 'report' / 'index.html'}")
+
+
+def _print_steps(result: CampaignResult) -> None:
+    """The integration step of every cell: one line when they share it, else one per step."""
+    groups = result.step_groups()
+    if len(groups) == 1:
+        print(f"integration step, every cell: {groups[0].describe()}")
+        return
+    print(f"integration steps ({len(groups)} distinct):")
+    for group in groups:
+        noun = "cell" if len(group.cells) == 1 else "cells"
+        print(f"  {noun} {_cell_list(group.cells)}: {group.describe()}")
+
+
+def _cell_list(cells: tuple[int, ...], shown: int = 12) -> str:
+    """Cell indices as text, the first ``shown`` of them: "0, 2, 5 (+3 more)"."""
+    text = ", ".join(str(cell) for cell in cells[:shown])
+    return text + (f" (+{len(cells) - shown} more)" if len(cells) > shown else "")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
