@@ -72,8 +72,13 @@ ProgressCallback = Callable[[str], None]
 
 
 def stderr_progress(line: str) -> None:
-    """Print one progress line on stderr (the CLI's default)."""
-    print(line, file=sys.stderr, flush=True)
+    """Print one progress line on stderr (the CLI's default).
+
+    The line and its newline go out in one write, so that the lines of reports building in
+    parallel processes never run into each other.
+    """
+    sys.stderr.write(line + "\n")
+    sys.stderr.flush()
 
 
 @dataclass(frozen=True)
