@@ -5,8 +5,9 @@ surviving samples. :func:`numpy.percentile` along the sample axis moves that axi
 the array and runs one selection per requested order statistic. Here the traces already lie
 samples-last, one row per time and axis (:mod:`pidob_design.sim.trace_buffer`), and every row
 is sorted in place (numpy's vectorised sort). The percentiles are then read from the sorted
-columns with numpy's own "linear" rule (Hyndman and Fan's method 7), evaluated in the same
-floating-point order, so the result equals :func:`numpy.percentile` to the bit.
+columns with numpy's own "linear" rule (Hyndman and Fan's method 7, docs/theory.md §15),
+evaluated in the same floating-point order, so the result equals :func:`numpy.percentile` to
+the bit.
 """
 
 from __future__ import annotations
