@@ -292,10 +292,14 @@ def integrate_compiled(
     stored_index = recorded_points(plan.steps, record_every)
     slot_of_point = np.full(points_total, -1, dtype=np.int64)
     slot_of_point[stored_index] = np.arange(stored_index.size)
-    if trace_target is None:
-        trace_target = TraceTarget(np.empty((stored_index.size, max(1, width), samples)))
-    batch_traces = trace_target.batch(stored_index.size, max(1, width), samples)
-    batch_traces[...] = np.nan
+    batch_traces = None
+    if recorded:
+        if trace_target is None:
+            trace_target = TraceTarget(np.empty((stored_index.size, width, samples)))
+        batch_traces = trace_target.batch(stored_index.size, width, samples)
+        batch_traces[...] = np.nan
+    else:
+        trace_target = TraceTarget(np.empty((1, 1, 1)))  # every offset is −1: never written
     held = np.zeros((samples, layout.H_COUNT))
     window_state = np.array([monitor.window_index, monitor.closed], dtype=np.int64)
     pitch_record = np.empty((2, samples))

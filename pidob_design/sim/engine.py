@@ -161,12 +161,16 @@ class _Recorder:
         self.times = plan.times
         self.stored_index = recorded_points(plan.steps, record_every)
         slices = channel_slices(channels, record)
-        traced = max(1, sum(channels[name] for name in slices))
-        if trace_target is None:
-            trace_target = TraceTarget(np.empty((self.stored_index.size, traced, samples)))
-        traces = trace_target.batch(self.stored_index.size, traced, samples)
-        traces[...] = np.nan
-        self.stored = {name: traces[:, part].transpose(2, 0, 1) for name, part in slices.items()}
+        self.stored: dict[str, Array] = {}
+        if slices:
+            traced = sum(channels[name] for name in slices)
+            if trace_target is None:
+                trace_target = TraceTarget(np.empty((self.stored_index.size, traced, samples)))
+            traces = trace_target.batch(self.stored_index.size, traced, samples)
+            traces[...] = np.nan
+            self.stored = {
+                name: traces[:, columns].transpose(2, 0, 1) for name, columns in slices.items()
+            }
         self.buffers = {
             name: np.empty((channels[name], self.chunk, samples)) for name in self.wanted
         }
