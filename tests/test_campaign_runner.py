@@ -336,3 +336,25 @@ def test_resume_refuses_a_changed_tolerance(step_files, tmp_path):
     changed = load_campaign(write_step_campaign(tmp_path, tolerances=(1e-6, 1e-7)))
     with pytest.raises(UsageError, match="holds results of a different campaign"):
         run_campaign(changed, tmp_path / "out", resume=True)
+
+
+def test_a_replay_pins_the_step_the_cells_search_chose(step_run, capsys):
+    """Reference: the campaign's own stored worst value, reproduced by running the replay
+    command; a searched step goes in as an explicit ``simulation.step``, a given one does not."""
+    result, _ = step_run
+    summary = result.metrics[0]
+    for cell, record in enumerate(summary.worst_records):
+        arguments = shlex.split(record.replay)
+        pinned = [item for item in arguments if item.startswith("simulation.step=")]
+        step = result.steps[cell]
+        if step["source"] == "auto":
+            assert pinned == [f"simulation.step={step['step']!r}"]
+        else:
+            assert pinned == ["simulation.step=0.001"]  # the cell's own override, once
+    cell = 1  # automatic step at 1e-8 rad, limited by accuracy
+    record = summary.worst_records[cell]
+    assert main([*shlex.split(record.replay)[1:], "--no-baseline", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["step_choice"]["step"] == result.steps[cell]["step"]
+    late = max(data["axes"][axis]["max_error_after_transient"] for axis in AXES)
+    assert late == summary.worst[cell]

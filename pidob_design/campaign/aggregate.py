@@ -188,13 +188,16 @@ def replay_command(
     noise_seed: int,
     disturbance_scale: Any | None = None,
     disturbance_bias: Any | None = None,
+    step: float | None = None,
 ) -> str:
     """The ``pidob simulate`` command that reruns one campaign sample.
 
     The cell's overrides go in as ``--set``, ε as ``--epsilon``, a dispersed disturbance as
     ``--disturbance-scale`` (dimensionless) and ``--disturbance-bias`` (rad/s²), all as
     shortest round-trip floats so the rerun sees the same numbers bit for bit, and the noise
-    seed as ``--noise-seed``.
+    seed as ``--noise-seed``. A ``step`` (s, the step the cell's automatic search chose) goes
+    in as ``--set simulation.step=…`` in place of the cell's own ``simulation.step``, so the
+    rerun integrates at it whatever a later search would choose.
     """
     reference = spec.design_reference
     path = Path(reference)
@@ -203,7 +206,10 @@ def replay_command(
         reference = relative if not relative.startswith("..") else str(path)
     arguments = ["pidob", "simulate", reference]
     for item in overrides:
-        arguments += ["--set", item]
+        if step is None or item.partition("=")[0].strip() != "simulation.step":
+            arguments += ["--set", item]
+    if step is not None:
+        arguments += ["--set", f"simulation.step={float(step)!r}"]
     arguments += ["--epsilon", *(repr(float(value)) for value in epsilon)]
     for flag, values in (
         ("--disturbance-scale", disturbance_scale),
@@ -215,6 +221,13 @@ def replay_command(
     if spec.controller != "composite":
         arguments += ["--controller", spec.controller]
     return shlex.join(arguments)
+
+
+def _searched_step(steps: Sequence[Mapping[str, Any]] | None, cell: int) -> float | None:
+    """The step the automatic search chose for ``cell``; None when given or not recorded."""
+    if steps is None or steps[cell].get("source") != "auto":
+        return None
+    return float(steps[cell]["step"])
 
 
 def _reduced_values(metric: MetricSpec, columns: Mapping[str, NDArray]) -> Array:
@@ -438,7 +451,15 @@ def aggregate_campaign(
                     disturbance_scale=scale,
                     disturbance_bias=bias,
                     value=finite_or_none(worst[cell]),
-                    replay=replay_command(spec, cells[cell].overrides, epsilon, seed, scale, bias),
+                    replay=replay_command(
+                        spec,
+                        cells[cell].overrides,
+                        epsilon,
+                        seed,
+                        scale,
+                        bias,
+                        _searched_step(steps, cell),
+                    ),
                     replay_exact=True,
                 )
             )
