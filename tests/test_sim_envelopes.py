@@ -69,3 +69,13 @@ def test_no_survivor_gives_nan():
     traces = _traces(np.random.default_rng(8))
     actual = survivor_percentiles(traces, np.zeros(traces.shape[2], bool), ENVELOPE)
     assert actual.shape == (len(ENVELOPE), *traces.shape[:2]) and np.isnan(actual).all()
+
+
+@pytest.mark.parametrize("percentiles", [(-1.0,), (50.0, 100.5), (float("nan"),)],
+                         ids=["below", "above", "nan"])  # fmt: skip
+def test_percentiles_outside_0_to_100_are_refused_as_numpy_does(percentiles):
+    ordered = np.sort(np.random.default_rng(9).standard_normal((4, 10)), axis=1)
+    with pytest.raises(ValueError, match=r"range \[0, 100\]"):
+        np.percentile(ordered, percentiles, axis=1)  # the reference refuses them too
+    with pytest.raises(ValueError, match=r"range \[0, 100\]"):
+        sorted_percentiles(ordered, percentiles)

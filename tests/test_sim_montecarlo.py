@@ -211,3 +211,8 @@ def test_envelopes_are_numpy_percentiles_over_the_survivors_of_the_batches() -> 
     ):
         expected = np.percentile(trace[survivors], result.percentiles, axis=0)
         np.testing.assert_array_equal(envelope, expected)
+
+
+def test_percentiles_outside_0_to_100_are_a_usage_error() -> None:
+    with pytest.raises(UsageError, match=r"percentiles: expected values in \[0, 100\]"):
+        run_montecarlo(load_design("paper"), samples=2, percentiles=(5.0, 101.0))

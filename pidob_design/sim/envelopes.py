@@ -43,6 +43,8 @@ def sorted_percentiles(ordered: Array, percentiles: Sequence[float]) -> Array:
     """
     count = ordered.shape[-1]
     quantiles = np.true_divide(np.asarray(percentiles, dtype=float), 100)
+    if not np.all((quantiles >= 0.0) & (quantiles <= 1.0)):
+        raise ValueError("percentiles must be in the range [0, 100]")
     virtual = (count - 1) * quantiles
     previous = np.floor(virtual)
     gamma = (virtual - previous)[:, None]

@@ -429,6 +429,8 @@ def run_montecarlo(
         raise UsageError(f"batch_size: must be at least 1, got {batch_size}")
     if count < 1:
         raise UsageError(f"samples: must be at least 1, got {count}")
+    if not percentiles or not all(0.0 <= float(value) <= 100.0 for value in percentiles):
+        raise UsageError(f"percentiles: expected values in [0, 100], got {list(percentiles)}")
     drawn = draw_samples(
         root,
         0,
