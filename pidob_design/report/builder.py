@@ -35,6 +35,7 @@ from pidob_design.atomic import atomic_directory
 from pidob_design.design import Design
 from pidob_design.errors import PidobError
 from pidob_design.report import results as results_io
+from pidob_design.report.background import BackgroundCompute
 from pidob_design.report.blocks import Callout, SectionContext
 from pidob_design.report.context import RenderContext
 from pidob_design.report.figure_pool import draw_tasks, free_cores
@@ -83,11 +84,16 @@ def stderr_progress(line: str) -> None:
 
 @dataclass(frozen=True)
 class StageTiming:
-    """Wall and CPU time of one stage, in s (CPU of this process and its figure workers)."""
+    """Wall and CPU time of one stage, in s (CPU of this process and its figure workers).
+
+    ``in_parallel`` marks a stage computed in another process beside the others: its time is
+    not on the report's own path.
+    """
 
     stage: str
     seconds: float
     cpu_seconds: float = 0.0
+    in_parallel: bool = False
 
 
 def _cpu_seconds() -> float:
@@ -117,10 +123,18 @@ class Stopwatch:
         """Time the body as stage ``name``."""
         start, cpu = time.perf_counter(), _cpu_seconds()
         yield
-        seconds, cpu = time.perf_counter() - start, _cpu_seconds() - cpu
-        self.timings.append(StageTiming(name, seconds, cpu))
+        self.record(name, time.perf_counter() - start, _cpu_seconds() - cpu)
+
+    def record(
+        self, name: str, seconds: float, cpu_seconds: float, *, in_parallel: bool = False
+    ) -> None:
+        """Record and announce a stage (one timed elsewhere, such as in a background
+        process, with ``in_parallel``), s."""
+        self.timings.append(StageTiming(name, seconds, cpu_seconds, in_parallel))
         if self.progress is not None:
-            self.progress(f"report {self.label}: {name:<26} {seconds:6.2f} s  (cpu {cpu:5.2f} s)")
+            self.progress(
+                f"report {self.label}: {name:<26} {seconds:6.2f} s  (cpu {cpu_seconds:5.2f} s)"
+            )
 
 
 @dataclass(frozen=True)
@@ -177,8 +191,39 @@ class ReportOutput:
 
     @property
     def total_seconds(self) -> float:
-        """Sum of the stage times, in s."""
-        return sum(item.seconds for item in self.timings)
+        """Sum of the stage times on the report's own path (not those in parallel), in s."""
+        return sum(item.seconds for item in self.timings if not item.in_parallel)
+
+
+def _compute_section(section: Section, inputs: SectionInputs) -> SectionOutcome:
+    try:
+        return section.compute(inputs)
+    except PidobError as error:  # the capability refuses this design: say why
+        return SectionOutcome({"unavailable": str(error)})
+
+
+def _collect(
+    background: dict[str, BackgroundCompute],
+    order: Sequence[Section],
+    outcomes: dict[str, SectionOutcome],
+    stopwatch: Stopwatch,
+) -> None:
+    """Wait for the sections computing beside the others and take their outcomes.
+
+    Each is announced twice: its own computation ("… (in parallel)", off this path) and the
+    time spent here waiting for it ("… (waiting)").
+    """
+    for section in order:
+        running = background.pop(section.key, None)
+        if running is None:
+            continue
+        name = section.stage or section.key
+        start, cpu = time.perf_counter(), time.process_time()
+        done = running.result()  # the process's CPU is its own stage's, not the wait's
+        waited, cpu = time.perf_counter() - start, time.process_time() - cpu
+        stopwatch.record(f"{name} (waiting)", waited, cpu)
+        outcomes[section.key] = done.value
+        stopwatch.record(f"{name} (in parallel)", done.seconds, done.cpu_seconds, in_parallel=True)
 
 
 def compute_report(
@@ -188,6 +233,7 @@ def compute_report(
     now: datetime | None = None,
     sections: Sequence[Section] | None = None,
     companions: Sequence[Companion] | None = None,
+    workers: int = 1,
 ) -> ComputedReport:
     """Compute every available section and produce ``results.json``.
 
@@ -202,18 +248,32 @@ def compute_report(
         Override the registry (tests); default :func:`design_sections` of ``design``.
     companions : sequence of Companion, optional
         Override the companion pages; default :func:`available_companions`.
+    workers : int
+        Processes the computation may use: with more than one, up to ``workers − 1``
+        sections marked ``background`` compute in forked processes while the others compute
+        here (their stage is then named "… (in parallel)"); the results are the same.
     """
     present = tuple(sections) if sections is not None else design_sections(design)
     pages = tuple(companions) if companions is not None else available_companions()
     order = sorted(present, key=lambda item: (item.compute_last, item.compute_rank))
+    alone = SectionInputs(design=design, outcomes={}, now=now)
+    background = {
+        section.key: BackgroundCompute(partial(_compute_section, section, alone))
+        for section in [item for item in order if item.background][: max(0, workers - 1)]
+    }
     outcomes: dict[str, SectionOutcome] = {}
-    for section in order:
-        with stopwatch.stage(section.stage or section.key):
-            inputs = SectionInputs(design=design, outcomes=dict(outcomes), now=now)
-            try:
-                outcomes[section.key] = section.compute(inputs)
-            except PidobError as error:  # the capability refuses this design: say why
-                outcomes[section.key] = SectionOutcome({"unavailable": str(error)})
+    try:
+        for section in order:
+            if section.compute_last or section is order[-1]:
+                _collect(background, order, outcomes, stopwatch)
+            if section.key in outcomes or section.key in background:
+                continue  # computed beside the others: taken by _collect
+            with stopwatch.stage(section.stage or section.key):
+                inputs = SectionInputs(design=design, outcomes=dict(outcomes), now=now)
+                outcomes[section.key] = _compute_section(section, inputs)
+    finally:
+        for running in background.values():
+            running.cancel()
     companion_files: dict[str, bytes] = {}
     for companion in pages:
         with stopwatch.stage(companion.key):
@@ -363,7 +423,7 @@ def build_report(
     ('paper', True)
     """
     stopwatch = Stopwatch(design.slug, progress)
-    computed = compute_report(design, stopwatch, now=now)
+    computed = compute_report(design, stopwatch, now=now, workers=free_cores())
     figures = draw_figures(computed, stopwatch, workers=free_cores())
     files: dict[str, bytes] = {"results.json": computed.results_text.encode("utf-8")}
     files.update(computed.companion_files)

@@ -42,6 +42,7 @@ from pidob_design.report.comparison_rows import (
 )
 from pidob_design.report.comparison_sections import COMPARISON_SECTIONS
 from pidob_design.report.context import RenderContext
+from pidob_design.report.figure_pool import free_cores
 from pidob_design.report.figures import report_style
 from pidob_design.report.pdf import html_to_pdf
 from pidob_design.report.render import Document, render_html
@@ -186,7 +187,7 @@ def build_comparison(
     labels = LETTERS[: len(designs)]
     stopwatches = [Stopwatch(f"{slug} [{label}]", progress) for label in labels]
     computed: list[ComputedReport] = [
-        compute_report(design, watch, now=now)
+        compute_report(design, watch, now=now, workers=free_cores())
         for design, watch in zip(designs, stopwatches, strict=True)
     ]
     stopwatch = Stopwatch(slug, progress)

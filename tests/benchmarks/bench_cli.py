@@ -134,7 +134,10 @@ def report_stages() -> None:
     for stage, seconds in timings.items():
         cpu_text = f"{cpu[stage]:>8.2f}" if stage in cpu else f"{'—':>8}"
         print(f"   {stage:<34}{seconds:>8.2f}{cpu_text}{seconds / wall:>8.0%}")
-    outside = wall - sum(timings.values())
+    # a stage "… (in parallel)" ran in another process beside the others: not on this path
+    outside = wall - sum(
+        seconds for stage, seconds in timings.items() if not stage.endswith("(in parallel)")
+    )
     print(f"   {'outside the stages (start-up)':<34}{outside:>8.2f}{'':>8}{outside / wall:>8.0%}")
     print(f"   whole command: {wall:.1f} s wall, {wall / bare:.0f}x the bare import ({bare:.3f} s)")
 

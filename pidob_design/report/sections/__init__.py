@@ -144,6 +144,11 @@ class Section:
         ``shared()``: the part of ``compute`` that depends on no design (it fills in-process
         caches). Several reports built in forked workers run it once in the parent first, so
         that every worker inherits its result instead of computing it again.
+    background : bool
+        ``compute`` reads the design alone (no other section's outcome), only the sections
+        computed last read its outcome, and it takes long: a report built with a core to spare
+        computes it in a forked process while the other sections compute, and takes its
+        outcome before the first section computed last (:mod:`pidob_design.report.background`).
     """
 
     key: str
@@ -157,6 +162,7 @@ class Section:
     stage: str = ""
     findings: Callable[[Mapping[str, Any]], list[Any]] | None = None
     shared: Callable[[], None] | None = None
+    background: bool = False
 
 
 @dataclass(frozen=True)

@@ -184,4 +184,5 @@ SECTION = Section(
     figures=figures,
     attachments=attachments,
     stage="rotorpy flight",
+    background=True,
 )

@@ -1,0 +1,84 @@
+"""Sections computed in a forked process beside the others.
+
+Reference: the same computation run in this process (the outcome must be the same, and a
+report's ``results.json`` the same bytes, whether a section ran beside the others or not).
+"""
+
+from __future__ import annotations
+
+import time
+from datetime import UTC, datetime
+
+import numpy as np
+import pytest
+
+from pidob_design.design import load_design
+from pidob_design.errors import PidobError, UsageError
+from pidob_design.report.background import BackgroundCompute
+from pidob_design.report.builder import Stopwatch, compute_report
+from pidob_design.report.sections import available_sections
+
+SHORT = ["simulation.duration=1.5", "simulation.transient=1.0", "montecarlo.samples=4"]
+
+
+def _square_sum(count: int) -> int:
+    return sum(value * value for value in range(count))
+
+
+def _refuse() -> None:
+    raise UsageError("gains: k2 must be positive")
+
+
+def _crash() -> None:
+    raise ZeroDivisionError("a bug")
+
+
+def test_the_value_comes_back_with_its_cost():
+    done = BackgroundCompute(lambda: _square_sum(20_000)).result()
+    assert done.value == _square_sum(20_000)
+    assert done.seconds >= 0.0 and done.cpu_seconds >= 0.0
+
+
+@pytest.mark.parametrize(
+    ("compute", "error", "text"),
+    [
+        (_refuse, PidobError, "gains: k2 must be positive"),
+        (_crash, RuntimeError, "ZeroDivisionError"),
+    ],
+    ids=["refused-input", "bug"],
+)
+def test_failures_come_back_as_errors(compute, error, text):
+    with pytest.raises(error, match=text):
+        BackgroundCompute(compute).result()
+
+
+def test_a_cancelled_computation_stops():
+    running = BackgroundCompute(lambda: time.sleep(60))
+    started = time.perf_counter()
+    running.cancel()
+    assert time.perf_counter() - started < 30  # it did not wait the minute out
+    assert not running._process.is_alive()
+
+
+@pytest.mark.slow
+def test_the_flight_beside_the_others_gives_the_same_results():
+    design = load_design("paper", SHORT)
+    chosen = [item for item in available_sections() if item.key in ("model", "independent_plant")]
+    reports = {}
+    for workers in (1, 2):
+        stopwatch = Stopwatch("t", None)
+        reports[workers] = compute_report(
+            design, stopwatch, now=datetime(2024, 1, 1, tzinfo=UTC), sections=chosen,
+            companions=(), workers=workers,
+        )  # fmt: skip
+        stages = [timing.stage for timing in stopwatch.timings]
+        flight = "rotorpy flight (in parallel)" if workers == 2 else "rotorpy flight"
+        assert flight in stages
+        parallel = [timing.stage for timing in stopwatch.timings if timing.in_parallel]
+        assert parallel == ([flight] if workers == 2 else [])
+        assert ("rotorpy flight (waiting)" in stages) == (workers == 2)
+        assert ("rotorpy flight" in stages) == (workers == 1)  # computed once, not twice
+    assert reports[2].results_text == reports[1].results_text
+    flown = reports[2].outcomes["independent_plant"].artifacts.flight
+    alone = reports[1].outcomes["independent_plant"].artifacts.flight
+    np.testing.assert_array_equal(flown.attitude, alone.attitude)
