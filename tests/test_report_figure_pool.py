@@ -73,3 +73,33 @@ def test_free_cores_is_one_inside_a_daemonic_worker() -> None:
     assert inside == 1
     available = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     assert 1 <= free_cores() <= available
+
+
+@pytest.mark.parametrize(
+    ("elsewhere", "expected"),
+    [(0, "all"), (1, "all but one"), (64, "one")],
+    ids=["idle", "one-busy", "all-busy"],
+)
+def test_free_cores_counts_what_runs_now(monkeypatch, elsewhere, expected) -> None:
+    """Reference: the CPUs this process may use less the tasks running elsewhere now."""
+    from pidob_design.report import figure_pool
+
+    monkeypatch.setattr(figure_pool, "_runnable_elsewhere", lambda: elsewhere)
+    available = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    wanted = {"all": available, "all but one": max(1, available - 1), "one": 1}[expected]
+    assert free_cores() == wanted
+
+
+def test_runnable_tasks_are_read_from_proc_loadavg(monkeypatch, tmp_path) -> None:
+    """Reference: the fourth field of /proc/loadavg, "running/total" (proc(5))."""
+    from pidob_design.report import figure_pool
+
+    sample = tmp_path / "loadavg"
+    sample.write_text("0.50 0.40 0.30 3/345 12345\n", encoding="ascii")
+    real_path = figure_pool.Path
+    monkeypatch.setattr(
+        figure_pool, "Path", lambda name: sample if name == "/proc/loadavg" else real_path(name)
+    )
+    assert figure_pool._runnable_elsewhere() == 2  # this process is one of the three
+    sample.write_text("garbled\n", encoding="ascii")
+    assert figure_pool._runnable_elsewhere() is None

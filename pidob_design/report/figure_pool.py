@@ -15,6 +15,7 @@ import multiprocessing
 import os
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 from pidob_design.report.figures import Figure, report_style
 
@@ -30,14 +31,26 @@ _TASKS: tuple[FigureTask, ...] = ()
 """The tasks of the pool being run; forked workers inherit them and receive only an index."""
 
 
-def free_cores() -> int:
-    """How many processes this one may draw figures in, counting itself.
+def _runnable_elsewhere() -> int | None:
+    """Tasks running or ready to run now besides this one (Linux ``/proc/loadavg``), or None."""
+    try:
+        fields = Path("/proc/loadavg").read_text(encoding="ascii").split()
+        runnable = int(fields[3].split("/")[0])
+    except (OSError, IndexError, ValueError, UnicodeDecodeError):
+        return None
+    return max(0, runnable - 1)  # this process runs while it reads the file
 
-    The CPUs this process may run on, less those busy with other work by the one-minute load
-    average. The load average also counts this process's own recent running; that share is
-    estimated from its CPU time as the average accumulates it (an exponential average of time
-    constant 60 s), so an otherwise idle machine counts every CPU free. 1 inside a daemonic
-    worker or where processes cannot be forked.
+
+def free_cores() -> int:
+    """How many processes this one may compute or draw in, counting itself.
+
+    The CPUs this process may run on, less those busy with other work: the tasks running or
+    ready to run at this moment where Linux tells them (``/proc/loadavg``), else the one-minute
+    load average. The moment matters more than the minute's average, which still counts
+    commands that have ended. The load average also counts this process's own recent running;
+    that share is estimated from its CPU time as the average accumulates it (an exponential
+    average of time constant 60 s), so an otherwise idle machine counts every CPU free. 1
+    inside a daemonic worker or where processes cannot be forked.
 
     Returns
     -------
@@ -52,11 +65,13 @@ def free_cores() -> int:
         cpus = max(1, len(os.sched_getaffinity(0)))
     else:
         cpus = max(1, os.cpu_count() or 1)
-    own_share = 1.0 - math.exp(-time.process_time() / _LOAD_AVERAGE_WINDOW)
-    try:
-        busy_elsewhere = max(0.0, os.getloadavg()[0] - own_share)
-    except OSError:  # no load average on this platform
-        busy_elsewhere = 0.0
+    busy_elsewhere: float | None = _runnable_elsewhere()
+    if busy_elsewhere is None:
+        own_share = 1.0 - math.exp(-time.process_time() / _LOAD_AVERAGE_WINDOW)
+        try:
+            busy_elsewhere = max(0.0, os.getloadavg()[0] - own_share)
+        except OSError:  # no load average on this platform
+            busy_elsewhere = 0.0
     return max(1, min(cpus, math.floor(cpus - busy_elsewhere + 0.5)))
 
 
