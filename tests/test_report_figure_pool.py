@@ -85,6 +85,7 @@ def test_free_cores_counts_what_runs_now(monkeypatch, elsewhere, expected) -> No
     from pidob_design.report import figure_pool
 
     monkeypatch.setattr(figure_pool, "_runnable_elsewhere", lambda: elsewhere)
+    monkeypatch.setattr(figure_pool.threading, "active_count", lambda: 1)  # a lone thread
     available = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     wanted = {"all": available, "all but one": max(1, available - 1), "one": 1}[expected]
     assert free_cores() == wanted
@@ -103,3 +104,20 @@ def test_runnable_tasks_are_read_from_proc_loadavg(monkeypatch, tmp_path) -> Non
     assert figure_pool._runnable_elsewhere() == 2  # this process is one of the three
     sample.write_text("garbled\n", encoding="ascii")
     assert figure_pool._runnable_elsewhere() is None
+
+
+def test_free_cores_is_one_while_other_threads_run(monkeypatch) -> None:
+    """A fork copies only the calling thread; with others alive nothing is forked."""
+    import threading
+
+    from pidob_design.report import figure_pool
+
+    monkeypatch.setattr(figure_pool, "_runnable_elsewhere", lambda: 0)
+    release = threading.Event()
+    other = threading.Thread(target=release.wait)
+    other.start()
+    try:
+        assert free_cores() == 1
+    finally:
+        release.set()
+        other.join()

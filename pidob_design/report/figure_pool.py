@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import multiprocessing
 import os
+import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -50,7 +51,9 @@ def free_cores() -> int:
     commands that have ended. The load average also counts this process's own recent running;
     that share is estimated from its CPU time as the average accumulates it (an exponential
     average of time constant 60 s), so an otherwise idle machine counts every CPU free. 1
-    inside a daemonic worker or where processes cannot be forked.
+    inside a daemonic worker, where processes cannot be forked, and while this process runs
+    other threads (a fork copies only the calling thread, and a lock another thread holds
+    would stay locked in the child).
 
     Returns
     -------
@@ -60,6 +63,8 @@ def free_cores() -> int:
     if multiprocessing.current_process().daemon:
         return 1
     if "fork" not in multiprocessing.get_all_start_methods():
+        return 1
+    if threading.active_count() > 1:
         return 1
     if hasattr(os, "sched_getaffinity"):
         cpus = max(1, len(os.sched_getaffinity(0)))
