@@ -6,6 +6,7 @@ report's ``results.json`` the same bytes, whether a section ran beside the other
 
 from __future__ import annotations
 
+import signal
 import time
 from datetime import UTC, datetime
 
@@ -53,11 +54,15 @@ def test_failures_come_back_as_errors(compute, error, text):
 
 
 def test_a_cancelled_computation_stops():
-    running = BackgroundCompute(lambda: time.sleep(60))
-    started = time.perf_counter()
+    # a SIGTERM handler that only returns (as some libraries install) must not keep it alive
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame: None)
+    try:
+        running = BackgroundCompute(lambda: time.sleep(600))
+    finally:
+        signal.signal(signal.SIGTERM, previous)
     running.cancel()
-    assert time.perf_counter() - started < 30  # it did not wait the minute out
     assert not running._process.is_alive()
+    assert running._process.exitcode == -signal.SIGTERM  # ended by the signal itself
 
 
 @pytest.mark.slow

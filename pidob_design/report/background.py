@@ -10,10 +10,13 @@ spent. :func:`pidob_design.report.figure_pool.free_cores` decides whether a core
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
+import signal
+import threading
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -54,6 +57,20 @@ def _run(compute: Callable[[], Any], connection: Any) -> None:
     connection.close()
 
 
+@contextlib.contextmanager
+def _default_termination() -> Iterator[None]:
+    """Fork with SIGTERM's default action: this process's handler (if any) is for its own
+    clean-up, and the child must end when :meth:`BackgroundCompute.cancel` signals it."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 class BackgroundCompute:
     """``compute()`` started in a forked process; :meth:`result` waits for it.
 
@@ -67,7 +84,8 @@ class BackgroundCompute:
         context = multiprocessing.get_context("fork")
         self._receiver, sender = context.Pipe(duplex=False)
         self._process = context.Process(target=_run, args=(compute, sender), daemon=True)
-        self._process.start()
+        with _default_termination():
+            self._process.start()
         sender.close()
 
     def result(self) -> BackgroundOutcome:
@@ -100,5 +118,8 @@ class BackgroundCompute:
         """Stop the computation if it still runs (an interrupted report)."""
         if self._process.is_alive():
             self._process.terminate()
+            self._process.join(timeout=10.0)
+            if self._process.is_alive():
+                self._process.kill()
         self._process.join()
         self._receiver.close()
