@@ -35,8 +35,11 @@ def test_recorded_points_keep_every_nth_and_the_last(steps, every, expected):
 )
 def test_channel_columns_match_the_kernel_offsets(record):
     wanted = [name for name in CHANNELS if name in record]
-    _, kernel_slices = _offsets(wanted)
+    offsets, kernel_slices = _offsets(wanted)
     assert channel_slices(CHANNELS, record) == kernel_slices
+    # every kept trace column is fed by exactly one signal column, in the slices' order
+    kept = offsets[offsets >= 0]
+    assert kept.tolist() == list(range(sum(CHANNELS[name] for name in wanted)))
 
 
 def _batches(design, epsilon, target_of):

@@ -20,20 +20,19 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from pidob_design.sim.closedloop import ClosedLoopModel
+from pidob_design.sim.closedloop import CHANNELS, ClosedLoopModel
 from pidob_design.sim.disturbances import DisturbanceParameters, term_value
 from pidob_design.sim.divergence import _TORQUE_TOLERANCE, DivergenceMonitor, DivergenceRule
 from pidob_design.sim.integrator import StepPlan
 from pidob_design.sim.metrics import MetricAccumulator, settling_band
 from pidob_design.sim.observer import zoh_observer_matrices
 from pidob_design.sim.plant import GIMBAL_STOP_ANGLE, GIMBAL_WARNING_ANGLE, gyroscopic_coefficients
-from pidob_design.sim.trace_buffer import TraceTarget, recorded_points
+from pidob_design.sim.trace_buffer import TraceTarget, channel_slices, recorded_points
 
 __all__ = ["compiled_unavailable", "integrate_compiled"]
 
 Array = NDArray[np.float64]
 
-_WIDTHS = {"rotor_speed": 4, "rotor_saturated": 4}
 _SWITCHING = {"sign": 1, "boundary-layer": 2, "saturation": 3}
 _COMPENSATION = {"composite": 0, "none": 1, "ideal": 2}
 _LAG = {None: 0, "torque": 1, "rotor": 2}
@@ -217,17 +216,16 @@ def _fill_accumulator(
 
 
 def _offsets(wanted: Sequence[str]) -> tuple[NDArray, dict[str, slice]]:
+    """The kernel's trace column of each signal column (−1: not kept) and each kept
+    channel's columns (:func:`~pidob_design.sim.trace_buffer.channel_slices`)."""
     layout = _layout_module()
+    slices = channel_slices(CHANNELS, wanted)
     offsets = np.full(layout.SIGNAL_WIDTH, -1, dtype=np.int64)
-    slices: dict[str, slice] = {}
-    base = used = 0
+    base = 0
     for name in layout.CHANNEL_ORDER:
-        width = _WIDTHS.get(name, 3)
-        if name in wanted:
-            offsets[base : base + width] = np.arange(used, used + width)
-            slices[name] = slice(used, used + width)
-            used += width
-        base += width
+        if name in slices:
+            offsets[base : base + CHANNELS[name]] = np.arange(slices[name].start, slices[name].stop)
+        base += CHANNELS[name]
     return offsets, slices
 
 
