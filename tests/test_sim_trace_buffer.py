@@ -15,7 +15,12 @@ from pidob_design.sim import engine
 from pidob_design.sim.closedloop import CHANNELS
 from pidob_design.sim.compiled_engine import _offsets
 from pidob_design.sim.engine import simulate_batch
-from pidob_design.sim.trace_buffer import TraceTarget, channel_slices, recorded_points
+from pidob_design.sim.trace_buffer import (
+    TraceTarget,
+    batch_traces,
+    channel_slices,
+    recorded_points,
+)
 
 SHORT = ["simulation.duration=1.0", "simulation.transient=0.5", "simulation.step=0.01"]
 RECORD = ("attitude", "estimation_error")
@@ -83,3 +88,12 @@ def test_a_target_that_cannot_hold_the_batch_is_refused(array, first):
     with pytest.raises(UsageError, match="trace_target"):
         simulate_batch(design, np.zeros((3, 3)), record=RECORD, record_every=1,
                        trace_target=TraceTarget(array, first))  # fmt: skip
+
+
+def test_a_batch_claims_its_columns_filled_with_nan():
+    own, view = batch_traces(None, 4, 6, 3)
+    assert own.array.shape == (4, 6, 3) and own.first == 0 and np.isnan(view).all()
+    shared = np.zeros((4, 6, 5))
+    target, view = batch_traces(TraceTarget(shared, 2), 4, 6, 3)
+    assert target.array is shared and np.shares_memory(view, shared)
+    assert np.isnan(shared[:, :, 2:]).all() and not np.isnan(shared[:, :, :2]).any()

@@ -27,7 +27,12 @@ from pidob_design.sim.integrator import StepPlan
 from pidob_design.sim.metrics import MetricAccumulator, settling_band
 from pidob_design.sim.observer import zoh_observer_matrices
 from pidob_design.sim.plant import GIMBAL_STOP_ANGLE, GIMBAL_WARNING_ANGLE, gyroscopic_coefficients
-from pidob_design.sim.trace_buffer import TraceTarget, channel_slices, recorded_points
+from pidob_design.sim.trace_buffer import (
+    TraceTarget,
+    batch_traces,
+    channel_slices,
+    recorded_points,
+)
 
 __all__ = ["compiled_unavailable", "integrate_compiled"]
 
@@ -290,12 +295,9 @@ def integrate_compiled(
     stored_index = recorded_points(plan.steps, record_every)
     slot_of_point = np.full(points_total, -1, dtype=np.int64)
     slot_of_point[stored_index] = np.arange(stored_index.size)
-    batch_traces = None
+    kept_traces = None
     if recorded:
-        if trace_target is None:
-            trace_target = TraceTarget(np.empty((stored_index.size, width, samples)))
-        batch_traces = trace_target.batch(stored_index.size, width, samples)
-        batch_traces[...] = np.nan
+        trace_target, kept_traces = batch_traces(trace_target, stored_index.size, width, samples)
     else:
         trace_target = TraceTarget(np.empty((1, 1, 1)))  # every offset is −1: never written
     held = np.zeros((samples, layout.H_COUNT))
@@ -377,7 +379,7 @@ def integrate_compiled(
         "metrics": accumulator.result(),
         "monitor": monitor,
         "time": times[stored_index[:kept]],
-        "traces": {name: batch_traces[:kept, slices[name]].transpose(2, 0, 1) for name in recorded},
+        "traces": {name: kept_traces[:kept, slices[name]].transpose(2, 0, 1) for name in recorded},
         "max_pitch": pitch_record[0].copy(),
         "gimbal_warning": pitch_record[1].copy(),
         "stop": stop,

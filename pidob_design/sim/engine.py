@@ -49,7 +49,12 @@ from pidob_design.sim.metrics import MetricAccumulator, Metrics, settling_band
 from pidob_design.sim.plant import GIMBAL_STOP_ANGLE, GIMBAL_WARNING_ANGLE
 from pidob_design.sim.results import BatchResult, SimulationResult, read_only
 from pidob_design.sim.sampling import draw_samples
-from pidob_design.sim.trace_buffer import TraceTarget, channel_slices, recorded_points
+from pidob_design.sim.trace_buffer import (
+    TraceTarget,
+    batch_traces,
+    channel_slices,
+    recorded_points,
+)
 
 __all__ = ["mismatch_epsilon", "resolve_epsilon", "simulate", "simulate_batch"]
 
@@ -164,10 +169,7 @@ class _Recorder:
         self.stored: dict[str, Array] = {}
         if slices:
             traced = sum(channels[name] for name in slices)
-            if trace_target is None:
-                trace_target = TraceTarget(np.empty((self.stored_index.size, traced, samples)))
-            traces = trace_target.batch(self.stored_index.size, traced, samples)
-            traces[...] = np.nan
+            _, traces = batch_traces(trace_target, self.stored_index.size, traced, samples)
             self.stored = {
                 name: traces[:, columns].transpose(2, 0, 1) for name, columns in slices.items()
             }

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from pidob_design.errors import UsageError
 
-__all__ = ["TraceTarget", "channel_slices", "recorded_points"]
+__all__ = ["TraceTarget", "batch_traces", "channel_slices", "recorded_points"]
 
 
 def recorded_points(steps: int, record_every: int) -> NDArray[np.int64]:
@@ -83,3 +83,18 @@ class TraceTarget:
                 f"({points}, {width}, {samples})"
             )
         return array[:, :, self.first : self.first + samples]
+
+
+def batch_traces(
+    target: TraceTarget | None, points: int, width: int, samples: int
+) -> tuple[TraceTarget, NDArray[np.float64]]:
+    """The target a batch writes into and the batch's (points, width, samples) view of it.
+
+    A fresh array of the batch's own when ``target`` is None. The view is filled with NaN, so a
+    point the run never reaches stays NaN.
+    """
+    if target is None:
+        target = TraceTarget(np.empty((points, width, samples)))
+    view = target.batch(points, width, samples)
+    view[...] = np.nan
+    return target, view
