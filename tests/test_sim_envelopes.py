@@ -6,10 +6,16 @@ and Fan's method 7), compared to the bit (tolerance 0).
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
-from pidob_design.sim.envelopes import sorted_percentiles, survivor_percentiles
+from pidob_design.sim.envelopes import (
+    percentiles_over_samples,
+    sorted_percentiles,
+    survivor_percentiles,
+)
 
 ENVELOPE = (0.0, 5.0, 50.0, 95.0, 100.0)
 FINE = (0.0, 1.0, 2.5, 10.0, 25.0, 33.3, 50.0, 66.7, 75.0, 90.0, 97.5, 99.0, 100.0)
@@ -79,3 +85,18 @@ def test_percentiles_outside_0_to_100_are_refused_as_numpy_does(percentiles):
         np.percentile(ordered, percentiles, axis=1)  # the reference refuses them too
     with pytest.raises(ValueError, match=r"range \[0, 100\]"):
         sorted_percentiles(ordered, percentiles)
+
+
+@pytest.mark.parametrize("with_nan", [False, True], ids=["finite", "with-nan"])
+def test_percentiles_over_samples_equal_numpy_nanpercentile_to_the_bit(with_nan: bool) -> None:
+    """The fast path without NaN must give numpy.nanpercentile's numbers exactly (reference:
+    numpy.nanpercentile, linear interpolation, column by column)."""
+    values = np.random.default_rng(11).normal(size=(257, 40, 3))
+    if with_nan:
+        values[::7, 3, 1] = np.nan
+        values[:, 5, 2] = np.nan
+    percentiles = (5.0, 50.0, 95.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        reference = np.nanpercentile(values, percentiles, axis=0)
+    np.testing.assert_array_equal(percentiles_over_samples(values, percentiles), reference)

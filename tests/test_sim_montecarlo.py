@@ -5,7 +5,6 @@ from __future__ import annotations
 import dataclasses
 import io
 import json
-import warnings
 
 import numpy as np
 import pytest
@@ -158,23 +157,6 @@ def test_montecarlo_html_shows_the_percentiles_and_escapes_the_name(campaign) ->
         campaign.percentiles.index(95.0), 1
     ]
     assert f"<td>{format_number(p95, 3)}</td>" in page
-
-
-@pytest.mark.parametrize("with_nan", [False, True], ids=["finite", "with-nan"])
-def test_envelope_percentiles_equal_numpy_nanpercentile_to_the_bit(with_nan: bool) -> None:
-    """The fast path without NaN must give numpy.nanpercentile's numbers exactly (reference:
-    numpy.nanpercentile, linear interpolation, column by column)."""
-    from pidob_design.sim.montecarlo import _nan_percentiles
-
-    values = np.random.default_rng(11).normal(size=(257, 40, 3))
-    if with_nan:
-        values[::7, 3, 1] = np.nan
-        values[:, 5, 2] = np.nan
-    percentiles = (5.0, 50.0, 95.0)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        reference = np.nanpercentile(values, percentiles, axis=0)
-    np.testing.assert_array_equal(_nan_percentiles(values, percentiles), reference)
 
 
 @pytest.mark.parametrize("interval", [(1.0, 1.0), (0.0, 0.0), (-0.25, -0.25)], ids=str)

@@ -18,7 +18,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["sorted_percentiles", "survivor_percentiles"]
+__all__ = ["percentiles_over_samples", "sorted_percentiles", "survivor_percentiles"]
 
 Array = NDArray[np.float64]
 
@@ -101,3 +101,19 @@ def survivor_percentiles(
             warnings.filterwarnings("ignore", message="All-NaN slice", category=RuntimeWarning)
             result[:, with_nan] = np.nanpercentile(columns[with_nan], percentiles, axis=1)
     return result.reshape(len(percentiles), points, width)
+
+
+def percentiles_over_samples(values: Array, percentiles: Sequence[float]) -> Array:
+    """Percentiles along axis 0 (the samples) of ``values``, NaN ignored.
+
+    Returns
+    -------
+    ndarray, shape (len(percentiles), *values.shape[1:])
+        Equal to the bit to ``numpy.nanpercentile(values, percentiles, axis=0)``, by
+        :func:`survivor_percentiles` on a samples-last copy.
+    """
+    values = np.asarray(values, dtype=float)
+    rest = values.shape[1:]
+    rows = np.ascontiguousarray(np.moveaxis(values, 0, -1)).reshape(1, -1, values.shape[0])
+    result = survivor_percentiles(rows, np.ones(values.shape[0], dtype=bool), percentiles)
+    return result.reshape(len(percentiles), *rest)

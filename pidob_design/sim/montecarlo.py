@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import sys
 import time
-import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, TextIO
@@ -31,7 +30,7 @@ from pidob_design.serialisation import Serialisable, data_frame, finite_or_none,
 from pidob_design.sim.closedloop import CHANNELS
 from pidob_design.sim.divergence import CAUSES, DivergenceRule
 from pidob_design.sim.engine import simulate_batch
-from pidob_design.sim.envelopes import survivor_percentiles
+from pidob_design.sim.envelopes import percentiles_over_samples, survivor_percentiles
 from pidob_design.sim.integrator import plan_steps
 from pidob_design.sim.metrics import Metrics
 from pidob_design.sim.results import read_only
@@ -221,7 +220,7 @@ class MonteCarloResult:
         valid = values[~self.diverged]
         if valid.size == 0:
             return np.full((len(self.percentiles), 3), np.nan)
-        return _nan_percentiles(valid, self.percentiles)
+        return percentiles_over_samples(valid, self.percentiles)
 
     def to_dict(self) -> dict[str, Any]:
         """Summary, JSON-ready: the ``pidob montecarlo --json`` layout."""
@@ -363,20 +362,6 @@ def _counts(causes: tuple[str | None, ...], diverged: NDArray[np.bool_]) -> dict
     """Diverged samples per cause, in the order of :data:`CAUSES`."""
     found = [causes[index] for index in np.flatnonzero(diverged) if index < len(causes)]
     return {cause: found.count(cause) for cause in CAUSES if cause in found}
-
-
-def _nan_percentiles(values: Array, percentiles: tuple[float, ...]) -> Array:
-    """Percentiles along axis 0 ignoring NaN; NaN where a column is all NaN (never settled).
-
-    Without NaN this is :func:`numpy.percentile` (the same linear interpolation between the
-    same order statistics, so equal to the bit), which sorts all columns at once where
-    :func:`numpy.nanpercentile` works column by column.
-    """
-    if not np.isnan(values).any():
-        return np.percentile(values, percentiles, axis=0)
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message="All-NaN slice", category=RuntimeWarning)
-        return np.nanpercentile(values, percentiles, axis=0)
 
 
 def run_montecarlo(
