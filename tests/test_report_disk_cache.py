@@ -1,14 +1,25 @@
-"""The report's disk cache (pidob_design.report.disk_cache) and the equations kept in it."""
+"""The report's disk cache (pidob_design.report.disk_cache): equations, and result objects."""
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+import os
+import pickle
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pidob_design.report import equations
-from pidob_design.report.disk_cache import CACHE_ENVIRONMENT, cache_folder, cache_key, cached_text
+from pidob_design.report.disk_cache import (
+    CACHE_ENVIRONMENT,
+    cache_folder,
+    cache_key,
+    cached_object,
+    cached_text,
+    source_text,
+)
 
 MATRIX = r"A = \begin{bmatrix} -k_1 & 1 \\ -k_2 & 0 \end{bmatrix}"
 
@@ -93,3 +104,100 @@ def test_failed_computation_stores_nothing(folder: Path) -> None:
 )
 def test_keys_do_not_collide(first: tuple[str, ...], second: tuple[str, ...]) -> None:
     assert cache_key(first) != cache_key(second)
+
+
+@dataclass(frozen=True)
+class _Entry:
+    """A frozen result of the kind object entries hold: a name and an array."""
+
+    name: str
+    values: np.ndarray
+
+
+class _Payload:
+    """Unpickles as a call of ``os.system``: what a tampered entry could hold."""
+
+    def __init__(self, command: str) -> None:
+        self.command = command
+
+    def __reduce__(self) -> tuple:
+        return (os.system, (self.command,))
+
+
+def _object_entries(folder: Path) -> list[Path]:
+    return sorted((folder / "objects").glob("*.pickle"))
+
+
+def _entry() -> _Entry:
+    values = np.random.default_rng(7).standard_normal((4, 3))
+    values.flags.writeable = False
+    return _Entry("flight", values)
+
+
+def test_object_entry_comes_back_equal_and_is_not_computed_again(folder: Path) -> None:
+    calls: list[int] = []
+
+    def compute() -> _Entry:
+        calls.append(1)
+        return _entry()
+
+    first = cached_object("objects", ("a",), compute, expected=_Entry)
+    second = cached_object("objects", ("a",), compute, expected=_Entry)
+    assert calls == [1]
+    assert second.name == first.name
+    np.testing.assert_array_equal(second.values, first.values)  # bit for bit
+    assert not second.values.flags.writeable
+    assert len(_object_entries(folder)) == 1
+    cached_object("objects", ("b",), compute, expected=_Entry)
+    assert calls == [1, 1] and len(_object_entries(folder)) == 2
+
+
+@pytest.mark.parametrize(
+    "content",
+    [
+        pytest.param(lambda marker: pickle.dumps(_Payload(f"touch {marker}")), id="foreign-call"),
+        pytest.param(lambda marker: pickle.dumps({"not": "an entry"}), id="wrong-type"),
+        pytest.param(lambda marker: pickle.dumps(_entry())[:40], id="truncated"),
+        pytest.param(lambda marker: b"plain text", id="not-a-pickle"),
+    ],
+)
+def test_bad_object_entry_is_computed_again_and_never_run(
+    folder: Path, content: Callable[[Path], bytes]
+) -> None:
+    marker = folder / "ran"
+    cached_object("objects", ("a",), _entry, expected=_Entry)
+    [entry] = _object_entries(folder)
+    entry.write_bytes(content(marker))
+    value = cached_object("objects", ("a",), _entry, expected=_Entry)
+    np.testing.assert_array_equal(value.values, _entry().values)
+    assert not marker.exists()
+    assert pickle.loads(entry.read_bytes()).name == "flight"  # rewritten whole
+
+
+def test_source_text_follows_every_file_in_a_fixed_order(tmp_path: Path) -> None:
+    package = tmp_path / "package"
+    (package / "inner").mkdir(parents=True)
+    (package / "b.py").write_text("B = 1\n", encoding="utf-8")
+    (package / "inner" / "a.py").write_text("A = 1\n", encoding="utf-8")
+    (package / "notes.txt").write_text("not code\n", encoding="utf-8")
+    before = source_text([package])
+    assert before == "b.py\nB = 1\n\ninner/a.py\nA = 1\n"
+    (package / "notes.txt").write_text("changed\n", encoding="utf-8")
+    assert source_text([package]) == before
+    (package / "inner" / "a.py").write_text("A = 2\n", encoding="utf-8")
+    assert source_text([package]) != before
+    assert source_text([package / "b.py"]) == "b.py\nB = 1\n"
+
+
+def test_object_entries_beyond_the_limit_go_least_recently_used_first(
+    folder: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr("pidob_design.report.disk_cache.MAX_OBJECT_ENTRIES", 2)
+    path = {part: folder / "objects" / f"{cache_key((part,))}.pickle" for part in "abc"}
+    cached_object("objects", ("a",), _entry, expected=_Entry)
+    cached_object("objects", ("b",), _entry, expected=_Entry)
+    os.utime(path["a"], (1, 1))
+    os.utime(path["b"], (2, 2))  # a is the older entry ...
+    cached_object("objects", ("a",), _entry, expected=_Entry)  # ... until a read uses it
+    cached_object("objects", ("c",), _entry, expected=_Entry)
+    assert set(_object_entries(folder)) == {path["a"], path["c"]}

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import base64
+import io
 
+import matplotlib.image
 import numpy as np
 import pytest
 
@@ -33,6 +35,15 @@ def test_two_renders_are_byte_identical() -> None:
     assert first.svg == second.svg
     assert first.png == second.png
     assert b"<dc:date>" not in first.svg
+
+
+def test_fast_png_compression_keeps_every_pixel(monkeypatch: pytest.MonkeyPatch) -> None:
+    fast = _draw("fast").png
+    monkeypatch.setattr("pidob_design.report.figures.PNG_COMPRESSION", 6)  # PIL's default
+    default = _draw("fast").png
+    assert fast != default  # a different encoding ...
+    pixels = [matplotlib.image.imread(io.BytesIO(data), format="png") for data in (fast, default)]
+    np.testing.assert_array_equal(*pixels)  # ... of the same image
 
 
 def test_figure_outputs_are_svg_and_png() -> None:

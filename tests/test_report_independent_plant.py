@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import re
 import sys
+from pathlib import Path
 
+import numpy as np
 import pytest
 
 from pidob_design.design import load_design
@@ -16,11 +18,15 @@ from pidob_design.report.builder import (
     render_sections,
 )
 from pidob_design.report.context import RenderContext
+from pidob_design.report.disk_cache import CACHE_ENVIRONMENT
 from pidob_design.report.sections import SECTION_MODULES
-from pidob_design.report.sections.independent_plant import SECTION
+from pidob_design.report.sections.independent_plant import SECTION, cached_fly
+from pidob_design.sim.rotorpy_flight import fly
 from pidob_design.sim.rotorpy_vehicle import INSTALL_COMMAND
 
 SHORT = ("simulation.duration=2.0", "simulation.transient=1.0")
+SMALL_QUAD = Path(__file__).resolve().parents[1] / "analysis" / "small-quad.toml"
+"""A design other than the paper's: 250 Hz, motor lag, gyro noise (seeded)."""
 
 
 def test_section_is_registered_after_the_verification() -> None:
@@ -64,3 +70,24 @@ def test_section_shows_the_numbers_of_results_json() -> None:
     text = attachment["traces/independent-plant-flight.csv"].decode("utf-8")
     assert re.match(r"time,attitude_roll,", text)
     assert len(text.splitlines()) == 1 + 501
+
+
+@pytest.mark.slow
+def test_cached_flight_is_the_flight_array_for_array(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    pytest.importorskip("rotorpy")
+    monkeypatch.setenv(CACHE_ENVIRONMENT, str(tmp_path))
+    design = load_design(SMALL_QUAD, SHORT)
+    flown = fly(design, "composite", baseline=True)
+    first = cached_fly(design, "composite", baseline=True)
+    again = cached_fly(design, "composite", baseline=True)
+    assert len(list((tmp_path / "flights").iterdir())) == 1
+    for item in (first, again):
+        assert item.to_dict() == flown.to_dict()
+        for name in ("time", "attitude", "torque", "disturbance_estimate", "rotor_speed"):
+            np.testing.assert_array_equal(getattr(item, name), getattr(flown, name))
+    reseeded = load_design(SMALL_QUAD, [*SHORT, "simulation.seed=8"])
+    other = cached_fly(reseeded, "composite", baseline=True)
+    assert len(list((tmp_path / "flights").iterdir())) == 2
+    assert not np.array_equal(other.rates, flown.rates)  # the seed is part of the key

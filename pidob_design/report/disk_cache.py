@@ -1,4 +1,7 @@
-"""A small on-disk cache of text the report computes the same way every time (typeset equations).
+"""A small on-disk cache of what the report computes the same way every time.
+
+Two kinds of entry: text (typeset equations, :func:`cached_text`) and frozen result objects
+(rotorpy flights, :func:`cached_object`).
 
 Each entry is one file named by the SHA-256 of everything its text depends on (the caller's
 inputs, the versions of the packages that compute it and the source of the module that does),
@@ -8,21 +11,52 @@ reader sees a whole entry or none, and two reports building at the same time may
 same entry safely. The cache only saves time: an entry that cannot be read or written is
 computed again, and the result is the same text either way.
 
+An object entry is a pickle read back by an unpickler that builds only the classes its caller
+names (and numpy arrays): a foreign or tampered file cannot make it import or call anything else,
+and is computed again like a damaged one.
+
 The folder is ``$PIDOB_CACHE_DIR`` when set (an empty value turns the cache off), else
 ``$XDG_CACHE_HOME/pidob_design`` or ``~/.cache/pidob_design``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import io
 import os
+import pickle
 import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Iterable, Sequence
 from pathlib import Path
+from typing import Any, TypeVar
 
 from pidob_design.version import VERSION
 
-__all__ = ["CACHE_ENVIRONMENT", "cache_folder", "cache_key", "cached_text"]
+__all__ = [
+    "CACHE_ENVIRONMENT",
+    "cache_folder",
+    "cache_key",
+    "cached_object",
+    "cached_text",
+    "source_text",
+]
+
+Result = TypeVar("Result")
+
+_ARRAY_GLOBALS = frozenset(
+    {
+        ("numpy", "dtype"),
+        ("numpy", "ndarray"),
+        ("numpy._core.multiarray", "scalar"),
+        ("numpy._core.multiarray", "_reconstruct"),
+        ("numpy._core.numeric", "_frombuffer"),
+    }
+)
+"""What pickle needs to rebuild numpy arrays and scalars (numpy 2 module names)."""
+
+MAX_OBJECT_ENTRIES = 64
+"""Object entries kept per kind (a flight's is about 1 MB); the least recently used go first."""
 
 CACHE_ENVIRONMENT = "PIDOB_CACHE_DIR"
 """Environment variable naming the cache folder; empty turns the cache off."""
@@ -47,27 +81,36 @@ def cache_key(parts: Sequence[str]) -> str:
     return digest.hexdigest()
 
 
-def _read(path: Path, valid: Callable[[str], bool]) -> str | None:
+def _read(path: Path) -> bytes | None:
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):
+        return path.read_bytes()
+    except OSError:
         return None
-    return text if valid(text) else None
 
 
-def _write(path: Path, text: str) -> None:
+def _write(path: Path, data: bytes) -> None:
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
         try:
-            with os.fdopen(handle, "w", encoding="utf-8") as stream:
-                stream.write(text)
+            with os.fdopen(handle, "wb") as stream:
+                stream.write(data)
             os.replace(temporary, path)
         except BaseException:
             Path(temporary).unlink(missing_ok=True)
             raise
     except OSError:
         pass  # a read-only or full disk only costs the time of computing again
+
+
+def _decoded(data: bytes | None, valid: Callable[[str], bool]) -> str | None:
+    if data is None:
+        return None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        return None
+    return text if valid(text) else None
 
 
 def cached_text(
@@ -96,8 +139,107 @@ def cached_text(
     if folder is None:
         return compute()
     path = folder / f"{cache_key(parts)}.txt"
-    text = _read(path, valid)
+    text = _decoded(_read(path), valid)
     if text is None:
         text = compute()
-        _write(path, text)
+        _write(path, text.encode("utf-8"))
     return text
+
+
+def source_text(locations: Iterable[Path]) -> str:
+    """The Python source of ``locations`` (files, and folders read whole), as one key part.
+
+    A cache entry computed by code in these places names this text among its parts, so an
+    edit of any of those modules reads a different entry. The files come in a fixed order,
+    each after its name.
+    """
+    pieces = []
+    for location in map(Path, locations):
+        if location.is_dir():
+            named = [
+                (path.relative_to(location).as_posix(), path) for path in location.rglob("*.py")
+            ]
+        else:
+            named = [(location.name, location)]
+        for name, path in sorted(named):
+            pieces.append(f"{name}\n{path.read_text(encoding='utf-8')}")
+    return "\n".join(pieces)
+
+
+class _NamedClassesUnpickler(pickle.Unpickler):
+    """Builds the named classes and numpy arrays only; any other global is refused."""
+
+    def __init__(self, data: bytes, allowed: frozenset[tuple[str, str]]) -> None:
+        super().__init__(io.BytesIO(data))
+        self._allowed = allowed | _ARRAY_GLOBALS
+
+    def find_class(self, module: str, name: str) -> Any:
+        if (module, name) not in self._allowed:
+            raise pickle.UnpicklingError(f"{module}.{name} is not a class of this entry")
+        return super().find_class(module, name)
+
+
+def _unpickled(data: bytes | None, expected: type, allowed: frozenset[tuple[str, str]]) -> Any:
+    if data is None:
+        return None
+    try:
+        value = _NamedClassesUnpickler(data, allowed).load()
+    except Exception:  # a truncated, foreign or tampered entry: compute again
+        return None
+    return value if type(value) is expected else None
+
+
+def cached_object(
+    kind: str,
+    parts: Sequence[str],
+    compute: Callable[[], Result],
+    *,
+    expected: type[Result],
+    classes: Collection[type] = (),
+) -> Result:
+    """The object ``compute()`` returns for ``parts``, read from the cache when an entry exists.
+
+    Parameters
+    ----------
+    kind : str
+        Sub-folder of the cache (one per sort of entry).
+    parts : sequence of str
+        Everything the object depends on besides the package version (see :func:`cached_text`).
+    compute : callable
+        Produces the object when there is no entry; its exceptions propagate and nothing is
+        stored.
+    expected : type
+        The type of the object; an entry holding anything else is computed again.
+    classes : collection of type
+        The other classes the object is built of (frozen dataclasses of its fields); with
+        ``expected`` and numpy arrays, the only globals an entry may name.
+
+    Notes
+    -----
+    A folder keeps :data:`MAX_OBJECT_ENTRIES` entries; writing one more deletes the least
+    recently used (a read counts as a use).
+    """
+    folder = cache_folder(kind)
+    if folder is None:
+        return compute()
+    allowed = frozenset((item.__module__, item.__qualname__) for item in (expected, *classes))
+    path = folder / f"{cache_key(parts)}.pickle"
+    value = _unpickled(_read(path), expected, allowed)
+    if value is not None:
+        with contextlib.suppress(OSError):
+            os.utime(path)  # recently used: kept longest
+        return value
+    value = compute()
+    _write(path, pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL))
+    _prune(folder, "*.pickle", MAX_OBJECT_ENTRIES)
+    return value
+
+
+def _prune(folder: Path, pattern: str, keep: int) -> None:
+    """Delete all but the ``keep`` most recently used entries of ``folder``."""
+    try:
+        entries = sorted(folder.glob(pattern), key=lambda path: path.stat().st_mtime, reverse=True)
+        for path in entries[keep:]:
+            path.unlink(missing_ok=True)
+    except OSError:
+        pass  # another report pruned it first, or the folder is read-only

@@ -29,6 +29,7 @@ __all__ = [
     "AXIS_COLOURS",
     "AXIS_NAMES",
     "LAW_COLOURS",
+    "PNG_COMPRESSION",
     "SERIES_COLOURS",
     "TEXT_WIDTH",
     "Figure",
@@ -45,6 +46,10 @@ __all__ = [
 
 TEXT_WIDTH = 6.7
 """Width of the A4 text block in inches (figures are drawn at this width)."""
+
+PNG_COMPRESSION = 1
+"""zlib level of the PNG copies: level 1 encodes in about a third of the time of the default 6,
+for files about a quarter larger (the same pixels)."""
 
 AXIS_NAMES: tuple[str, str, str] = ("roll", "pitch", "yaw")
 AXIS_COLOURS: dict[str, str] = {"roll": "#0b5fa5", "pitch": "#c8553d", "yaw": "#2a9d6f"}
@@ -170,7 +175,13 @@ def finish(
             engine.execute(figure)
             figure.set_layout_engine(None)
         figure.savefig(svg_buffer, format="svg", metadata={"Date": None, "Creator": None})
-        figure.savefig(png_buffer, format="png", dpi=150, metadata={"Software": None})
+        figure.savefig(
+            png_buffer,
+            format="png",
+            dpi=150,
+            metadata={"Software": None},
+            pil_kwargs={"compress_level": PNG_COMPRESSION},
+        )
     figure.clear()
     return Figure(
         key=key,

@@ -8,6 +8,7 @@ plant; :class:`FlightComparison` holds both and their per-axis ratios.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import ClassVar
 
@@ -104,16 +105,23 @@ def compare_flight(
     aerodynamics: bool = True,
     baseline: bool = True,
     epsilon: ArrayLike | None = None,
+    flyer: Callable[..., FlightResult] = fly,
 ) -> FlightComparison:
     """Fly the design in rotorpy and simulate it in the toolbox at the same controller rate.
 
-    Parameters are those of :func:`fly`.
+    Parameters
+    ----------
+    design, controller, sample_rate, aerodynamics, baseline, epsilon
+        As for :func:`fly`.
+    flyer : callable
+        Called as :func:`fly` is, and returning what it would (the report passes one that
+        reads an earlier flight of the same inputs from its disk cache).
 
     Returns
     -------
     FlightComparison
     """
-    flight = fly(
+    flight = flyer(
         design, controller, sample_rate=sample_rate, aerodynamics=aerodynamics, baseline=baseline,
         epsilon=epsilon,
     )  # fmt: skip

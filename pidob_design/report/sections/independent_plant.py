@@ -9,16 +9,23 @@ command installs it (the compute step raises the one-line reason).
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping
+from functools import lru_cache
+from importlib import metadata
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from markupsafe import Markup
 
+import pidob_design
 from pidob_design.design.requirements import METRIC_UNITS
+from pidob_design.design.schema import Design
 from pidob_design.display import format_number, format_quantity
 from pidob_design.report.blocks import BulletList, Cell, Paragraph, SectionContext, Subsection
 from pidob_design.report.context import RenderContext
+from pidob_design.report.disk_cache import cached_object, source_text
 from pidob_design.report.figures import (
     AXIS_COLOURS,
     AXIS_NAMES,
@@ -29,9 +36,15 @@ from pidob_design.report.figures import (
     new_figure,
 )
 from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
-from pidob_design.serialisation import csv_text
+from pidob_design.serialisation import csv_text, to_jsonable
+from pidob_design.sim.metrics import Metrics
 from pidob_design.sim.rotorpy_comparison import FlightComparison, compare_flight
-from pidob_design.sim.rotorpy_vehicle import RotorpyUnavailableError, rotorpy_available
+from pidob_design.sim.rotorpy_flight import FlightResult, fly
+from pidob_design.sim.rotorpy_vehicle import (
+    FlightVehicle,
+    RotorpyUnavailableError,
+    rotorpy_available,
+)
 
 __all__ = ["SECTION"]
 
@@ -47,11 +60,46 @@ _ROWS = (
 """Rows of the flight table: metric (its unit from METRIC_UNITS) and label."""
 
 
+@lru_cache(maxsize=1)
+def _flight_code() -> tuple[str, ...]:
+    """What besides the design decides a flight: the libraries' versions and the toolbox code.
+
+    The flight runs the design and simulation packages' code (and the package's top-level
+    modules) in rotorpy on numpy and scipy.
+    """
+    package = Path(pidob_design.__file__).parent
+    versions = tuple(f"{name} {metadata.version(name)}" for name in ("rotorpy", "numpy", "scipy"))
+    return (*versions, source_text([*package.glob("*.py"), package / "design", package / "sim"]))
+
+
+def cached_fly(design: Design, controller: str, **options: Any) -> FlightResult:
+    """:func:`~pidob_design.sim.rotorpy_flight.fly`, read from the disk cache when flown before.
+
+    A flight takes seconds and is a function of its inputs alone (its noise is seeded by the
+    design), so an entry keyed on the whole design, the arguments, the library versions and
+    the toolbox's code is the flight this call would fly, array for array (the wall time it
+    records is that of the first flight).
+    """
+    parts = (
+        *_flight_code(),
+        json.dumps(to_jsonable(design.to_dict()), sort_keys=True),
+        controller,
+        json.dumps(to_jsonable(options), sort_keys=True),
+    )
+    return cached_object(
+        "flights",
+        parts,
+        lambda: fly(design, controller, **options),
+        expected=FlightResult,
+        classes=(FlightVehicle, Metrics),
+    )
+
+
 def compute(inputs: SectionInputs) -> SectionOutcome:
     """Fly the composite controller and its baseline in rotorpy; simulate them in the toolbox."""
     if not rotorpy_available():
         raise RotorpyUnavailableError()
-    comparison = compare_flight(inputs.design, "composite", baseline=True)
+    comparison = compare_flight(inputs.design, "composite", baseline=True, flyer=cached_fly)
     return SectionOutcome(comparison.to_dict(), comparison)
 
 
