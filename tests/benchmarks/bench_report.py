@@ -5,7 +5,7 @@ worker per CPU) three times in one go:
 
 1. the two bundled designs (``analysis/paper.toml``, ``analysis/high-gain.toml``) with an empty
    disk cache, as on a fresh machine;
-2. the same two again, the typeset equations now in the cache;
+2. the same two again, the typeset equations and the rotorpy flights now in the cache;
 3. every design in ``analysis/`` (what ``make report`` builds), cache warm.
 
 For each run it prints the wall and CPU time of every stage of every design (read from the
