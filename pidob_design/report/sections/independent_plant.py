@@ -46,7 +46,7 @@ from pidob_design.sim.rotorpy_vehicle import (
     rotorpy_available,
 )
 
-__all__ = ["SECTION"]
+__all__ = ["SECTION", "cached_fly"]
 
 _FIGURE = "independent-plant-attitude"
 _ROWS = (
@@ -69,7 +69,8 @@ def _flight_code() -> tuple[str, ...]:
     """
     package = Path(pidob_design.__file__).parent
     versions = tuple(f"{name} {metadata.version(name)}" for name in ("rotorpy", "numpy", "scipy"))
-    return (*versions, source_text([*package.glob("*.py"), package / "design", package / "sim"]))
+    modules = sorted(package.glob("*.py"))
+    return (*versions, source_text([*modules, package / "design", package / "sim"]))
 
 
 def cached_fly(design: Design, controller: str, **options: Any) -> FlightResult:
