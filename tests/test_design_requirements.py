@@ -14,7 +14,6 @@ import math
 import shutil
 import subprocess
 from dataclasses import fields
-from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -334,17 +333,9 @@ def test_a_requirement_on_a_guarantee_the_design_breaks_is_not_evaluated(
 
 
 def _summary_and_verification(design: Design) -> tuple[dict, dict]:
-    from pidob_design.report.builder import Stopwatch, compute_report
-    from pidob_design.report.sections import available_sections
+    from tests.report_support import compute_sections
 
-    chosen = [s for s in available_sections() if s.key in ("summary", "verification")]
-    computed = compute_report(
-        design,
-        Stopwatch("t", None),
-        now=datetime(2024, 1, 1, tzinfo=UTC),
-        sections=chosen,
-        companions=(),
-    )
+    computed = compute_sections(design, ("summary", "verification"))
     return computed.results["summary"], computed.results["verification"]
 
 

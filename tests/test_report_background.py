@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import signal
 import time
-from datetime import UTC, datetime
 
 import numpy as np
 import pytest
@@ -16,8 +15,8 @@ import pytest
 from pidob_design.design import load_design
 from pidob_design.errors import PidobError, UsageError
 from pidob_design.report.background import BackgroundCompute
-from pidob_design.report.builder import Stopwatch, compute_report
-from pidob_design.report.sections import available_sections
+from pidob_design.report.builder import Stopwatch
+from tests.report_support import compute_sections
 
 SHORT = ["simulation.duration=1.5", "simulation.transient=1.0", "montecarlo.samples=4"]
 
@@ -68,14 +67,12 @@ def test_a_cancelled_computation_stops():
 @pytest.mark.slow
 def test_the_flight_beside_the_others_gives_the_same_results():
     design = load_design("paper", SHORT)
-    chosen = [item for item in available_sections() if item.key in ("model", "independent_plant")]
     reports = {}
     for workers in (1, 2):
         stopwatch = Stopwatch("t", None)
-        reports[workers] = compute_report(
-            design, stopwatch, now=datetime(2024, 1, 1, tzinfo=UTC), sections=chosen,
-            companions=(), workers=workers,
-        )  # fmt: skip
+        reports[workers] = compute_sections(
+            design, ("model", "independent_plant"), stopwatch=stopwatch, workers=workers
+        )
         stages = [timing.stage for timing in stopwatch.timings]
         flight = "rotorpy flight (in parallel)" if workers == 2 else "rotorpy flight"
         assert flight in stages

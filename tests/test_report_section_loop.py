@@ -7,18 +7,17 @@ with the catalogue's rule.
 
 from __future__ import annotations
 
-from datetime import UTC, datetime
 from html import escape
 
 import pytest
 
 from pidob_design.design import load_design
 from pidob_design.lti.loop import analyze_loop
-from pidob_design.report.builder import Stopwatch, compute_report, draw_figures, render_sections
+from pidob_design.report.builder import Stopwatch, draw_figures, render_sections
 from pidob_design.report.context import RenderContext
 from pidob_design.report.render import Document, render_html
-from pidob_design.report.sections import available_sections
 from pidob_design.report.sections.loop import gain_margin_factor
+from tests.report_support import compute_sections
 
 REQUIREMENTS = (
     "requirements.min_phase_margin=40",
@@ -32,14 +31,7 @@ REQUIREMENTS = (
 @pytest.fixture(scope="module")
 def computed():
     design = load_design("paper", REQUIREMENTS)
-    chosen = [s for s in available_sections() if s.key in ("summary", "loop")]
-    return compute_report(
-        design,
-        Stopwatch("t", None),
-        now=datetime(2024, 1, 1, tzinfo=UTC),
-        sections=chosen,
-        companions=(),
-    )
+    return compute_sections(design, ("summary", "loop"))
 
 
 def test_loop_requirements_are_judged(computed):
@@ -70,11 +62,7 @@ def test_loop_section_renders_margins_figure_and_limiting_factor(computed):
 
 def test_loop_section_on_a_sign_switching_law_says_why():
     design = load_design("paper", ("controller.law=switching",))
-    chosen = [s for s in available_sections() if s.key == "loop"]
-    result = compute_report(
-        design, Stopwatch("t", None), now=datetime(2024, 1, 1, tzinfo=UTC), sections=chosen,
-        companions=(),
-    )  # fmt: skip
+    result = compute_sections(design, ("loop",))
     assert "no linearisation" in result.results["loop"]["unavailable"]
 
 
@@ -120,11 +108,7 @@ def test_summary_says_when_max_torque_clips_the_linear_loop():
     from pidob_design.report.sections.summary import limiting_factor
 
     design = load_design("paper", ("vehicle.max_torque=[0.6, 0.6, 0.05]",))
-    chosen = [s for s in available_sections() if s.key in ("summary", "loop")]
-    result = compute_report(
-        design, Stopwatch("t", None), now=datetime(2024, 1, 1, tzinfo=UTC), sections=chosen,
-        companions=(),
-    )  # fmt: skip
+    result = compute_sections(design, ("summary", "loop"))
     text = str(limiting_factor(result.results).html)
     # yaw cannot hold its set-point (0.0835 N·m > 0.05); roll and pitch saturate at t = 0
     assert "clips the torque on yaw, roll, pitch" in text

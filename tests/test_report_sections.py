@@ -4,7 +4,6 @@ escaped, numbering follows the reading order."""
 from __future__ import annotations
 
 import importlib
-from datetime import UTC, datetime
 
 import pytest
 from markupsafe import Markup
@@ -12,10 +11,11 @@ from markupsafe import Markup
 from pidob_design.design import Design
 from pidob_design.report import sections as registry
 from pidob_design.report.blocks import Paragraph, SectionContext, Subsection
-from pidob_design.report.builder import Stopwatch, compute_report, render_sections
+from pidob_design.report.builder import render_sections
 from pidob_design.report.context import RenderContext
 from pidob_design.report.render import Document, render_html
 from pidob_design.report.sections import SECTION_MODULES, available_sections, missing_sections
+from tests.report_support import compute_sections
 
 MALICIOUS = "<script>alert(1)</script>"
 
@@ -70,14 +70,7 @@ def test_a_broken_import_inside_the_package_fails_loudly(
 
 
 def test_report_without_a_section_has_no_trace_of_it(paper_design: Design) -> None:
-    chosen = [s for s in available_sections() if s.key in ("model", "summary", "provenance")]
-    computed = compute_report(
-        paper_design,
-        Stopwatch("t", None),
-        now=datetime(2024, 1, 1, tzinfo=UTC),
-        sections=chosen,
-        companions=(),
-    )
+    computed = compute_sections(paper_design, ("model", "summary", "provenance"))
     assert computed.results["sections"] == ["summary", "model", "provenance"]
     context = RenderContext({})
     rendered = render_sections(computed.sections, computed.results, context)

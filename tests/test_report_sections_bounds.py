@@ -4,7 +4,6 @@ b_e for the bounds table and the audit (docs/theory.md §7–9)."""
 from __future__ import annotations
 
 import re
-from datetime import UTC, datetime
 
 import pytest
 
@@ -12,11 +11,10 @@ from pidob_design.design import load_design
 from pidob_design.display import format_number
 from pidob_design.report.builder import (
     Stopwatch,
-    compute_report,
     draw_figures,
     render_report_html,
 )
-from pidob_design.report.sections import available_sections
+from tests.report_support import compute_sections
 
 SMALL_QUADROTOR = (
     "vehicle.inertia=[0.0123, 0.0123, 0.0224]",
@@ -46,14 +44,7 @@ def _unnegated_guarantees(html: str) -> list[str]:
 
 
 def _report(design, keys: tuple[str, ...] | None = None):
-    sections = [s for s in available_sections() if keys is None or s.key in keys]
-    computed = compute_report(
-        design,
-        Stopwatch("t", None),
-        now=datetime(2024, 1, 1, tzinfo=UTC),
-        sections=sections,
-        companions=(),
-    )
+    computed = compute_sections(design, keys)
     return computed, render_report_html(computed, draw_figures(computed, Stopwatch("t", None)))
 
 

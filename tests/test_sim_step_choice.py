@@ -4,17 +4,16 @@ report alike: the report only changes how the numbers are typeset."""
 from __future__ import annotations
 
 import json
-from datetime import UTC, datetime
 
 import pytest
 
 from pidob_design.design import load_design
 from pidob_design.display import format_quantity
-from pidob_design.report.builder import Stopwatch, compute_report, render_sections
+from pidob_design.report.builder import render_sections
 from pidob_design.report.context import RenderContext
 from pidob_design.report.render import Document, render_html
-from pidob_design.report.sections import available_sections
 from pidob_design.sim.step_choice import StepChoice, describe_step
+from tests.report_support import compute_sections
 
 AUTO = StepChoice(
     step=0.001,
@@ -67,14 +66,7 @@ def test_an_auto_step_without_an_estimate_says_so() -> None:
 
 def test_the_model_section_states_the_step_in_that_wording() -> None:
     design = load_design("paper", ["simulation.step=0.002"])
-    chosen = [section for section in available_sections() if section.key == "model"]
-    computed = compute_report(
-        design,
-        Stopwatch("t", None),
-        now=datetime(2024, 1, 1, tzinfo=UTC),
-        sections=chosen,
-        companions=(),
-    )
+    computed = compute_sections(design, ("model",))
     rendered = render_sections(computed.sections, computed.results, RenderContext({}))
     html = render_html(Document("t", "t", "", rendered))
     assert "step 0.002\u00a0s (explicit: simulation.step given in the design)" in html.replace(
