@@ -16,6 +16,7 @@ from pidob_design.report.disk_cache import (
     CACHE_ENVIRONMENT,
     cache_folder,
     cache_key,
+    cached_batch,
     cached_object,
     cached_text,
     source_text,
@@ -201,3 +202,59 @@ def test_object_entries_beyond_the_limit_go_least_recently_used_first(
     cached_object("objects", ("a",), _entry, expected=_Entry)  # ... until a read uses it
     cached_object("objects", ("c",), _entry, expected=_Entry)
     assert set(_object_entries(folder)) == {path["a"], path["c"]}
+
+
+def _batch(
+    folder: Path, names: list[str], calls: list[list[str]], keep: int = 8
+) -> dict[str, bytes]:
+    def compute(missing: list[str]) -> dict[str, bytes]:
+        calls.append(missing)
+        return {name: f"bytes of {name}".encode() for name in missing if name != "refused"}
+
+    parts = {name: ("batch test", name) for name in names}
+    return cached_batch(
+        "batch", parts, compute, valid=lambda data: data.startswith(b"bytes"), keep=keep
+    )
+
+
+def test_cached_batch_computes_only_what_it_lacks_in_one_call(folder: Path) -> None:
+    calls: list[list[str]] = []
+    first = _batch(folder, ["a", "b"], calls)
+    assert first == {"a": b"bytes of a", "b": b"bytes of b"}
+    assert _batch(folder, ["b", "c", "a"], calls) == {**first, "c": b"bytes of c"}
+    assert calls == [["a", "b"], ["c"]]
+    assert _batch(folder, ["a", "b", "c"], calls) == {**first, "c": b"bytes of c"}
+    assert len(calls) == 2
+
+
+def test_cached_batch_recomputes_invalid_entries_and_stores_nothing_left_out(folder: Path) -> None:
+    calls: list[list[str]] = []
+    _batch(folder, ["a", "refused"], calls)
+    (entry,) = (folder / "batch").glob("*.bin")
+    entry.write_bytes(b"damaged")
+    assert _batch(folder, ["a", "refused"], calls) == {"a": b"bytes of a"}
+    assert calls == [["a", "refused"], ["a", "refused"]]
+
+
+def test_cached_batch_keeps_the_most_recently_used(folder: Path) -> None:
+    calls: list[list[str]] = []
+    _batch(folder, ["old", "used"], calls, keep=2)
+    for age, path in enumerate(sorted((folder / "batch").glob("*.bin"))):
+        os.utime(path, (1_000_000 + age, 1_000_000 + age))
+    _batch(folder, ["used"], calls, keep=2)  # read: now the most recent
+    _batch(folder, ["new"], calls, keep=2)
+    assert len(list((folder / "batch").glob("*.bin"))) == 2
+    _batch(folder, ["used", "new"], calls, keep=2)
+    assert calls[-1] == ["new"]  # "used" was read back, "old" went
+    _batch(folder, ["old"], calls, keep=2)
+    assert calls[-1] == ["old"]
+
+
+def test_cached_batch_with_the_cache_off_computes_everything(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setenv(CACHE_ENVIRONMENT, "")
+    calls: list[list[str]] = []
+    assert _batch(Path(), ["a"], calls) == {"a": b"bytes of a"}
+    assert _batch(Path(), ["a"], calls) == {"a": b"bytes of a"}
+    assert calls == [["a"], ["a"]]

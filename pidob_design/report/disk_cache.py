@@ -1,7 +1,8 @@
 """A small on-disk cache of what the report computes the same way every time.
 
-Two kinds of entry: text (typeset equations, :func:`cached_text`) and frozen result objects
-(rotorpy flights, :func:`cached_object`).
+Three kinds of entry: text (typeset equations, :func:`cached_text`), frozen result objects
+(rotorpy flights, :func:`cached_object`) and batches of bytes computed together (the drawn
+pieces of a printed page, :func:`cached_batch`).
 
 Each entry is one file named by the SHA-256 of everything its text depends on (the caller's
 inputs, the versions of the packages that compute it and the source of the module that does),
@@ -27,7 +28,7 @@ import io
 import os
 import pickle
 import tempfile
-from collections.abc import Callable, Collection, Iterable, Sequence
+from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -37,6 +38,7 @@ __all__ = [
     "CACHE_ENVIRONMENT",
     "cache_folder",
     "cache_key",
+    "cached_batch",
     "cached_object",
     "cached_text",
     "source_text",
@@ -233,6 +235,60 @@ def cached_object(
     _write(path, pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL))
     _prune(folder, "*.pickle", MAX_OBJECT_ENTRIES)
     return value
+
+
+def cached_batch(
+    kind: str,
+    parts: Mapping[str, Sequence[str]],
+    compute: Callable[[list[str]], Mapping[str, bytes]],
+    *,
+    valid: Callable[[bytes], bool],
+    keep: int,
+) -> dict[str, bytes]:
+    """The bytes of each name in ``parts``: entries read from the cache, the rest computed at once.
+
+    Parameters
+    ----------
+    kind : str
+        Sub-folder of the cache (one per sort of entry).
+    parts : Mapping[str, sequence of str]
+        For each name, everything its bytes depend on besides the package version (see
+        :func:`cached_text`).
+    compute : callable
+        Called once, with the names that have no valid entry (in the order of ``parts``), when
+        there are any; returns bytes by name. A name it leaves out is absent from the result
+        and nothing is stored for it; its exceptions propagate.
+    valid : callable
+        Check of an entry read back (a truncated or foreign file is computed again).
+    keep : int
+        Entries the folder keeps; writing more deletes the least recently used (a read counts
+        as a use).
+
+    Returns
+    -------
+    dict
+        Bytes by name, for the names read or computed.
+    """
+    folder = cache_folder(kind)
+    if folder is None:
+        return dict(compute(list(parts)))
+    paths = {name: folder / f"{cache_key(item)}.bin" for name, item in parts.items()}
+    found: dict[str, bytes] = {}
+    for name, path in paths.items():
+        data = _read(path)
+        if data is not None and valid(data):
+            found[name] = data
+            with contextlib.suppress(OSError):
+                os.utime(path)  # recently used: kept longest
+    missing = [name for name in parts if name not in found]
+    if missing:
+        computed = compute(missing)
+        for name in missing:
+            if name in computed:
+                found[name] = computed[name]
+                _write(paths[name], computed[name])
+        _prune(folder, "*.bin", keep)
+    return found
 
 
 def _prune(folder: Path, pattern: str, keep: int) -> None:

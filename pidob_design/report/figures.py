@@ -30,6 +30,7 @@ __all__ = [
     "AXIS_NAMES",
     "LAW_COLOURS",
     "PNG_COMPRESSION",
+    "PNG_DPI",
     "SERIES_COLOURS",
     "TEXT_WIDTH",
     "Figure",
@@ -46,6 +47,10 @@ __all__ = [
 
 TEXT_WIDTH = 6.7
 """Width of the A4 text block in inches (figures are drawn at this width)."""
+
+PNG_DPI = 150
+"""Resolution of the PNG copies, dots per inch. Figures are created at it, so that the layout
+and the PNG share one renderer and its measures of the text."""
 
 PNG_COMPRESSION = 1
 """zlib level of the PNG copies: level 1 encodes in about a third of the time of the default 6,
@@ -142,7 +147,7 @@ def new_figure(
         Passed to :meth:`matplotlib.figure.Figure.subplots` (``sharex`` and the like).
     """
     with matplotlib.rc_context(_STYLE):
-        figure = MatplotlibFigure(figsize=(width, height), layout="constrained")
+        figure = MatplotlibFigure(figsize=(width, height), dpi=PNG_DPI, layout="constrained")
         FigureCanvasAgg(figure)
         axes = figure.subplots(rows, columns, squeeze=False, **kwargs)
         for item in axes.flat:
@@ -178,7 +183,7 @@ def finish(
         figure.savefig(
             png_buffer,
             format="png",
-            dpi=150,
+            dpi=PNG_DPI,
             metadata={"Software": None},
             pil_kwargs={"compress_level": PNG_COMPRESSION},
         )

@@ -5,15 +5,118 @@ numbers (``target-counter``) are all in the stylesheet's print rules; this modul
 WeasyPrint on the already rendered, self-contained HTML (no network access is possible: every
 resource is inline, and the URL fetcher accepts ``data:`` URIs only and fails on anything
 else).
+
+The figures and equations are laid out as same-size placeholders and their drawings, made
+once and kept (:mod:`pidob_design.report.pdf_pieces`), are stamped into the placeholders'
+boxes with pikepdf: the page is the one WeasyPrint would draw with the SVG in it, at a fraction
+of the time.
 """
 
 from __future__ import annotations
 
+import io
 import logging
+from collections.abc import Iterator
+from dataclasses import dataclass
 
 import weasyprint
 
-__all__ = ["html_to_pdf"]
+from pidob_design.report.pdf_pieces import (
+    PIECE_ATTRIBUTE,
+    PrintLayout,
+    find_pieces,
+    piece_drawings,
+    print_layout,
+)
+
+__all__ = ["Placement", "html_to_pdf", "placements"]
+
+_POINTS_PER_PIXEL = 0.75
+"""CSS px to PDF pt (96 px and 72 pt to the inch)."""
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where a placeholder was laid out: its page and its content box in PDF points.
+
+    Attributes
+    ----------
+    page : int
+        Index of the page (0 is the first).
+    piece : int
+        Index of the piece in :attr:`PrintLayout.pieces`.
+    left, bottom, right, top : float
+        The content box in the page's PDF coordinates (origin at the bottom left), pt.
+    """
+
+    page: int
+    piece: int
+    left: float
+    bottom: float
+    right: float
+    top: float
+
+
+def placements(document: weasyprint.Document) -> Iterator[Placement]:
+    """The boxes of the placeholders of a rendered ``document``, page by page."""
+    for number, page in enumerate(document.pages):
+        scale = _POINTS_PER_PIXEL  # write_pdf's default zoom of 1
+        for box in page._page_box.descendants():  # WeasyPrint exposes no public box tree
+            element = getattr(box, "element", None)
+            index = None if element is None else element.get(PIECE_ATTRIBUTE)
+            if index is None or box.element_tag.rsplit("}", 1)[-1] not in ("img", "svg"):
+                continue
+            left, top = box.content_box_x(), box.content_box_y()
+            yield Placement(
+                page=number,
+                piece=int(index),
+                left=left * scale,
+                bottom=(page.height - top - box.height) * scale,
+                right=(left + box.width) * scale,
+                top=(page.height - top) * scale,
+            )
+
+
+def _stamp(pdf: bytes, layout: PrintLayout, boxes: list[Placement]) -> bytes:
+    """Draw each piece of ``layout`` into its placeholder's box, as a form XObject.
+
+    Each drawing is copied into the document once, under a name fixed by its order, and each
+    page's placements are appended to its content in one ``q … Q`` group, so that the same
+    input always gives the same bytes.
+    """
+    import pikepdf
+
+    if not boxes:
+        return pdf
+    with pikepdf.open(io.BytesIO(pdf)) as document:
+        forms: dict[str, pikepdf.Object] = {}
+        sources = []
+        try:
+            for key, drawing in layout.drawings.items():
+                source = pikepdf.open(io.BytesIO(drawing))
+                sources.append(source)
+                forms[key] = document.copy_foreign(source.pages[0].as_form_xobject())
+            by_page: dict[int, list[bytes]] = {}
+            for number, box in enumerate(boxes):
+                page = document.pages[box.page]
+                form = forms[layout.pieces[box.piece].key]
+                name = page.add_resource(
+                    form, pikepdf.Name.XObject, pikepdf.Name(f"/Piece{number}")
+                )
+                rectangle = pikepdf.Rectangle(box.left, box.bottom, box.right, box.top)
+                by_page.setdefault(box.page, []).append(
+                    page.calc_form_xobject_placement(form, name, rectangle, allow_expand=True)
+                )
+            for number, drawn in by_page.items():
+                page = document.pages[number]
+                page.contents_add(b"q\n", prepend=True)
+                page.contents_add(b"Q\n" + b"".join(drawn), prepend=False)
+            buffer = io.BytesIO()
+            document.save(buffer, deterministic_id=True)
+        finally:
+            for source in sources:
+                source.close()
+    return buffer.getvalue()
 
 
 def html_to_pdf(html: str, title: str) -> bytes:
@@ -33,8 +136,10 @@ def html_to_pdf(html: str, title: str) -> bytes:
     """
     logging.getLogger("weasyprint").setLevel(logging.ERROR)
     logging.getLogger("fontTools").setLevel(logging.ERROR)
+    layout = print_layout(html, piece_drawings(find_pieces(html)))
     fetcher = weasyprint.URLFetcher(allowed_protocols=("data",), fail_on_errors=True)
-    document = weasyprint.HTML(string=html, url_fetcher=fetcher).render()
+    document = weasyprint.HTML(string=layout.html, url_fetcher=fetcher).render()
     document.metadata.title = title
     document.metadata.generator = "pidob_design"
-    return document.write_pdf()
+    boxes = list(placements(document))
+    return _stamp(document.write_pdf(), layout, boxes)

@@ -1,0 +1,106 @@
+"""Printing (pidob_design.report.pdf): the pieces stamped into their placeholders give the page
+WeasyPrint draws with the SVG inline, pixel for pixel, and the same bytes every time."""
+
+from __future__ import annotations
+
+import io
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pikepdf
+import pytest
+from PIL import Image
+
+from pidob_design.report.disk_cache import CACHE_ENVIRONMENT
+from pidob_design.report.equations import equation_svg
+from pidob_design.report.figures import finish, new_figure
+from pidob_design.report.pdf import html_to_pdf
+from pidob_design.report.pdf_pieces import PIECE_CACHE_KIND, find_pieces
+
+DIFFERENT_LEVEL = 64
+"""Grey levels (of 255) by which a pixel must differ to count: anti-aliasing of the same shape
+drawn in another order stays below it."""
+DIFFERENT_SHARE = 2e-4
+"""Share of the page's pixels allowed to differ by that much (about 190 of an A4 page at
+100 dpi)."""
+
+
+def _page() -> str:
+    figure, axes = new_figure(1, 2, height=2.2)
+    grid = np.linspace(0.0, 4.0, 200)
+    axes[0, 0].plot(grid, np.sin(3.0 * grid), label="sin")
+    axes[0, 1].semilogy(grid, np.exp(grid), label="exp")
+    axes[0, 1].set_title("log axis")
+    drawn = finish(figure, "test", "A test figure", "two panels")
+    narrow = finish(new_figure(height=1.5)[0], "narrow", "An empty axes", "axes", 60)
+    matrix = equation_svg(r"A = \begin{bmatrix} -k_1 & 1 \\ -k_2 & 0 \end{bmatrix}")
+    return (
+        "<!DOCTYPE html><html><head><style>@page { size: A4; margin: 12mm }"
+        " img { display: block; width: 100% } .narrow { width: 60% }"
+        " .equation-body svg { max-width: 100%; height: auto }</style></head><body>"
+        f'<h1>Printing</h1><p>Some text before.</p><img src="{drawn.data_uri}" alt="two">'
+        f'<p>An equation:</p><div class="equation-body">{matrix}</div>'
+        f'<img class="narrow" src="{narrow.data_uri}" alt="narrow">'
+        f"<p>An inline {equation_svg('x^2')} equation.</p></body></html>"
+    )
+
+
+def _rasterised(pdf: bytes, scratch: Path, name: str) -> list[np.ndarray]:
+    path = scratch / f"{name}.pdf"
+    path.write_bytes(pdf)
+    subprocess.run(
+        ["pdftoppm", "-r", "100", "-gray", "-png", str(path), str(scratch / name)],
+        check=True,
+        capture_output=True,
+        timeout=120,
+    )
+    return [
+        np.asarray(Image.open(item).convert("L"), dtype=float)
+        for item in sorted(scratch.glob(f"{name}-*.png"))
+    ]
+
+
+@pytest.fixture(scope="module")
+def page() -> str:
+    return _page()
+
+
+def test_stamped_pieces_print_the_page_weasyprint_draws(
+    page: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv(CACHE_ENVIRONMENT, "")  # reference: WeasyPrint draws the SVG inline
+    reference = html_to_pdf(page, "reference")
+    monkeypatch.setenv(CACHE_ENVIRONMENT, str(tmp_path / "cache"))
+    stamped = html_to_pdf(page, "reference")
+    with pikepdf.open(io.BytesIO(stamped)) as document:
+        names = {str(name) for name in document.pages[0].resources.XObject}
+    assert {f"/Piece{index}" for index in range(len(find_pieces(page)))} <= names
+    assert len(find_pieces(page)) == 4
+    expected, actual = (
+        _rasterised(reference, tmp_path, "reference"),
+        _rasterised(stamped, tmp_path, "stamped"),
+    )
+    assert len(expected) == len(actual) == 1
+    assert expected[0].shape == actual[0].shape
+    differing = np.count_nonzero(np.abs(expected[0] - actual[0]) > DIFFERENT_LEVEL)
+    assert differing <= DIFFERENT_SHARE * expected[0].size
+    assert np.count_nonzero(actual[0] < 128) > 2000  # the page has ink: figures were drawn
+
+
+def test_print_is_the_same_bytes_drawn_afresh_or_read_back(
+    page: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv(CACHE_ENVIRONMENT, str(tmp_path))
+    drawn_afresh = html_to_pdf(page, "twice")
+    assert len(list((tmp_path / PIECE_CACHE_KIND).glob("*.bin"))) == 4
+    assert html_to_pdf(page, "twice") == drawn_afresh
+
+
+def test_metadata_survives_the_stamping(
+    page: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv(CACHE_ENVIRONMENT, str(tmp_path))
+    with pikepdf.open(io.BytesIO(html_to_pdf(page, "Design review: x"))) as document:
+        assert str(document.docinfo["/Title"]) == "Design review: x"
+        assert str(document.docinfo["/Creator"]) == "pidob_design"
