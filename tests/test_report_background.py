@@ -6,7 +6,10 @@ report's ``results.json`` the same bytes, whether a section ran beside the other
 
 from __future__ import annotations
 
+import os
 import signal
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -62,6 +65,38 @@ def test_a_cancelled_computation_stops():
     running.cancel()
     assert not running._process.is_alive()
     assert running._process.exitcode == -signal.SIGTERM  # ended by the signal itself
+
+
+ORPHAN = """
+import os, sys, time
+from pidob_design.report.background import BackgroundCompute
+
+def large():
+    time.sleep(0.5)
+    return bytes(4_000_000)  # far more than a pipe holds
+
+running = BackgroundCompute(large)
+print(running._process.pid, flush=True)
+os._exit(0)  # the parent dies as if killed: no clean-up, nobody reads the pipe
+"""
+
+
+def test_a_computation_whose_parent_died_ends():
+    with subprocess.Popen(
+        [sys.executable, "-c", ORPHAN], stdout=subprocess.PIPE, text=True
+    ) as parent:
+        assert parent.stdout is not None
+        child = int(parent.stdout.readline())  # the orphan keeps the pipe: read one line only
+        assert parent.wait(timeout=60) == 0
+    deadline = time.monotonic() + 30.0
+    while time.monotonic() < deadline:
+        try:
+            os.kill(child, 0)
+        except ProcessLookupError:
+            return  # ended (it was no child of this process, so nothing is left to reap)
+        time.sleep(0.1)
+    os.kill(child, signal.SIGKILL)
+    pytest.fail("the orphaned computation blocked on its pipe instead of ending")
 
 
 @pytest.mark.slow

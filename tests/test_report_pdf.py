@@ -6,6 +6,7 @@ from __future__ import annotations
 import io
 import subprocess
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pikepdf
@@ -17,6 +18,9 @@ from pidob_design.report.equations import equation_svg
 from pidob_design.report.figures import finish, new_figure
 from pidob_design.report.pdf import html_to_pdf
 from pidob_design.report.pdf_pieces import PIECE_CACHE_KIND, find_pieces
+
+if TYPE_CHECKING:
+    from pidob_design.report.builder import ReportOutput
 
 DIFFERENT_LEVEL = 64
 """Grey levels (of 255) by which a pixel must differ to count: anti-aliasing of the same shape
@@ -46,11 +50,11 @@ def _page() -> str:
     )
 
 
-def _rasterised(pdf: bytes, scratch: Path, name: str) -> list[np.ndarray]:
+def _rasterised(pdf: bytes, scratch: Path, name: str, dpi: int = 100) -> list[np.ndarray]:
     path = scratch / f"{name}.pdf"
     path.write_bytes(pdf)
     subprocess.run(
-        ["pdftoppm", "-r", "100", "-gray", "-png", str(path), str(scratch / name)],
+        ["pdftoppm", "-r", str(dpi), "-gray", "-png", str(path), str(scratch / name)],
         check=True,
         capture_output=True,
         timeout=120,
@@ -104,3 +108,32 @@ def test_metadata_survives_the_stamping(
     with pikepdf.open(io.BytesIO(html_to_pdf(page, "Design review: x"))) as document:
         assert str(document.docinfo["/Title"]) == "Design review: x"
         assert str(document.docinfo["/Creator"]) == "pidob_design"
+
+
+@pytest.mark.slow
+def test_every_page_of_a_report_prints_as_weasyprint_draws_it(
+    hostile_paper_report: ReportOutput, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    folder = hostile_paper_report.folder
+    page = (folder / "index.html").read_text(encoding="utf-8")
+    stamped = (folder / f"{folder.name}.pdf").read_bytes()
+    with pikepdf.open(io.BytesIO(stamped)) as document:
+        placed = len(
+            {
+                str(name)
+                for item in document.pages
+                if "/XObject" in item.resources
+                for name in item.resources.XObject
+                if str(name).startswith("/Piece")
+            }
+        )  # WeasyPrint's pages share one resource dictionary: names are counted once
+    assert placed == len(find_pieces(page)) >= 70  # every figure and equation was stamped
+    monkeypatch.setenv(CACHE_ENVIRONMENT, "")
+    reference = html_to_pdf(page, "reference")
+    expected = _rasterised(reference, tmp_path, "reference", dpi=50)
+    actual = _rasterised(stamped, tmp_path, "stamped", dpi=50)
+    assert len(expected) == len(actual)
+    for number, (drawn, printed) in enumerate(zip(expected, actual, strict=True), start=1):
+        assert drawn.shape == printed.shape
+        differing = np.count_nonzero(np.abs(drawn - printed) > DIFFERENT_LEVEL)
+        assert differing <= DIFFERENT_SHARE * drawn.size, f"page {number}"

@@ -1,4 +1,9 @@
-"""``pidob report`` and ``pidob compare``: design-review reports, HTML and PDF."""
+"""``pidob report`` and ``pidob compare``: design-review reports, HTML and PDF.
+
+Both start the symbolic derivations in a forked process (:mod:`pidob_design.report.early`)
+before they import the report stack, which is why the report package is imported inside the
+commands.
+"""
 
 from __future__ import annotations
 
@@ -11,8 +16,8 @@ from pidob_design.cli.common import print_json
 from pidob_design.cli.outputs import check_output, output_folder
 from pidob_design.design import Design, load_design
 from pidob_design.errors import UsageError
-from pidob_design.report import build_comparison, build_reports, stderr_progress
-from pidob_design.report.comparison import check_comparable, comparison_slug
+from pidob_design.report.background import BackgroundOutcome
+from pidob_design.report.early import EarlyDerivations
 
 __all__ = ["register"]
 
@@ -46,6 +51,22 @@ def _check_unique(designs: list[Design]) -> None:
         )
 
 
+def _early_derivations(quiet: bool) -> EarlyDerivations:
+    """Start the derivations; their time is announced as a shared stage run in parallel."""
+
+    def announce(outcome: BackgroundOutcome) -> None:
+        from pidob_design.report.builder import Stopwatch, stderr_progress
+
+        Stopwatch("(all designs)", None if quiet else stderr_progress).record(
+            "shared: symbolic derivation (in parallel)",
+            outcome.seconds,
+            outcome.cpu_seconds,
+            in_parallel=True,
+        )
+
+    return EarlyDerivations(announce)
+
+
 def report(arguments: argparse.Namespace) -> int:
     """Write ``<out>/<slug>/`` for every design."""
     signal.signal(signal.SIGTERM, _terminate)
@@ -53,10 +74,16 @@ def report(arguments: argparse.Namespace) -> int:
     _check_unique(designs)
     for design in designs:
         check_output(arguments.out / design.slug, "--out", folder=True)
-    progress = None if arguments.quiet else stderr_progress
-    outputs = build_reports(
-        designs, arguments.out, progress=progress, pdf=not arguments.no_pdf, jobs=arguments.jobs
-    )
+    early = _early_derivations(arguments.quiet)
+    try:
+        from pidob_design.report.builder import build_reports, stderr_progress
+
+        progress = None if arguments.quiet else stderr_progress
+        outputs = build_reports(
+            designs, arguments.out, progress=progress, pdf=not arguments.no_pdf, jobs=arguments.jobs
+        )
+    finally:
+        early.cancel()
     if not arguments.json:
         for output in outputs:
             print(f"wrote {output.folder}/index.html ({output.total_seconds:.1f} s)")
@@ -81,14 +108,29 @@ def compare(arguments: argparse.Namespace) -> int:
     signal.signal(signal.SIGTERM, _terminate)
     designs = _load_all(arguments.designs, arguments.overrides)
     _check_unique(designs)
-    warnings = check_comparable(designs, force=arguments.force)
-    for line in warnings:
-        print(line, file=sys.stderr, flush=True)
-    check_output(arguments.out / comparison_slug(designs), "--out", folder=True)
-    progress = None if arguments.quiet else stderr_progress
-    output = build_comparison(
-        designs, arguments.out, progress=progress, pdf=not arguments.no_pdf, force=arguments.force
-    )
+    early = _early_derivations(arguments.quiet)
+    try:
+        from pidob_design.report.builder import stderr_progress
+        from pidob_design.report.comparison import (
+            build_comparison,
+            check_comparable,
+            comparison_slug,
+        )
+
+        warnings = check_comparable(designs, force=arguments.force)
+        for line in warnings:
+            print(line, file=sys.stderr, flush=True)
+        check_output(arguments.out / comparison_slug(designs), "--out", folder=True)
+        progress = None if arguments.quiet else stderr_progress
+        output = build_comparison(
+            designs,
+            arguments.out,
+            progress=progress,
+            pdf=not arguments.no_pdf,
+            force=arguments.force,
+        )
+    finally:
+        early.cancel()
     if arguments.json:
         print_json(
             {

@@ -42,7 +42,11 @@ class BackgroundOutcome:
     cpu_seconds: float
 
 
-def _run(compute: Callable[[], Any], connection: Any) -> None:
+def _run(compute: Callable[[], Any], connection: Any, receiver: Any) -> None:
+    # The fork copied the pipe's reading end too. Closed here, it is open in the parent alone,
+    # so that if the parent dies the send below fails instead of blocking on a full pipe
+    # forever (a result larger than the pipe's buffer, such as a flight).
+    receiver.close()
     start, cpu = time.perf_counter(), time.process_time()
     try:
         value = compute()
@@ -53,7 +57,8 @@ def _run(compute: Callable[[], Any], connection: Any) -> None:
     else:
         message = ("ok", value, None)
     seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
-    connection.send((*message, seconds, cpu))
+    with contextlib.suppress(BrokenPipeError):  # the parent has gone: nobody to tell
+        connection.send((*message, seconds, cpu))
     connection.close()
 
 
@@ -83,7 +88,9 @@ class BackgroundCompute:
     def __init__(self, compute: Callable[[], Any]) -> None:
         context = multiprocessing.get_context("fork")
         self._receiver, sender = context.Pipe(duplex=False)
-        self._process = context.Process(target=_run, args=(compute, sender), daemon=True)
+        self._process = context.Process(
+            target=_run, args=(compute, sender, self._receiver), daemon=True
+        )
         with _default_termination():
             self._process.start()
         sender.close()

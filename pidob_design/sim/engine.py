@@ -56,7 +56,10 @@ from pidob_design.sim.trace_buffer import (
     recorded_points,
 )
 
-__all__ = ["mismatch_epsilon", "resolve_epsilon", "simulate", "simulate_batch"]
+__all__ = ["load_kernel", "mismatch_epsilon", "resolve_epsilon", "simulate", "simulate_batch"]
+
+_WARM_UP = ("simulation.duration=0.02", "simulation.transient=0.01", "simulation.step=0.001")
+"""A 20 ms run of the bundled ``paper`` design at a fixed step: enough to load the kernel."""
 
 Array = NDArray[np.float64]
 
@@ -630,3 +633,15 @@ def simulate(
         step_choice=batch.step_choice,
         **traces,
     )
+
+
+def load_kernel() -> None:
+    """Load the compiled kernel into this process before the first simulation needs it.
+
+    The first simulation of a process imports numba and loads the kernel's machine code from
+    numba's disk cache (about 0.5 s); this runs a 20 ms simulation of the bundled ``paper``
+    design to pay that once, as a report does before it forks one process per design.
+    """
+    from pidob_design.design import load_design
+
+    simulate_batch(load_design("paper", _WARM_UP), np.zeros((1, 3)))

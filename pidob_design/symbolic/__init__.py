@@ -22,10 +22,12 @@ text
     The same expressions as one line of readable text (k₁², α₁ z₁), for terminals and prose.
 summary
     JSON-safe derivation summary and audit for a design (the ``derive``/``audit`` payloads).
+memo
+    Derivations remembered once per process, and handed from one process to another.
 
-Derivations are cached (``functools.lru_cache``); the first call costs about a second. The
-names below load on first use, so the numeric layers, which need only :mod:`.bridge` (numpy),
-never import sympy.
+Derivations are remembered (:func:`.memo.derivation`, like ``functools.lru_cache``); the first
+call costs about a second. The names below load on first use, so the numeric layers, which
+need only :mod:`.bridge` (numpy), never import sympy.
 """
 
 from __future__ import annotations

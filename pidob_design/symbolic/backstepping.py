@@ -13,12 +13,12 @@ the paper's simulation (x1ᵈ = 0).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Any
 
 import sympy as sp
 
 from pidob_design.serialisation import Serialisable
+from pidob_design.symbolic.memo import derivation
 from pidob_design.symbolic.observer import laplace_variable, observer_model, rational_cancel
 from pidob_design.symbolic.serialise import expression_text
 
@@ -162,7 +162,7 @@ def _composite_law(
     )
 
 
-@lru_cache(maxsize=1)
+@derivation(maxsize=1)
 def backstepping_error_dynamics() -> BacksteppingDerivation:
     """Derive the z-dynamics of the composite backstepping law (eqs. 11–13) and its properties.
 
@@ -378,7 +378,7 @@ def switching_law_dynamics(gain_law: sp.Expr | None = None) -> SwitchingLawDeriv
     return _switching_law_dynamics(sp.sympify(gain_law))
 
 
-@lru_cache(maxsize=8)
+@derivation(maxsize=8)
 def _switching_law_dynamics(gain_law: sp.Expr) -> SwitchingLawDerivation:
     constant = backstepping_error_dynamics()
     z1, z2 = constant.state

@@ -9,7 +9,6 @@ The output uses only ``bmatrix``, ``\\frac``, ``\\sqrt``, ``\\pm``, ``\\lim`` an
 from __future__ import annotations
 
 from collections.abc import Mapping
-from functools import lru_cache
 from types import MappingProxyType
 
 import sympy as sp
@@ -18,6 +17,7 @@ from pidob_design.symbolic.backstepping import (
     backstepping_error_dynamics,
     switching_law_dynamics,
 )
+from pidob_design.symbolic.memo import derivation
 from pidob_design.symbolic.mismatch import inertia_mismatch
 from pidob_design.symbolic.observer import (
     TRANSFER_FUNCTION_NAMES,
@@ -305,7 +305,7 @@ def lumped_disturbance_latex() -> str:
     return r"d_{\mathrm{lumped},x} = " + sp.latex(mismatch.lumped_disturbance[0])
 
 
-@lru_cache(maxsize=1)
+@derivation(maxsize=1)
 def derivation_latex() -> Mapping[str, str]:
     """Every LaTeX string of this module in one mapping (keys are stable for templates)."""
     observer = observer_error_dynamics()

@@ -14,11 +14,11 @@ the derivative τ̇ of the control torque.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Any
 
 import sympy as sp
 
+from pidob_design.symbolic.memo import derivation
 from pidob_design.symbolic.observer import (
     AXIS_LABELS,
     observer_error_dynamics,
@@ -96,7 +96,7 @@ class _LumpedTerms:
     torque_gain: sp.ImmutableMatrix
 
 
-@lru_cache(maxsize=1)
+@derivation(maxsize=1)
 def _lumped_terms() -> _LumpedTerms:
     """d_lumped, its gyroscopic error and ∂d_lumped/∂τ from the observer's mismatch residual."""
     model = observer_model()
@@ -124,14 +124,14 @@ def _paper_substitution() -> dict[sp.Symbol, sp.Expr]:
     return {model.inertia_model[i, i]: model.inertia[i, i] * (1 + relative[i]) for i in range(3)}
 
 
-@lru_cache(maxsize=1)
+@derivation(maxsize=1)
 def paper_torque_gain() -> sp.ImmutableMatrix:
     """J⁻¹ − Ĵ⁻¹ under eq. 16, diag(ε_i / (I_ii (1 + ε_i))), without the full derivation."""
     torque_gain = _lumped_terms().torque_gain
     return rational_cancel(torque_gain.subs(_paper_substitution())).applyfunc(sp.factor)
 
 
-@lru_cache(maxsize=1)
+@derivation(maxsize=1)
 def inertia_mismatch() -> MismatchDerivation:
     """Derive the lumped disturbance, its derivative and the eq. 16 special case.
 

@@ -18,11 +18,12 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from functools import lru_cache
 from types import MappingProxyType
 from typing import Any
 
 import sympy as sp
+
+from pidob_design.symbolic.memo import derivation
 
 __all__ = [
     "AXIS_LABELS",
@@ -126,7 +127,7 @@ class ObserverModel:
         return sp.Symbol(f"k_1{label}", positive=True), sp.Symbol(f"k_2{label}", positive=True)
 
 
-@lru_cache(maxsize=1)
+@derivation(maxsize=1)
 def observer_model() -> ObserverModel:
     """Return the symbols and equations of the plant (eq. 1) and the observer (eq. 3)."""
     omega = _vector("omega", real=True)
@@ -389,7 +390,7 @@ def _identify_block(block: sp.MatrixBase, candidates: Mapping[str, sp.MatrixBase
     raise ValueError("block of A is not one of the recognised blocks")  # pragma: no cover
 
 
-@lru_cache(maxsize=1)
+@derivation(maxsize=1)
 def observer_error_dynamics() -> ObserverDerivation:
     """Derive the observer error dynamics (paper eq. 4) and its per-axis properties.
 

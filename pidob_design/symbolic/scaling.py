@@ -14,7 +14,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from functools import lru_cache
 from types import MappingProxyType
 from typing import Any
 
@@ -23,6 +22,7 @@ import sympy as sp
 from pidob_design.design.laws import check_scaling_law
 from pidob_design.design.schema import SCALING_LAWS as _DESIGN_SCALING_LAWS
 from pidob_design.serialisation import Serialisable
+from pidob_design.symbolic.memo import derivation
 from pidob_design.symbolic.observer import gain_1, gain_2, observer_error_dynamics
 from pidob_design.symbolic.serialise import expression_text
 
@@ -140,7 +140,7 @@ def _limit(expression: sp.Expr) -> sp.Expr:
     return sp.limit(expression, scale, sp.oo)
 
 
-@lru_cache(maxsize=8)
+@derivation(maxsize=8)
 def scaling_law(law: str) -> ScalingLawDerivation:
     """Derive the observer properties under ``law`` and their limits as ρ → ∞.
 
@@ -215,7 +215,7 @@ class RescaledDynamics(Serialisable):
     json_fallback = staticmethod(expression_text)
 
 
-@lru_cache(maxsize=1)
+@derivation(maxsize=1)
 def paper_rescaled_dynamics() -> RescaledDynamics:
     """Derive eq. 5, (1/ρ) ẋ = (A/ρ) x + (B/ρ) ζ, under the linear law, and its ρ → ∞ limit."""
     observer = observer_error_dynamics()

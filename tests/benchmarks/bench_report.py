@@ -1,18 +1,20 @@
 """``make bench``: ``make report`` wall time, stage by stage, against the bare numpy import.
 
 Runs the report command as a user does (``pidob report ... --out DIR`` in a fresh process, one
-worker per CPU) three times in one go:
+worker per CPU) four times in one go:
 
 1. the two bundled designs (``analysis/paper.toml``, ``analysis/high-gain.toml``) with an empty
    disk cache, as on a fresh machine;
 2. the same two again, the typeset equations and the rotorpy flights now in the cache;
-3. every design in ``analysis/`` (what ``make report`` builds), cache warm.
+3. the two again, the paper's design edited (its observer gain k₁ changed, as a user changes
+   a design and builds again): that design's flight, figures and drawings are new;
+4. every design in ``analysis/`` (what ``make report`` builds), cache warm.
 
 For each run it prints the wall and CPU time of every stage of every design (read from the
 progress lines on stderr, the stage list of :mod:`pidob_design.report.builder`), the wall time
 of the whole command, its ratio to the bare ``python -c "import numpy, scipy.linalg"`` measured
-in the same run, and its ratio to the 15 s target for the two bundled designs. It measures; it
-asserts nothing.
+in the same run, and its ratio to the 15 s target for the two bundled designs (runs 1–3). It
+measures; it asserts nothing.
 """
 
 from __future__ import annotations
@@ -29,6 +31,8 @@ from pathlib import Path
 REPOSITORY = Path(__file__).resolve().parents[2]
 ANALYSIS = REPOSITORY / "analysis"
 BUNDLED = ("paper.toml", "high-gain.toml")
+EDITED = 'preset = "paper"\n\n[observer]\nk1 = 12.0\n'
+"""The paper's design with k₁ = 12 1/s instead of 10 1/s (the edit of run 3)."""
 TARGET = 15.0  # s, the two bundled designs on a 2-core machine
 CACHE_ENVIRONMENT = "PIDOB_CACHE_DIR"  # pidob_design.report.disk_cache.CACHE_ENVIRONMENT
 PROGRESS = re.compile(
@@ -94,7 +98,7 @@ def _print(title: str, wall: float, stages: dict[str, dict[str, tuple]], bare: f
 
 
 def main() -> None:
-    """Time the three report builds and print their stages."""
+    """Time the four report builds and print their stages."""
     bare = _bare_import()
     bundled = [ANALYSIS / name for name in BUNDLED]
     every = sorted(ANALYSIS.glob("*.toml"))
@@ -105,6 +109,17 @@ def main() -> None:
         warm, warm_stages = _report(bundled, Path(cache))
         _print("bundled designs, cache warm", warm, warm_stages, bare)
         print(f"   {warm / TARGET:.2f} of the {TARGET:.0f} s target")
+        with tempfile.TemporaryDirectory() as scratch:
+            edited = Path(scratch) / "paper.toml"
+            edited.write_text(EDITED, encoding="utf-8")
+            changed, changed_stages = _report([edited, bundled[1]], Path(cache))
+        _print(
+            "bundled designs, the paper's edited (k1 = 12), cache warm",
+            changed,
+            changed_stages,
+            bare,
+        )
+        print(f"   {changed / TARGET:.2f} of the {TARGET:.0f} s target")
         whole, whole_stages = _report(every, Path(cache))
         _print(
             f"make report: analysis/*.toml ({len(every)} designs), cache warm",

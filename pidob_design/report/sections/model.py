@@ -16,6 +16,7 @@ from pidob_design.display import format_number, format_quantity, format_vector
 from pidob_design.report.blocks import BulletList, Cell, Paragraph, SectionContext, Subsection
 from pidob_design.report.context import RenderContext
 from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
+from pidob_design.sim.engine import load_kernel
 from pidob_design.sim.step_choice import describe_step
 from pidob_design.sim.step_selection import resolve_step
 
@@ -330,5 +331,10 @@ def render(results: Mapping[str, Any], context: RenderContext) -> SectionContext
 
 
 SECTION = Section(
-    key="model", title="Model and assumptions", compute=compute, render=render, stage="model"
+    key="model",
+    title="Model and assumptions",
+    compute=compute,
+    render=render,
+    stage="model",
+    shared=load_kernel,
 )
