@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 from collections.abc import Callable
 
 import numpy as np
@@ -121,3 +122,25 @@ def test_free_cores_is_one_while_other_threads_run(monkeypatch) -> None:
     finally:
         release.set()
         other.join()
+
+
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
+def _termination_handler() -> list[Figure]:
+    """A task that reports, as its caption, what SIGTERM does in the worker."""
+    handler = signal.getsignal(signal.SIGTERM)
+    state = "default" if handler is signal.SIG_DFL else "inherited"
+    return [Figure(key=f"worker-{os.getpid()}", caption=state, alt="", svg=b"", png=b"")]
+
+
+def test_workers_end_quietly_on_sigterm() -> None:
+    """The pool ends idle workers with SIGTERM: an inherited handler that raises (the CLI's)
+    would print a traceback from each."""
+    previous = signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        drawn = draw_tasks([_termination_handler, _termination_handler], workers=2)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    assert [figure.caption for figures in drawn for figure in figures] == ["default", "default"]

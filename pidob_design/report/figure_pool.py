@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import multiprocessing
 import os
+import signal
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -80,6 +81,16 @@ def free_cores() -> int:
     return max(1, min(cpus, math.floor(cpus - busy_elsewhere + 0.5)))
 
 
+def _default_termination() -> None:
+    """Worker start-up: SIGTERM ends the worker quietly.
+
+    A worker inherits the handler of the process that forked it (the CLI turns SIGTERM into
+    KeyboardInterrupt, to clean up a staging folder it does not own here); the pool ends its
+    idle workers with SIGTERM, which would then print a traceback.
+    """
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 def _draw(index: int) -> list[Figure]:
     with report_style():
         return list(_TASKS[index]())
@@ -107,7 +118,8 @@ def draw_tasks(tasks: Sequence[FigureTask], workers: int = 1) -> list[list[Figur
             return [list(task()) for task in tasks]
     _TASKS = tuple(tasks)
     try:
-        with multiprocessing.get_context("fork").Pool(count) as pool:
+        context = multiprocessing.get_context("fork")
+        with context.Pool(count, initializer=_default_termination) as pool:
             return pool.map(_draw, range(len(tasks)), chunksize=1)
     finally:
         _TASKS = ()
