@@ -9,9 +9,11 @@ on stderr and exit status 2 (``--debug`` shows the traceback instead).
 from __future__ import annotations
 
 import argparse
+import atexit
 import contextlib
 import gc
 import importlib
+import os
 import signal
 import sys
 from collections.abc import Sequence
@@ -20,7 +22,7 @@ import pidob_design
 from pidob_design.cli.outputs import check_arguments
 from pidob_design.errors import PidobError
 
-__all__ = ["COMMAND_MODULES", "build_parser", "describe_failure", "main"]
+__all__ = ["COMMAND_MODULES", "build_parser", "describe_failure", "main", "run"]
 
 COMMANDS: dict[str, tuple[str, str]] = {
     "validate": ("design_commands", "check a design file"),
@@ -181,3 +183,20 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         print(f"error: {describe_failure(error)}", file=sys.stderr)
         return 2
+
+
+def run() -> None:
+    """The ``pidob`` console command: :func:`main`, then a prompt end of the process.
+
+    A report leaves a large heap behind (sympy, matplotlib, WeasyPrint, numba), and tearing it
+    down object by object at interpreter exit takes about a second. Here the exit handlers
+    still run (multiprocessing's, dask's, those of temporary folders), the standard streams
+    are flushed, and the process then ends without that teardown. Nothing is left unwritten:
+    every output is written and closed, atomically, before :func:`main` returns.
+    """
+    code = main()
+    atexit._run_exitfuncs()  # what interpreter exit runs first; the teardown after it is skipped
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):  # a closed pipe or a closed stream
+            stream.flush()
+    os._exit(code)
