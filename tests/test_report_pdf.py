@@ -13,6 +13,7 @@ import pikepdf
 import pytest
 from PIL import Image
 
+from pidob_design.report import pdf
 from pidob_design.report.disk_cache import CACHE_ENVIRONMENT
 from pidob_design.report.equations import equation_svg
 from pidob_design.report.figures import finish, new_figure
@@ -137,3 +138,32 @@ def test_every_page_of_a_report_prints_as_weasyprint_draws_it(
         assert drawn.shape == printed.shape
         differing = np.count_nonzero(np.abs(drawn - printed) > DIFFERENT_LEVEL)
         assert differing <= DIFFERENT_SHARE * drawn.size, f"page {number}"
+
+
+@pytest.mark.parametrize("cores", [1, 2], ids=["drawn-first", "drawn-beside-the-layout"])
+def test_missing_pieces_drawn_first_or_beside_print_the_same_bytes(
+    page: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, cores: int
+) -> None:
+    monkeypatch.setenv(CACHE_ENVIRONMENT, str(tmp_path / "reference"))
+    monkeypatch.setattr(pdf, "free_cores", lambda: 1)
+    reference = html_to_pdf(page, "same")
+    monkeypatch.setenv(CACHE_ENVIRONMENT, str(tmp_path / "empty"))
+    monkeypatch.setattr(pdf, "free_cores", lambda: cores)
+    assert html_to_pdf(page, "same") == reference
+    assert len(list((tmp_path / "empty" / PIECE_CACHE_KIND).glob("*.bin"))) == 4
+
+
+def _fail(pieces: object) -> dict[str, bytes]:
+    raise RuntimeError("drawing failed")
+
+
+def test_a_failed_drawing_beside_the_layout_leaves_the_pieces_inline(
+    page: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv(CACHE_ENVIRONMENT, "")
+    inline = html_to_pdf(page, "inline")
+    monkeypatch.setenv(CACHE_ENVIRONMENT, str(tmp_path))
+    monkeypatch.setattr(pdf, "free_cores", lambda: 2)
+    monkeypatch.setattr(pdf, "draw_and_keep", _fail)
+    assert html_to_pdf(page, "inline") == inline
+    assert not list((tmp_path / PIECE_CACHE_KIND).glob("*.bin"))

@@ -52,6 +52,7 @@ from pidob_design.report.sections import (
     omitted_sections,
     section_usable,
 )
+from pidob_design.symbolic.memo import settle_derivations
 
 __all__ = [
     "ComputedReport",
@@ -423,6 +424,7 @@ def build_report(
     ('paper', True)
     """
     stopwatch = Stopwatch(design.slug, progress)
+    settle_derivations()  # derivations computing elsewhere: their core is not free until then
     computed = compute_report(design, stopwatch, now=now, workers=free_cores())
     figures = draw_figures(computed, stopwatch, workers=free_cores())
     files: dict[str, bytes] = {"results.json": computed.results_text.encode("utf-8")}

@@ -41,7 +41,9 @@ __all__ = [
     "cached_batch",
     "cached_object",
     "cached_text",
+    "read_batch",
     "source_text",
+    "store_batch",
 ]
 
 Result = TypeVar("Result")
@@ -237,6 +239,41 @@ def cached_object(
     return value
 
 
+def read_batch(
+    kind: str, parts: Mapping[str, Sequence[str]], *, valid: Callable[[bytes], bool]
+) -> tuple[dict[str, bytes], list[str]]:
+    """The entries of ``parts`` the cache holds, and the names it lacks (in the order given).
+
+    With the cache off every name is lacking. Parameters as :func:`cached_batch`; each entry
+    read counts as a use.
+    """
+    folder = cache_folder(kind)
+    if folder is None:
+        return {}, list(parts)
+    found: dict[str, bytes] = {}
+    for name, item in parts.items():
+        path = folder / f"{cache_key(item)}.bin"
+        data = _read(path)
+        if data is not None and valid(data):
+            found[name] = data
+            with contextlib.suppress(OSError):
+                os.utime(path)  # recently used: kept longest
+    return found, [name for name in parts if name not in found]
+
+
+def store_batch(
+    kind: str, parts: Mapping[str, Sequence[str]], computed: Mapping[str, bytes], *, keep: int
+) -> None:
+    """Write the entry of each name of ``computed`` (its parts in ``parts``) and prune the
+    folder to its ``keep`` most recently used entries; nothing with the cache off."""
+    folder = cache_folder(kind)
+    if folder is None:
+        return
+    for name, data in computed.items():
+        _write(folder / f"{cache_key(parts[name])}.bin", data)
+    _prune(folder, "*.bin", keep)
+
+
 def cached_batch(
     kind: str,
     parts: Mapping[str, Sequence[str]],
@@ -269,25 +306,11 @@ def cached_batch(
     dict
         Bytes by name, for the names read or computed.
     """
-    folder = cache_folder(kind)
-    if folder is None:
-        return dict(compute(list(parts)))
-    paths = {name: folder / f"{cache_key(item)}.bin" for name, item in parts.items()}
-    found: dict[str, bytes] = {}
-    for name, path in paths.items():
-        data = _read(path)
-        if data is not None and valid(data):
-            found[name] = data
-            with contextlib.suppress(OSError):
-                os.utime(path)  # recently used: kept longest
-    missing = [name for name in parts if name not in found]
+    found, missing = read_batch(kind, parts, valid=valid)
     if missing:
-        computed = compute(missing)
-        for name in missing:
-            if name in computed:
-                found[name] = computed[name]
-                _write(paths[name], computed[name])
-        _prune(folder, "*.bin", keep)
+        computed = {name: data for name, data in compute(missing).items() if name in missing}
+        store_batch(kind, parts, computed, keep=keep)
+        found.update(computed)
     return found
 
 

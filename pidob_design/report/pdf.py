@@ -14,18 +14,24 @@ of the time.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import logging
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from functools import partial
 
 import weasyprint
 
+from pidob_design.report.background import BackgroundCompute
+from pidob_design.report.figure_pool import free_cores
 from pidob_design.report.pdf_pieces import (
     PIECE_ATTRIBUTE,
     PrintLayout,
+    VectorPiece,
+    draw_and_keep,
     find_pieces,
-    piece_drawings,
+    kept_drawings,
     print_layout,
 )
 
@@ -119,8 +125,29 @@ def _stamp(pdf: bytes, layout: PrintLayout, boxes: list[Placement]) -> bytes:
     return buffer.getvalue()
 
 
+def _render(layout: PrintLayout, title: str) -> weasyprint.Document:
+    fetcher = weasyprint.URLFetcher(allowed_protocols=("data",), fail_on_errors=True)
+    document = weasyprint.HTML(string=layout.html, url_fetcher=fetcher).render()
+    document.metadata.title = title
+    document.metadata.generator = "pidob_design"
+    return document
+
+
+def _drawn_beside(missing: list[VectorPiece]) -> BackgroundCompute | None:
+    """The missing pieces drawn in a forked process while the page is laid out here, when a
+    core is free for it (:func:`~pidob_design.report.figure_pool.free_cores`)."""
+    if not missing or free_cores() < 2:
+        return None
+    return BackgroundCompute(partial(draw_and_keep, missing))
+
+
 def html_to_pdf(html: str, title: str) -> bytes:
     """Render ``html`` (a complete page) to PDF bytes.
+
+    The figures and equations whose drawings are kept are laid out as placeholders and
+    stamped; those not yet drawn are drawn first, or, when a core is free, beside the layout
+    (their placeholders wait for them; should a drawing fail, the page is laid out again with
+    that piece inline).
 
     Parameters
     ----------
@@ -136,10 +163,21 @@ def html_to_pdf(html: str, title: str) -> bytes:
     """
     logging.getLogger("weasyprint").setLevel(logging.ERROR)
     logging.getLogger("fontTools").setLevel(logging.ERROR)
-    layout = print_layout(html, piece_drawings(find_pieces(html)))
-    fetcher = weasyprint.URLFetcher(allowed_protocols=("data",), fail_on_errors=True)
-    document = weasyprint.HTML(string=layout.html, url_fetcher=fetcher).render()
-    document.metadata.title = title
-    document.metadata.generator = "pidob_design"
-    boxes = list(placements(document))
-    return _stamp(document.write_pdf(), layout, boxes)
+    drawings, missing = kept_drawings(find_pieces(html))
+    beside = _drawn_beside(missing)
+    if beside is None:
+        drawings.update(draw_and_keep(missing) if missing else {})
+        pending: dict[str, bytes] = {}
+    else:
+        pending = {piece.key: b"" for piece in missing}
+    layout = print_layout(html, {**drawings, **pending})
+    document = _render(layout, title)
+    if beside is not None:
+        with contextlib.suppress(RuntimeError):  # not drawn: inline, laid out again below
+            drawings.update(beside.result().value)
+        if any(key not in drawings for key in pending):
+            layout = print_layout(html, drawings)
+            document = _render(layout, title)
+        else:
+            layout = replace(layout, drawings={key: drawings[key] for key in layout.drawings})
+    return _stamp(document.write_pdf(), layout, list(placements(document)))

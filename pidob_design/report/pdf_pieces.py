@@ -32,7 +32,7 @@ from pathlib import Path
 
 import weasyprint
 
-from pidob_design.report.disk_cache import cache_folder, cached_batch
+from pidob_design.report.disk_cache import cache_folder, read_batch, store_batch
 
 __all__ = [
     "MAX_PIECE_ENTRIES",
@@ -40,8 +40,10 @@ __all__ = [
     "PIECE_CACHE_KIND",
     "PrintLayout",
     "VectorPiece",
+    "draw_and_keep",
     "draw_pieces",
     "find_pieces",
+    "kept_drawings",
     "piece_drawings",
     "print_layout",
 ]
@@ -278,25 +280,43 @@ def _drawer_identity() -> tuple[str, ...]:
     )
 
 
-def piece_drawings(pieces: Sequence[VectorPiece]) -> dict[str, bytes]:
-    """The one-page PDF of each piece: read from the disk cache, the others drawn at once.
+def _parts(pieces: Sequence[VectorPiece]) -> dict[str, tuple[str, ...]]:
+    return {piece.key: (*_drawer_identity(), piece.svg) for piece in pieces}
+
+
+def kept_drawings(pieces: Sequence[VectorPiece]) -> tuple[dict[str, bytes], list[VectorPiece]]:
+    """The drawings the disk cache holds, and the pieces it lacks (each once, in page order).
 
     With the cache off (:func:`pidob_design.report.disk_cache.cache_folder` is None) nothing is
-    drawn apart: every piece stays in the page, as drawing it twice would only cost time.
+    drawn apart and nothing is lacking: every piece stays in the page, as drawing it twice
+    would only cost time.
+    """
+    if cache_folder(PIECE_CACHE_KIND) is None:
+        return {}, []
+    unique = {piece.key: piece for piece in pieces}
+    found, missing = read_batch(
+        PIECE_CACHE_KIND, _parts(list(unique.values())), valid=_one_page_pdf
+    )
+    return found, [unique[key] for key in missing]
+
+
+def draw_and_keep(pieces: Sequence[VectorPiece]) -> dict[str, bytes]:
+    """Draw ``pieces`` (:func:`draw_pieces`) and keep their drawings in the disk cache."""
+    drawings = draw_pieces(pieces)
+    store_batch(PIECE_CACHE_KIND, _parts(pieces), drawings, keep=MAX_PIECE_ENTRIES)
+    return drawings
+
+
+def piece_drawings(pieces: Sequence[VectorPiece]) -> dict[str, bytes]:
+    """The one-page PDF of each piece: read from the disk cache, the others drawn at once.
 
     Returns
     -------
     dict
-        One-page PDF by :attr:`VectorPiece.key`; a piece whose drawing failed is absent.
+        One-page PDF by :attr:`VectorPiece.key`; a piece whose drawing failed is absent, and
+        with the cache off there are none (see :func:`kept_drawings`).
     """
-    if cache_folder(PIECE_CACHE_KIND) is None:
-        return {}
-    unique = {piece.key: piece for piece in pieces}
-    parts = {key: (*_drawer_identity(), piece.svg) for key, piece in unique.items()}
-    return cached_batch(
-        PIECE_CACHE_KIND,
-        parts,
-        lambda missing: draw_pieces([unique[key] for key in missing]),
-        valid=_one_page_pdf,
-        keep=MAX_PIECE_ENTRIES,
-    )
+    found, missing = kept_drawings(pieces)
+    if missing:
+        found.update(draw_and_keep(missing))
+    return found

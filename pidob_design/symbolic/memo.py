@@ -32,6 +32,7 @@ __all__ = [
     "computed_derivations",
     "derivation",
     "derive_all",
+    "settle_derivations",
 ]
 
 Result = TypeVar("Result")
@@ -44,13 +45,13 @@ _PENDING: list[Callable[[], None]] = []
 """Functions that adopt results computed elsewhere (:func:`await_derivations`), not yet run."""
 
 
-def _settle() -> None:
-    """Run every pending adoption (in the order they were awaited)."""
+def settle_derivations() -> None:
+    """Adopt the results on their way now (:func:`await_derivations`), in the order awaited."""
     while _PENDING:
         _PENDING.pop(0)()
 
 
-os.register_at_fork(before=_settle)
+os.register_at_fork(before=settle_derivations)
 
 
 def _read_only(items: dict[Any, Any]) -> MappingProxyType:
@@ -81,7 +82,7 @@ class Derivation(Generic[Result]):
 
     def __call__(self, *arguments: Hashable) -> Result:
         if arguments not in self._results and _PENDING:
-            _settle()  # results computed elsewhere may hold this one
+            settle_derivations()  # results computed elsewhere may hold this one
         try:
             result = self._results[arguments]
         except KeyError:
