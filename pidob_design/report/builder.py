@@ -535,8 +535,11 @@ def build_reports(
         while pending or running:
             while pending and len(running) < jobs:
                 index, design = pending.pop(0)
+                # Not daemonic: a worker may fork in turn (figures, flights, drawings) once its
+                # siblings have finished and left a core free; every worker is joined or
+                # terminated below.
                 process = context.Process(
-                    target=_worker, args=(design, out, progress, pdf, index, queue), daemon=True
+                    target=_worker, args=(design, out, progress, pdf, index, queue), daemon=False
                 )
                 process.start()
                 running[index] = process

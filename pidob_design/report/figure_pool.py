@@ -4,8 +4,8 @@ Matplotlib draws on one core; a report's sections draw their figures independent
 another, so a report built alone can spread them over the cores it may use. The figures are the
 same bytes either way (:func:`pidob_design.report.figures.finish` is deterministic), and they
 come back in the order of the tasks. A report built inside a worker of
-:func:`pidob_design.report.builder.build_reports` draws serially: its siblings already keep the
-other cores busy, and a daemonic process may not start children.
+:func:`pidob_design.report.builder.build_reports` draws serially while its siblings keep the
+other cores busy, and in parallel once they have finished and a core is free.
 """
 
 from __future__ import annotations
