@@ -5,7 +5,8 @@ worker per CPU) four times in one go:
 
 1. the two bundled designs (``analysis/paper.toml``, ``analysis/high-gain.toml``) with an empty
    disk cache, as on a fresh machine;
-2. the same two again, the typeset equations and the rotorpy flights now in the cache;
+2. the same two again, the typeset equations, the PDF drawings and the rotorpy flights now in
+   the cache;
 3. the two again, the paper's design edited (its observer gain k₁ changed, as a user changes
    a design and builds again): that design's flight, figures and drawings are new;
 4. every design in ``analysis/`` (what ``make report`` builds), cache warm.
