@@ -58,10 +58,12 @@ MAX_PIECE_ENTRIES = 2048
 """Drawn pieces kept (an equation's is a few kB, a figure's some tens of kB); the least
 recently used go first."""
 
-_IMAGE = re.compile(
+_PIECE = re.compile(
     r'<img\b(?P<before>[^>]*?)\ssrc="data:image/svg\+xml;base64,(?P<data>[A-Za-z0-9+/=]+)"'
+    r'|(?P<equation><svg class="equation"[^>]*>.*?</svg>)',
+    re.DOTALL,
 )
-_EQUATION = re.compile(r'<svg class="equation"[^>]*>.*?</svg>', re.DOTALL)
+"""An SVG image given as a ``data:`` URI (up to its ``src``), or an equation's inline SVG."""
 _SVG_OPENING = re.compile(r"<svg\b[^>]*>", re.DOTALL)
 _LENGTH = re.compile(r"\s*(?P<number>\d+(?:\.\d*)?|\.\d+)\s*(?P<unit>px|pt|mm|cm|in)?\s*")
 
@@ -131,22 +133,21 @@ def _piece_of(svg: str, *, inline: bool) -> VectorPiece | None:
     return VectorPiece(svg, width, height, inline)
 
 
+def _matched_piece(match: re.Match[str]) -> VectorPiece | None:
+    """The piece a :data:`_PIECE` match holds, or None if it cannot be drawn apart."""
+    if match.group("equation") is not None:
+        return _piece_of(match.group("equation"), inline=True)
+    try:
+        svg = base64.b64decode(match.group("data"), validate=True).decode("utf-8")
+    except (binascii.Error, UnicodeDecodeError):
+        return None
+    return _piece_of(svg, inline=False)
+
+
 def find_pieces(page: str) -> list[VectorPiece]:
     """The pieces of ``page`` that can be drawn apart, in the order they appear."""
-    found: list[tuple[int, VectorPiece]] = []
-    for match in _IMAGE.finditer(page):
-        try:
-            svg = base64.b64decode(match.group("data"), validate=True).decode("utf-8")
-        except (binascii.Error, UnicodeDecodeError):
-            continue
-        piece = _piece_of(svg, inline=False)
-        if piece is not None:
-            found.append((match.start(), piece))
-    for match in _EQUATION.finditer(page):
-        piece = _piece_of(match.group(0), inline=True)
-        if piece is not None:
-            found.append((match.start(), piece))
-    return [piece for _, piece in sorted(found, key=lambda item: item[0])]
+    pieces = (_matched_piece(match) for match in _PIECE.finditer(page))
+    return [piece for piece in pieces if piece is not None]
 
 
 @dataclass(frozen=True)
@@ -172,27 +173,18 @@ def print_layout(page: str, drawings: Mapping[str, bytes]) -> PrintLayout:
     """Replace each piece of ``page`` that has a drawing in ``drawings`` by its placeholder."""
     pieces: list[VectorPiece] = []
 
-    def image(match: re.Match[str]) -> str:
-        try:
-            svg = base64.b64decode(match.group("data"), validate=True).decode("utf-8")
-        except (binascii.Error, UnicodeDecodeError):
-            return match.group(0)
-        piece = _piece_of(svg, inline=False)
+    def placeholder(match: re.Match[str]) -> str:
+        piece = _matched_piece(match)
         if piece is None or piece.key not in drawings:
             return match.group(0)
         pieces.append(piece)
         index = len(pieces) - 1
+        if piece.inline:
+            return piece.placeholder(index)
         before = match.group("before")
         return f'<img{before} {PIECE_ATTRIBUTE}="{index}" src="{piece.placeholder(index)}"'
 
-    def equation(match: re.Match[str]) -> str:
-        piece = _piece_of(match.group(0), inline=True)
-        if piece is None or piece.key not in drawings:
-            return match.group(0)
-        pieces.append(piece)
-        return piece.placeholder(len(pieces) - 1)
-
-    marked = _EQUATION.sub(equation, _IMAGE.sub(image, page))
+    marked = _PIECE.sub(placeholder, page)
     used = {piece.key: drawings[piece.key] for piece in pieces}
     return PrintLayout(marked, tuple(pieces), used)
 
