@@ -63,7 +63,7 @@ def test_other_threads_start_nothing() -> None:
 
 
 def test_one_cpu_starts_nothing(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(early, "_cpus", lambda: 1)
+    monkeypatch.setattr(early, "available_cpus", lambda: 1)
     started = EarlyDerivations()
     assert started.adopt() is None
 
@@ -75,3 +75,12 @@ def test_cancelled_derivations_are_derived_here() -> None:
     started.cancel()
     assert started.adopt() is None
     assert observer_error_dynamics() == computed
+
+
+def test_no_fork_start_method_starts_nothing(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Where processes cannot be forked (Windows), the command derives as it would alone."""
+    from pidob_design.report import background
+
+    monkeypatch.setattr(background.threading, "active_count", lambda: 1)  # only the start method
+    monkeypatch.setattr(background.multiprocessing, "get_all_start_methods", lambda: ["spawn"])
+    assert EarlyDerivations().adopt() is None

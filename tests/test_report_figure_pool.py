@@ -83,10 +83,10 @@ def test_free_cores_is_one_inside_a_daemonic_worker() -> None:
 )
 def test_free_cores_counts_what_runs_now(monkeypatch, elsewhere, expected) -> None:
     """Reference: the CPUs this process may use less the tasks running elsewhere now."""
-    from pidob_design.report import figure_pool
+    from pidob_design.report import background, figure_pool
 
     monkeypatch.setattr(figure_pool, "_runnable_elsewhere", lambda: elsewhere)
-    monkeypatch.setattr(figure_pool.threading, "active_count", lambda: 1)  # a lone thread
+    monkeypatch.setattr(background.threading, "active_count", lambda: 1)  # a lone thread
     available = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     wanted = {"all": available, "all but one": max(1, available - 1), "one": 1}[expected]
     assert free_cores() == wanted

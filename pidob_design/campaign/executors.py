@@ -41,6 +41,7 @@ from collections.abc import Callable, Iterator, Sequence
 from typing import Any, Protocol, TypeVar
 
 from pidob_design.errors import UsageError
+from pidob_design.report.background import available_cpus
 
 __all__ = [
     "ALLOWED_FAILURES",
@@ -159,7 +160,7 @@ class ProcessExecutor(_Closing):
     name = "processes"
 
     def __init__(self, workers: int | None = None) -> None:
-        self.workers = workers or _available_cpus()
+        self.workers = workers or available_cpus()
         self._pool = concurrent.futures.ProcessPoolExecutor(
             max_workers=self.workers,
             mp_context=multiprocessing.get_context("spawn"),
@@ -265,7 +266,7 @@ class DaskExecutor(_Closing):
         else:
             with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
                 self._cluster = distributed.LocalCluster(
-                    n_workers=workers or _available_cpus(),
+                    n_workers=workers or available_cpus(),
                     threads_per_worker=1,
                     processes=True,
                     dashboard_address=None,
@@ -358,13 +359,6 @@ def in_flight(workers: int) -> int:
     the client and the scheduler; four per worker keeps the queues full without that.
     """
     return max(8, 4 * workers)
-
-
-def _available_cpus() -> int:
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not Linux
-        return os.cpu_count() or 1
 
 
 def make_executor(

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import multiprocessing
+import os
 import signal
 import threading
 import time
@@ -22,7 +23,28 @@ from typing import Any
 
 from pidob_design.errors import PidobError
 
-__all__ = ["BackgroundCompute", "BackgroundOutcome"]
+__all__ = ["BackgroundCompute", "BackgroundOutcome", "available_cpus", "may_fork"]
+
+
+def available_cpus() -> int:
+    """The CPUs this process may run on (its affinity where the system tells it), at least 1."""
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return max(1, os.cpu_count() or 1)
+
+
+def may_fork() -> bool:
+    """Whether this process can fork a :class:`BackgroundCompute` or a pool safely.
+
+    Not without the fork start method, nor inside a daemonic process (it may not have
+    children), nor while other threads run (a fork copies only the calling thread, and a lock
+    another thread holds would stay locked in the child).
+    """
+    return (
+        "fork" in multiprocessing.get_all_start_methods()
+        and not multiprocessing.current_process().daemon
+        and threading.active_count() == 1
+    )
 
 
 @dataclass(frozen=True)

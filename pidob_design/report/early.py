@@ -11,20 +11,17 @@ layer's memo, so that starting it costs nothing.
 
 from __future__ import annotations
 
-import os
-import threading
 from collections.abc import Callable
 
-from pidob_design.report.background import BackgroundCompute, BackgroundOutcome
+from pidob_design.report.background import (
+    BackgroundCompute,
+    BackgroundOutcome,
+    available_cpus,
+    may_fork,
+)
 from pidob_design.symbolic.memo import adopt_derivations, await_derivations, derive_all
 
 __all__ = ["EarlyDerivations"]
-
-
-def _cpus() -> int:
-    if hasattr(os, "sched_getaffinity"):
-        return len(os.sched_getaffinity(0))
-    return os.cpu_count() or 1
 
 
 class EarlyDerivations:
@@ -33,10 +30,10 @@ class EarlyDerivations:
 
     Its results are adopted when this process first needs a derivation, or forks, or calls
     :meth:`adopt` (:func:`~pidob_design.symbolic.memo.await_derivations`), whichever comes
-    first. On one CPU, or while this process runs other threads (a fork copies only the
-    calling thread, and a lock another thread holds would stay locked in the child), nothing
-    is started: the derivations run when the report first needs them, as they would without
-    this class.
+    first. On one CPU, or where this process may not fork
+    (:func:`~pidob_design.report.background.may_fork`: no fork start method, a daemonic
+    process, other threads running), nothing is started: the derivations run when the report
+    first needs them, as they would without this class.
 
     Parameters
     ----------
@@ -48,7 +45,7 @@ class EarlyDerivations:
     def __init__(self, announce: Callable[[BackgroundOutcome], None] | None = None) -> None:
         self._running: BackgroundCompute | None = None
         self._announce = announce
-        if _cpus() > 1 and threading.active_count() == 1:
+        if available_cpus() > 1 and may_fork():
             self._running = BackgroundCompute(derive_all)
             await_derivations(self.adopt)
 

@@ -14,11 +14,11 @@ import math
 import multiprocessing
 import os
 import signal
-import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from pidob_design.report.background import available_cpus, may_fork
 from pidob_design.report.figures import Figure, report_style
 
 __all__ = ["FigureTask", "draw_tasks", "free_cores"]
@@ -61,16 +61,9 @@ def free_cores() -> int:
     int
         At least 1, at most the number of CPUs available to this process.
     """
-    if multiprocessing.current_process().daemon:
+    if not may_fork():
         return 1
-    if "fork" not in multiprocessing.get_all_start_methods():
-        return 1
-    if threading.active_count() > 1:
-        return 1
-    if hasattr(os, "sched_getaffinity"):
-        cpus = max(1, len(os.sched_getaffinity(0)))
-    else:
-        cpus = max(1, os.cpu_count() or 1)
+    cpus = available_cpus()
     busy_elsewhere: float | None = _runnable_elsewhere()
     if busy_elsewhere is None:
         own_share = 1.0 - math.exp(-time.process_time() / _LOAD_AVERAGE_WINDOW)
