@@ -16,10 +16,11 @@ from pidob_design.report.disk_cache import (
     CACHE_ENVIRONMENT,
     cache_folder,
     cache_key,
-    cached_batch,
     cached_object,
     cached_text,
+    read_batch,
     source_text,
+    store_batch,
 )
 
 MATRIX = r"A = \begin{bmatrix} -k_1 & 1 \\ -k_2 & 0 \end{bmatrix}"
@@ -207,17 +208,18 @@ def test_object_entries_beyond_the_limit_go_least_recently_used_first(
 def _batch(
     folder: Path, names: list[str], calls: list[list[str]], keep: int = 8
 ) -> dict[str, bytes]:
-    def compute(missing: list[str]) -> dict[str, bytes]:
-        calls.append(missing)
-        return {name: f"bytes of {name}".encode() for name in missing if name != "refused"}
-
+    """Read ``names``, compute the lacking ones in one call, store them: the printing's use."""
     parts = {name: ("batch test", name) for name in names}
-    return cached_batch(
-        "batch", parts, compute, valid=lambda data: data.startswith(b"bytes"), keep=keep
-    )
+    found, missing = read_batch("batch", parts, valid=lambda data: data.startswith(b"bytes"))
+    if missing:
+        calls.append(missing)
+        computed = {name: f"bytes of {name}".encode() for name in missing if name != "refused"}
+        store_batch("batch", parts, computed, keep=keep)
+        found.update(computed)
+    return found
 
 
-def test_cached_batch_computes_only_what_it_lacks_in_one_call(folder: Path) -> None:
+def test_batch_computes_only_what_it_lacks_in_one_call(folder: Path) -> None:
     calls: list[list[str]] = []
     first = _batch(folder, ["a", "b"], calls)
     assert first == {"a": b"bytes of a", "b": b"bytes of b"}
@@ -227,7 +229,7 @@ def test_cached_batch_computes_only_what_it_lacks_in_one_call(folder: Path) -> N
     assert len(calls) == 2
 
 
-def test_cached_batch_recomputes_invalid_entries_and_stores_nothing_left_out(folder: Path) -> None:
+def test_batch_recomputes_invalid_entries_and_stores_nothing_left_out(folder: Path) -> None:
     calls: list[list[str]] = []
     _batch(folder, ["a", "refused"], calls)
     (entry,) = (folder / "batch").glob("*.bin")
@@ -236,7 +238,7 @@ def test_cached_batch_recomputes_invalid_entries_and_stores_nothing_left_out(fol
     assert calls == [["a", "refused"], ["a", "refused"]]
 
 
-def test_cached_batch_keeps_the_most_recently_used(folder: Path) -> None:
+def test_batch_keeps_the_most_recently_used(folder: Path) -> None:
     calls: list[list[str]] = []
     _batch(folder, ["old", "used"], calls, keep=2)
     for age, path in enumerate(sorted((folder / "batch").glob("*.bin"))):
@@ -250,7 +252,7 @@ def test_cached_batch_keeps_the_most_recently_used(folder: Path) -> None:
     assert calls[-1] == ["old"]
 
 
-def test_cached_batch_with_the_cache_off_computes_everything(
+def test_batch_with_the_cache_off_computes_everything(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     monkeypatch.setenv(CACHE_ENVIRONMENT, "")

@@ -1,8 +1,8 @@
 """A small on-disk cache of what the report computes the same way every time.
 
 Three kinds of entry: text (typeset equations, :func:`cached_text`), frozen result objects
-(rotorpy flights, :func:`cached_object`) and batches of bytes computed together (the drawn
-pieces of a printed page, :func:`cached_batch`).
+(rotorpy flights, :func:`cached_object`) and batches of bytes read and computed together (the
+drawn pieces of a printed page, :func:`read_batch` and :func:`store_batch`).
 
 Each entry is one file named by the SHA-256 of everything its text depends on (the caller's
 inputs, the versions of the packages that compute it and the source of the module that does),
@@ -38,7 +38,6 @@ __all__ = [
     "CACHE_ENVIRONMENT",
     "cache_folder",
     "cache_key",
-    "cached_batch",
     "cached_object",
     "cached_text",
     "read_batch",
@@ -230,8 +229,7 @@ def cached_object(
     path = folder / f"{cache_key(parts)}.pickle"
     value = _unpickled(_read(path), expected, allowed)
     if value is not None:
-        with contextlib.suppress(OSError):
-            os.utime(path)  # recently used: kept longest
+        _used(path)
         return value
     value = compute()
     _write(path, pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL))
@@ -244,8 +242,23 @@ def read_batch(
 ) -> tuple[dict[str, bytes], list[str]]:
     """The entries of ``parts`` the cache holds, and the names it lacks (in the order given).
 
-    With the cache off every name is lacking. Parameters as :func:`cached_batch`; each entry
-    read counts as a use.
+    Parameters
+    ----------
+    kind : str
+        Sub-folder of the cache (one per sort of entry).
+    parts : Mapping[str, sequence of str]
+        For each name, everything its bytes depend on besides the package version (see
+        :func:`cached_text`).
+    valid : callable
+        Check of an entry read back (a truncated or foreign file counts as lacking).
+
+    Returns
+    -------
+    found : dict
+        Bytes by name; each entry read counts as a use (:func:`store_batch` keeps the most
+        recently used).
+    missing : list of str
+        The names without a valid entry; with the cache off, every name.
     """
     folder = cache_folder(kind)
     if folder is None:
@@ -256,8 +269,7 @@ def read_batch(
         data = _read(path)
         if data is not None and valid(data):
             found[name] = data
-            with contextlib.suppress(OSError):
-                os.utime(path)  # recently used: kept longest
+            _used(path)
     return found, [name for name in parts if name not in found]
 
 
@@ -274,44 +286,10 @@ def store_batch(
     _prune(folder, "*.bin", keep)
 
 
-def cached_batch(
-    kind: str,
-    parts: Mapping[str, Sequence[str]],
-    compute: Callable[[list[str]], Mapping[str, bytes]],
-    *,
-    valid: Callable[[bytes], bool],
-    keep: int,
-) -> dict[str, bytes]:
-    """The bytes of each name in ``parts``: entries read from the cache, the rest computed at once.
-
-    Parameters
-    ----------
-    kind : str
-        Sub-folder of the cache (one per sort of entry).
-    parts : Mapping[str, sequence of str]
-        For each name, everything its bytes depend on besides the package version (see
-        :func:`cached_text`).
-    compute : callable
-        Called once, with the names that have no valid entry (in the order of ``parts``), when
-        there are any; returns bytes by name. A name it leaves out is absent from the result
-        and nothing is stored for it; its exceptions propagate.
-    valid : callable
-        Check of an entry read back (a truncated or foreign file is computed again).
-    keep : int
-        Entries the folder keeps; writing more deletes the least recently used (a read counts
-        as a use).
-
-    Returns
-    -------
-    dict
-        Bytes by name, for the names read or computed.
-    """
-    found, missing = read_batch(kind, parts, valid=valid)
-    if missing:
-        computed = {name: data for name, data in compute(missing).items() if name in missing}
-        store_batch(kind, parts, computed, keep=keep)
-        found.update(computed)
-    return found
+def _used(path: Path) -> None:
+    """Mark an entry read: :func:`_prune` keeps the most recently used."""
+    with contextlib.suppress(OSError):
+        os.utime(path)
 
 
 def _prune(folder: Path, pattern: str, keep: int) -> None:
