@@ -65,8 +65,8 @@ class Placement:
 
 def placements(document: weasyprint.Document) -> Iterator[Placement]:
     """The boxes of the placeholders of a rendered ``document``, page by page."""
+    scale = _POINTS_PER_PIXEL  # write_pdf's default zoom of 1
     for number, page in enumerate(document.pages):
-        scale = _POINTS_PER_PIXEL  # write_pdf's default zoom of 1
         for box in page._page_box.descendants():  # WeasyPrint exposes no public box tree
             element = getattr(box, "element", None)
             index = None if element is None else element.get(PIECE_ATTRIBUTE)
@@ -165,11 +165,9 @@ def html_to_pdf(html: str, title: str) -> bytes:
     logging.getLogger("fontTools").setLevel(logging.ERROR)
     drawings, missing = kept_drawings(find_pieces(html))
     beside = _drawn_beside(missing)
-    if beside is None:
-        drawings.update(draw_and_keep(missing) if missing else {})
-        pending: dict[str, bytes] = {}
-    else:
-        pending = {piece.key: b"" for piece in missing}
+    if beside is None and missing:
+        drawings.update(draw_and_keep(missing))
+    pending = {} if beside is None else {piece.key: b"" for piece in missing}
     layout = print_layout(html, {**drawings, **pending})
     document = _render(layout, title)
     if beside is not None:
