@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 CHROMIUM := /usr/bin/chromium
 PYTEST_FLAGS ?=
 
-.PHONY: install report test test-fast lint format bench clean chromium
+.PHONY: install report test test-fast lint format bench clean chromium font-subsetter
 
 install: $(STAMP)
 
@@ -17,8 +17,24 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -e '.[dev]'
 	touch $(STAMP)
 
-report: install
+report: install font-subsetter
 	$(BIN)/pidob report analysis/*.toml --out reports
+
+# WeasyPrint subsets the PDF's fonts with HarfBuzz when Debian's libharfbuzz-subset0 is there,
+# in C; without it, it falls back to fontTools (the same PDF, about 0.7 s slower a report).
+# Installed as root; otherwise the report is still printed, and the package is named.
+SUBSETTER := libharfbuzz-subset.so.0
+font-subsetter:
+	@if [ -z "$$(ls /usr/lib/*/$(SUBSETTER) /lib/*/$(SUBSETTER) 2>/dev/null)" ]; then \
+	  if [ "$$(id -u)" = "0" ]; then \
+	    echo "installing libharfbuzz-subset0 for the PDF's fonts"; \
+	    (apt-get install -y -qq --no-install-recommends libharfbuzz-subset0 >/dev/null 2>&1 || \
+	     (apt-get update -qq && apt-get install -y -qq --no-install-recommends libharfbuzz-subset0 >/dev/null)) || \
+	    echo "note: libharfbuzz-subset0 could not be installed; the PDF fonts are subset by fontTools"; \
+	  else \
+	    echo "note: without libharfbuzz-subset0 the PDF fonts are subset by fontTools (slower); sudo apt-get install -y libharfbuzz-subset0"; \
+	  fi; \
+	fi
 
 # Browser tests need Chromium and the page-rendering checks need pdftoppm (poppler-utils),
 # both from Debian. They never skip silently: missing tools are installed as root or named.
@@ -34,7 +50,7 @@ chromium:
 	  fi; \
 	fi
 
-test: install chromium
+test: install chromium font-subsetter
 	$(BIN)/python -m pytest $(PYTEST_FLAGS)
 
 test-fast: install
@@ -48,7 +64,7 @@ format: install
 	$(BIN)/ruff format pidob_design tests
 	$(BIN)/ruff check --fix pidob_design tests
 
-bench: install
+bench: install font-subsetter
 	$(BIN)/python tests/benchmarks/run.py
 
 clean:

@@ -38,6 +38,7 @@ from pidob_design.report import results as results_io
 from pidob_design.report.background import BackgroundCompute
 from pidob_design.report.blocks import Callout, SectionContext
 from pidob_design.report.context import RenderContext
+from pidob_design.report.figure_cache import figure_inputs, figure_parts, keep_figures, kept_figures
 from pidob_design.report.figure_pool import draw_tasks, free_cores
 from pidob_design.report.figures import Figure
 from pidob_design.report.pdf import html_to_pdf
@@ -307,6 +308,9 @@ def draw_figures(
 ) -> dict[str, Figure]:
     """Draw every section's figures, keyed by figure key.
 
+    The figures a section drew before from the same inputs are read from the disk cache
+    (:mod:`pidob_design.report.figure_cache`); the others are drawn and kept.
+
     Parameters
     ----------
     computed : ComputedReport
@@ -315,15 +319,23 @@ def draw_figures(
         Processes the sections' figures are drawn in (see
         :func:`pidob_design.report.figure_pool.draw_tasks`); the figures are the same either way.
     """
-    tasks = [
-        partial(section.figures, computed.results, computed.outcomes[section.key].artifacts)
+    seen = figure_inputs(computed.results)
+    drawn_by: list[tuple[Section, Any]] = [
+        (section, computed.outcomes[section.key].artifacts)
         for section in computed.sections
         if section.figures is not None and section_usable(computed.results, section.key)
     ]
     figures: dict[str, Figure] = {}
     with stopwatch.stage("figures"):
-        for drawn in draw_tasks(tasks, workers):
-            for figure in drawn:
+        parts = [figure_parts(section.key, seen, artifacts) for section, artifacts in drawn_by]
+        by_section = [kept_figures(item) for item in parts]
+        missing = [index for index, kept in enumerate(by_section) if kept is None]
+        tasks = [partial(drawn_by[index][0].figures, seen, drawn_by[index][1]) for index in missing]
+        for index, drawn in zip(missing, draw_tasks(tasks, workers), strict=True):
+            keep_figures(parts[index], drawn)
+            by_section[index] = drawn
+        for drawn in by_section:
+            for figure in drawn or ():
                 if figure.key in figures:
                     raise ValueError(f"duplicate figure key {figure.key!r}")
                 figures[figure.key] = figure

@@ -1,8 +1,9 @@
 """A small on-disk cache of what the report computes the same way every time.
 
 Three kinds of entry: text (typeset equations, :func:`cached_text`), frozen result objects
-(rotorpy flights, :func:`cached_object`) and batches of bytes read and computed together (the
-drawn pieces of a printed page, :func:`read_batch` and :func:`store_batch`).
+(rotorpy flights and the figures of a section: :func:`cached_object`, or :func:`read_object`
+and :func:`store_object` apart) and batches of bytes read and computed together (the drawn
+pieces of a printed page, :func:`read_batch` and :func:`store_batch`).
 
 Each entry is one file named by the SHA-256 of everything its text depends on (the caller's
 inputs, the versions of the packages that compute it and the source of the module that does),
@@ -41,8 +42,10 @@ __all__ = [
     "cached_object",
     "cached_text",
     "read_batch",
+    "read_object",
     "source_text",
     "store_batch",
+    "store_object",
 ]
 
 Result = TypeVar("Result")
@@ -222,19 +225,43 @@ def cached_object(
     A folder keeps :data:`MAX_OBJECT_ENTRIES` entries; writing one more deletes the least
     recently used (a read counts as a use).
     """
+    value = read_object(kind, parts, expected=expected, classes=classes)
+    if value is None:
+        value = compute()
+        store_object(kind, parts, value)
+    return value
+
+
+def read_object(
+    kind: str, parts: Sequence[str], *, expected: type[Result], classes: Collection[type] = ()
+) -> Result | None:
+    """The object kept for ``parts`` (see :func:`cached_object`), or None if there is none.
+
+    Reading an entry counts as a use of it.
+    """
     folder = cache_folder(kind)
     if folder is None:
-        return compute()
+        return None
     allowed = frozenset((item.__module__, item.__qualname__) for item in (expected, *classes))
     path = folder / f"{cache_key(parts)}.pickle"
     value = _unpickled(_read(path), expected, allowed)
     if value is not None:
         _used(path)
-        return value
-    value = compute()
-    _write(path, pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL))
-    _prune(folder, "*.pickle", MAX_OBJECT_ENTRIES)
     return value
+
+
+def store_object(kind: str, parts: Sequence[str], value: object) -> None:
+    """Keep ``value`` for ``parts`` (see :func:`cached_object`); nothing with the cache off.
+
+    The folder is then pruned to its :data:`MAX_OBJECT_ENTRIES` most recently used entries.
+    """
+    folder = cache_folder(kind)
+    if folder is None:
+        return
+    _write(
+        folder / f"{cache_key(parts)}.pickle", pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL)
+    )
+    _prune(folder, "*.pickle", MAX_OBJECT_ENTRIES)
 
 
 def read_batch(
