@@ -8,8 +8,9 @@ entry is therefore keyed on all of them (:func:`figure_parts`):
 - the results document without its provenance, which the figures are not given (it holds the
   generation time), as sorted JSON;
 - a fingerprint of the artifacts: their pickle, each value written out wherever it occurs
-  (shared or not), each array by its values alone (not its flags), with the wall-clock timings a run records (:data:`TIMING_FIELDS`) left
-  out, as no figure draws them and they differ from run to run;
+  (shared or not), each array by its values alone (not its flags), with the wall-clock
+  timings a run records (:data:`TIMING_FIELDS`) left out, as no figure draws them and they
+  differ from run to run;
 - the versions of matplotlib, numpy, scipy and python-control, the font file matplotlib draws
   the report's text with, and the source of the whole package.
 
