@@ -6,14 +6,17 @@ Reference: the derivation computed in this process; the adopted one must equal i
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import threading
+from pathlib import Path
 
 import pytest
 
 from pidob_design.report import early
-from pidob_design.report.early import EarlyDerivations
+from pidob_design.report.disk_cache import CACHE_ENVIRONMENT, cache_key
+from pidob_design.report.early import DERIVATION_CACHE_KIND, EarlyDerivations, derivation_parts
 from pidob_design.symbolic.observer import observer_error_dynamics
 from tests.conftest import REPOSITORY
 
@@ -21,17 +24,19 @@ EARLY = """
 import json
 from pidob_design.report.early import EarlyDerivations
 from pidob_design.symbolic.latex import derivation_latex
+from pidob_design.symbolic.memo import settle_derivations
 from pidob_design.symbolic.observer import observer_error_dynamics
 
 computed, latex = observer_error_dynamics(), dict(derivation_latex())
 observer_error_dynamics.cache_clear()
 derivation_latex.cache_clear()
 announced = []
-started = EarlyDerivations(announced.append)
-adopted = observer_error_dynamics()  # waits for the forked process and adopts
+started = EarlyDerivations(lambda outcome, kept: announced.append((outcome.seconds, kept)))
+adopted = observer_error_dynamics()  # waits for the forked process, or reads the disk cache
+settle_derivations()  # as a report does before it forks: the reading is announced
 print(json.dumps({
-    "announced": len(announced),
-    "seconds": announced[0].seconds if announced else 0.0,
+    "announced": announced,
+    "forked": started._running is not None or not announced[0][1],
     "equal": adopted == computed and dict(derivation_latex()) == latex,
     "adopted": adopted is not computed,
     "again": started.adopt() is None,
@@ -39,16 +44,63 @@ print(json.dumps({
 """
 
 
-def test_the_first_derivation_needed_adopts_the_early_results() -> None:
-    """Run in a fresh process: a test session has other threads, and then nothing is forked."""
+def _early(cache: Path) -> dict:
+    """Run :data:`EARLY` in a fresh process with the disk cache in ``cache``."""
+    environment = {**os.environ, CACHE_ENVIRONMENT: str(cache)}
     done = subprocess.run(
-        [sys.executable, "-c", EARLY], capture_output=True, text=True, cwd=REPOSITORY, timeout=300
+        [sys.executable, "-c", EARLY],
+        capture_output=True,
+        text=True,
+        cwd=REPOSITORY,
+        timeout=300,
+        env=environment,
     )
     assert done.returncode == 0, done.stderr
-    outcome = json.loads(done.stdout)
-    assert outcome["announced"] == 1 and outcome["seconds"] > 0.0
+    return json.loads(done.stdout)
+
+
+def test_the_first_derivation_needed_adopts_the_early_results(tmp_path: Path) -> None:
+    """Run in a fresh process: a test session has other threads, and then nothing is forked."""
+    outcome = _early(tmp_path)
+    (announced,) = outcome["announced"]
+    assert announced[0] > 0.0 and announced[1] is False  # derived in the forked process
     assert outcome["equal"] and outcome["adopted"]  # the same expressions, built elsewhere
     assert outcome["again"]  # adopted once only
+    assert len(list((tmp_path / DERIVATION_CACHE_KIND).glob("*.pickle"))) == 1
+
+
+def test_a_later_report_reads_the_kept_derivations(tmp_path: Path) -> None:
+    _early(tmp_path)
+    outcome = _early(tmp_path)
+    (announced,) = outcome["announced"]
+    assert announced[1] is True  # read from the disk cache, nothing forked
+    assert outcome["equal"] and outcome["adopted"] and outcome["again"]
+
+
+@pytest.mark.parametrize(
+    ("foreign", "arguments"),
+    [
+        pytest.param(("os", "system"), b"S'true'\n", id="outside-the-families"),
+        pytest.param(("sympy", "sympify"), b"S'1'\n", id="sympy-function-not-expression"),
+        pytest.param(("pidob_design.symbolic.memo", "derive_all"), b"", id="symbolic-function"),
+    ],
+)
+def test_an_entry_naming_other_globals_is_refused(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, foreign: tuple[str, str], arguments: bytes
+) -> None:
+    """A tampered entry builds nothing: the derivations are derived again (and announced so)."""
+    monkeypatch.setenv(CACHE_ENVIRONMENT, str(tmp_path))
+    module, name = foreign
+    call = b"c" + module.encode() + b"\n" + name.encode() + b"\n(" + arguments + b"tR"
+    payload = b"\x80\x04" + call + b"0}."  # the call's value is dropped: a dict is loaded
+    key = cache_key(derivation_parts())
+    folder = tmp_path / DERIVATION_CACHE_KIND
+    folder.mkdir()
+    (folder / f"{key}.pickle").write_bytes(payload)
+    announced: list[bool] = []
+    monkeypatch.setattr(early, "available_cpus", lambda: 1)  # derive here if refused
+    started = EarlyDerivations(lambda outcome, kept: announced.append(kept))
+    assert started.adopt() is None and announced == []  # nothing was read
 
 
 def test_other_threads_start_nothing() -> None:

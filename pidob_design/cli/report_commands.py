@@ -54,14 +54,14 @@ def _check_unique(designs: list[Design]) -> None:
 def _early_derivations(quiet: bool) -> EarlyDerivations:
     """Start the derivations; their time is announced as a shared stage run in parallel."""
 
-    def announce(outcome: BackgroundOutcome) -> None:
+    def announce(outcome: BackgroundOutcome, kept: bool) -> None:
         from pidob_design.report.builder import Stopwatch, stderr_progress
 
         Stopwatch("(all designs)", None if quiet else stderr_progress).record(
-            "shared: symbolic derivation (in parallel)",
+            "shared: symbolic derivation " + ("(read from the cache)" if kept else "(in parallel)"),
             outcome.seconds,
             outcome.cpu_seconds,
-            in_parallel=True,
+            in_parallel=not kept,
         )
 
     return EarlyDerivations(announce)

@@ -172,24 +172,42 @@ def source_text(locations: Iterable[Path]) -> str:
     return "\n".join(pieces)
 
 
-class _NamedClassesUnpickler(pickle.Unpickler):
-    """Builds the named classes and numpy arrays only; any other global is refused."""
+Families = Mapping[str, Callable[[Any], bool]]
+"""Package name → which of the globals of its modules an entry may name (classes of a kind)."""
 
-    def __init__(self, data: bytes, allowed: frozenset[tuple[str, str]]) -> None:
+
+class _NamedClassesUnpickler(pickle.Unpickler):
+    """Builds the named classes, those its families admit, and numpy arrays; any other global
+    is refused."""
+
+    def __init__(
+        self, data: bytes, allowed: frozenset[tuple[str, str]], families: Families
+    ) -> None:
         super().__init__(io.BytesIO(data))
         self._allowed = allowed | _ARRAY_GLOBALS
+        self._families = families
 
     def find_class(self, module: str, name: str) -> Any:
-        if (module, name) not in self._allowed:
-            raise pickle.UnpicklingError(f"{module}.{name} is not a class of this entry")
-        return super().find_class(module, name)
+        if (module, name) in self._allowed:
+            return super().find_class(module, name)
+        for package, admits in self._families.items():
+            if module == package or module.startswith(package + "."):
+                found = super().find_class(module, name)
+                if admits(found):
+                    return found
+        raise pickle.UnpicklingError(f"{module}.{name} is not a class of this entry")
 
 
-def _unpickled(data: bytes | None, expected: type, allowed: frozenset[tuple[str, str]]) -> Any:
+def _unpickled(
+    data: bytes | None,
+    expected: type,
+    allowed: frozenset[tuple[str, str]],
+    families: Families,
+) -> Any:
     if data is None:
         return None
     try:
-        value = _NamedClassesUnpickler(data, allowed).load()
+        value = _NamedClassesUnpickler(data, allowed, families).load()
     except Exception:  # a truncated, foreign or tampered entry: compute again
         return None
     return value if type(value) is expected else None
@@ -233,10 +251,26 @@ def cached_object(
 
 
 def read_object(
-    kind: str, parts: Sequence[str], *, expected: type[Result], classes: Collection[type] = ()
+    kind: str,
+    parts: Sequence[str],
+    *,
+    expected: type[Result],
+    classes: Collection[type] = (),
+    families: Families | None = None,
 ) -> Result | None:
     """The object kept for ``parts`` (see :func:`cached_object`), or None if there is none.
 
+    Parameters
+    ----------
+    kind, parts, expected, classes
+        As for :func:`cached_object`.
+    families : Mapping[str, callable], optional
+        Further globals an entry may name, for objects built of more classes than can be
+        listed (sympy expressions): package name → predicate on a global of one of its
+        modules (``issubclass(found, sympy.Basic)``). Only those modules are imported to ask.
+
+    Notes
+    -----
     Reading an entry counts as a use of it.
     """
     folder = cache_folder(kind)
@@ -244,7 +278,7 @@ def read_object(
         return None
     allowed = frozenset((item.__module__, item.__qualname__) for item in (expected, *classes))
     path = folder / f"{cache_key(parts)}.pickle"
-    value = _unpickled(_read(path), expected, allowed)
+    value = _unpickled(_read(path), expected, allowed, families or {})
     if value is not None:
         _used(path)
     return value

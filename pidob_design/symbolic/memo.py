@@ -7,7 +7,7 @@ collect them and :func:`adopt_derivations` can put them back: a report derives i
 process while the main one imports the rest of the toolbox, and the main one adopts the
 results instead of deriving them again (:mod:`pidob_design.report.early`). The results cross
 between the processes of one run as a pickle (sympy expressions and the frozen dataclasses of
-this layer); nothing is stored on disk.
+this layer), which the report also keeps in its disk cache for the next run.
 
 While such results are on their way (:func:`await_derivations`), the first derivation this
 process would compute waits for them instead, and so does every fork: no process computes what
@@ -32,6 +32,7 @@ __all__ = [
     "computed_derivations",
     "derivation",
     "derive_all",
+    "read_only_mapping",
     "settle_derivations",
 ]
 
@@ -54,12 +55,13 @@ def settle_derivations() -> None:
 os.register_at_fork(before=settle_derivations)
 
 
-def _read_only(items: dict[Any, Any]) -> MappingProxyType:
+def read_only_mapping(items: dict[Any, Any]) -> MappingProxyType:
+    """``MappingProxyType(items)``: how the results' read-only mappings are unpickled."""
     return MappingProxyType(items)
 
 
 # The results' read-only mappings (types.MappingProxyType) pickle as the dict they show.
-copyreg.pickle(MappingProxyType, lambda proxy: (_read_only, (dict(proxy),)))
+copyreg.pickle(MappingProxyType, lambda proxy: (read_only_mapping, (dict(proxy),)))
 
 
 class Derivation(Generic[Result]):
