@@ -7,7 +7,8 @@ The stages run in this order, each timed and announced by one progress line:
 2. **results**: the results are serialised to ``results.json`` and parsed back; everything
    below reads numbers from that parsed copy only;
 3. **figures**: matplotlib figures (SVG and PNG), spread over the free cores when the report
-   is built alone (:mod:`pidob_design.report.figure_pool`);
+   is built alone (:mod:`pidob_design.report.figure_pool`); a section's figures drawn before
+   from the same inputs are read from the disk cache (:mod:`pidob_design.report.figure_cache`);
 4. **html**: the self-contained page (jinja2, autoescape);
 5. **pdf**: the same page through WeasyPrint (A4);
 6. **write**: the folder ``<out>/<slug>/`` is built under a temporary name and renamed into
