@@ -18,8 +18,9 @@ from pidob_design.explorer.cockpit_payload import (
     simulation_payload,
 )
 from pidob_design.sim.closedloop import ClosedLoopModel
-from pidob_design.sim.engine import _NoiseSource, mismatch_epsilon
+from pidob_design.sim.engine import mismatch_epsilon
 from pidob_design.sim.integrator import plan_steps
+from pidob_design.sim.noise_source import NoiseSource
 from pidob_design.sim.step_selection import resolve_step
 
 SMALL_QUAD = str(Path(__file__).resolve().parent.parent / "analysis" / "small-quad.toml")
@@ -89,7 +90,7 @@ def test_expression_tree_refuses_anything_outside_the_grammar():
 def test_noise_draws_are_the_engines_whatever_its_block_size():
     design = load_design(SMALL_QUAD)
     draws = noise_draws(design, 600)
-    source = _NoiseSource([design.simulation.seed], 0.0, design.simulation.noise.gyro)
+    source = NoiseSource([design.simulation.seed], 0.0, design.simulation.noise.gyro)
     engine = np.array([np.concatenate(source.draw(), axis=1)[0] for _ in range(600)])
     np.testing.assert_array_equal(draws, engine)  # the same float64 values, bit for bit
 

@@ -21,6 +21,7 @@ from pidob_design.sim.compiled_engine import (
     integrate_compiled,
 )
 from pidob_design.sim.integrator import plan_steps
+from pidob_design.sim.noise_source import NoiseSource
 from pidob_design.sim.sampling import draw_samples
 
 SHORT = ["simulation.duration=1.5", "simulation.transient=0.5", "simulation.step=1e-3"]
@@ -98,7 +99,7 @@ def _both(source: str, overrides: list[str], controller: str, samples: int = 4) 
         )
         noisy = simulation.noise.gyro > 0 or simulation.noise.attitude > 0
         noise = (
-            engine._NoiseSource(drawn.noise_seeds, simulation.noise.attitude, simulation.noise.gyro)
+            NoiseSource(drawn.noise_seeds, simulation.noise.attitude, simulation.noise.gyro)
             if noisy
             else None
         )
@@ -215,11 +216,7 @@ def _compiled(design, epsilon, seeds, progress=None) -> dict:
         design, "composite", epsilon, sampled=simulation.sample_rate is not None
     )
     noisy = simulation.noise.gyro > 0 or simulation.noise.attitude > 0
-    noise = (
-        engine._NoiseSource(seeds, simulation.noise.attitude, simulation.noise.gyro)
-        if noisy
-        else None
-    )
+    noise = NoiseSource(seeds, simulation.noise.attitude, simulation.noise.gyro) if noisy else None
     return integrate_compiled(model, plan, noise, tuple(model.channels), 5,
                               simulation.transient, 1e10, progress)  # fmt: skip
 

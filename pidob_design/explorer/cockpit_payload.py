@@ -87,7 +87,7 @@ def expression_tree(text: str) -> list[Any]:
 def noise_draws(design: Design, count: int) -> np.ndarray:
     """The first ``count`` noise draws of a run of ``design``, shape (count, 6).
 
-    The same values the engine holds (:class:`pidob_design.sim.engine._NoiseSource`):
+    The same values the engine holds (:class:`pidob_design.sim.noise_source.NoiseSource`):
     consecutive ``standard_normal(6)`` of ``numpy.random.default_rng(simulation.seed)``, times
     the attitude (columns 0–2, rad) and gyro (3–5, rad/s) standard deviations.
     """

@@ -46,14 +46,13 @@ from pidob_design.sim.divergence import (
 )
 from pidob_design.sim.integrator import StepPlan, plan_steps, rk4_step
 from pidob_design.sim.metrics import MetricAccumulator, Metrics, settling_band
+from pidob_design.sim.noise_source import NoiseSource
 from pidob_design.sim.plant import GIMBAL_STOP_ANGLE, GIMBAL_WARNING_ANGLE
 from pidob_design.sim.results import BatchResult, SimulationResult, read_only
 from pidob_design.sim.sampling import draw_samples
+from pidob_design.sim.step_recorder import StepRecorder
 from pidob_design.sim.trace_buffer import (
     TraceTarget,
-    batch_traces,
-    channel_slices,
-    recorded_points,
 )
 
 __all__ = ["load_kernel", "mismatch_epsilon", "resolve_epsilon", "simulate", "simulate_batch"]
@@ -62,15 +61,6 @@ _WARM_UP = ("simulation.duration=0.02", "simulation.transient=0.01", "simulation
 """A 20 ms run of the bundled ``paper`` design at a fixed step: enough to load the kernel."""
 
 Array = NDArray[np.float64]
-
-_METRIC_CHANNELS = (
-    "attitude",
-    "torque",
-    "estimation_error",
-    "rate_tracking_error",
-    "rotor_speed",
-    "rotor_saturated",
-)
 
 
 def mismatch_epsilon(design: Design) -> Array:
@@ -108,122 +98,10 @@ def resolve_epsilon(design: Design, epsilon: ArrayLike | str | None) -> Array:
     return value
 
 
-class _NoiseSource:
-    """Per-sample white noise, each sample from its own generator, drawn in blocks.
-
-    Sample i's draws are the consecutive ``standard_normal(6)`` values of
-    ``default_rng(seed_i)`` whatever the block size; the buffer is (block, 6, samples) so that
-    each draw is a Fortran-ordered (samples, 6) array like the state blocks.
-    """
-
-    def __init__(self, seeds: Sequence[int], attitude_std: float, gyro_std: float) -> None:
-        self.generators = [np.random.default_rng(int(seed)) for seed in seeds]
-        self.scale = np.array([attitude_std] * 3 + [gyro_std] * 3)[:, None]
-        self.block = 256
-        self.buffer = np.empty((0, 6, len(self.generators)))
-        self.position = 0
-
-    def fill(self, block: Array) -> None:
-        """Write the next ``block.shape[1]`` draws of every sample into ``block``.
-
-        ``block`` is C-contiguous, shape (samples, draws, 6): each sample's row of draws is
-        one ``standard_normal`` call on its generator, the same values as that many calls of
-        :meth:`draw`, times the same σ. Not to be mixed with :meth:`draw` on one source.
-        """
-        if self.buffer.shape[0]:
-            raise RuntimeError("fill: this noise source already draws tick by tick")
-        for generator, row in zip(self.generators, block, strict=True):
-            generator.standard_normal(out=row)
-        block *= self.scale[:, 0]
-
-    def draw(self) -> tuple[Array, Array]:
-        if self.position >= self.buffer.shape[0]:
-            draws = [item.standard_normal((self.block, 6)) for item in self.generators]
-            self.buffer = np.stack(draws, axis=-1) * self.scale
-            self.position = 0
-        values = self.buffer[self.position].T
-        self.position += 1
-        return values[:, 0:3], values[:, 3:6]
-
-
-class _Recorder:
-    """Collects signals per step in chunks, feeds the metrics and keeps decimated traces.
-
-    Chunk buffers are (width, chunk, samples) so that a Fortran-ordered (samples, width)
-    signal is copied in as contiguous rows.
-    """
-
-    def __init__(
-        self,
-        model: ClosedLoopModel,
-        plan: StepPlan,
-        record: Sequence[str],
-        record_every: int,
-        accumulator: MetricAccumulator,
-        trace_target: TraceTarget | None,
-    ) -> None:
-        samples, channels = model.samples, model.channels
-        self.wanted = [name for name in channels if name in {*record, *_METRIC_CHANNELS}]
-        width = sum(channels[name] for name in self.wanted)
-        self.chunk = int(max(16, min(512, 4e6 // max(1, samples * width))))
-        self.times = plan.times
-        self.stored_index = recorded_points(plan.steps, record_every)
-        slices = channel_slices(channels, record)
-        self.stored: dict[str, Array] = {}
-        if slices:
-            traced = sum(channels[name] for name in slices)
-            _, traces = batch_traces(trace_target, self.stored_index.size, traced, samples)
-            self.stored = {
-                name: traces[:, columns].transpose(2, 0, 1) for name, columns in slices.items()
-            }
-        self.buffers = {
-            name: np.empty((channels[name], self.chunk, samples)) for name in self.wanted
-        }
-        self.target = np.asarray(model.design.simulation.target)
-        self.accumulator = accumulator
-        self.position = 0
-        self.start = 0
-        self.cursor = 0
-
-    def add(self, signals: dict[str, Array], frozen: NDArray[np.bool_] | None) -> None:
-        for name in self.wanted:
-            column = self.buffers[name][:, self.position]
-            column[...] = signals[name].T
-            if frozen is not None:
-                column[:, frozen] = np.nan
-        self.position += 1
-        if self.position == self.chunk:
-            self.flush()
-
-    def flush(self) -> None:
-        count = self.position
-        if count == 0:
-            return
-        # (samples, count, width) views of channel-major buffers: the reductions over the time
-        # axis then run with the samples contiguous, faster than on a C-ordered copy
-        part = {name: self.buffers[name][:, :count].transpose(2, 1, 0) for name in self.wanted}
-        self.accumulator.update(
-            self.times[self.start : self.start + count],
-            self.target - part["attitude"],
-            part["torque"],
-            part["estimation_error"],
-            part["rate_tracking_error"],
-            part.get("rotor_speed"),
-            part.get("rotor_saturated"),
-        )
-        index = self.stored_index
-        select = index[(index >= self.start) & (index < self.start + count)]
-        for name, array in self.stored.items():
-            array[:, self.cursor : self.cursor + select.size] = part[name][:, select - self.start]
-        self.cursor += select.size
-        self.start += count
-        self.position = 0
-
-
 def _integrate(
     model: ClosedLoopModel,
     plan: StepPlan,
-    noise: _NoiseSource | None,
+    noise: NoiseSource | None,
     record: Sequence[str],
     record_every: int,
     estimation_start: float,
@@ -240,7 +118,7 @@ def _integrate(
     accumulator = MetricAccumulator(
         samples, band, simulation.transient, estimation_start, step, model.mixer is not None
     )
-    recorder = _Recorder(model, plan, record, record_every, accumulator, trace_target)
+    recorder = StepRecorder(model, plan, record, record_every, accumulator, trace_target)
     monitor = DivergenceMonitor(
         samples,
         model.column_axes,
@@ -389,7 +267,7 @@ def _run_batch(
         design, controller, epsilon, parameters, sampled=simulation.sample_rate is not None
     )
     noisy = simulation.noise.gyro > 0 or simulation.noise.attitude > 0
-    noise = _NoiseSource(seeds, simulation.noise.attitude, simulation.noise.gyro) if noisy else None
+    noise = NoiseSource(seeds, simulation.noise.attitude, simulation.noise.gyro) if noisy else None
     fallback = compiled_unavailable(model)
     integrate = _integrate if fallback else integrate_compiled
     run = integrate(

@@ -25,6 +25,7 @@ from pidob_design.sim import engine
 from pidob_design.sim.closedloop import ClosedLoopModel
 from pidob_design.sim.compiled_engine import integrate_compiled
 from pidob_design.sim.integrator import plan_steps
+from pidob_design.sim.noise_source import NoiseSource
 from pidob_design.sim.sampling import draw_samples
 from pidob_design.sim.step_selection import select_step
 
@@ -55,7 +56,7 @@ def _per_sample_step(source: str) -> tuple[float, float]:
             design, "composite", drawn.epsilon, sampled=simulation.sample_rate is not None
         )
         noise = (
-            engine._NoiseSource(drawn.noise_seeds, simulation.noise.attitude, simulation.noise.gyro)
+            NoiseSource(drawn.noise_seeds, simulation.noise.attitude, simulation.noise.gyro)
             if noisy
             else None
         )
