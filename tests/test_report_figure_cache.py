@@ -139,6 +139,16 @@ def test_fingerprint_ignores_array_flags_and_sharing() -> None:
     assert shared == apart
 
 
+def test_a_users_matplotlib_setting_draws_again() -> None:
+    """A setting the report's style leaves to the user (a matplotlibrc) is part of the key."""
+    import matplotlib
+
+    before = figure_parts("s", {}, None)
+    with matplotlib.rc_context({"lines.dash_capstyle": "round"}):
+        changed = figure_parts("s", {}, None)
+    assert before != changed and figure_parts("s", {}, None) == before
+
+
 def test_unpicklable_artifacts_are_drawn_and_not_kept(own_cache: Path) -> None:
     assert figure_parts("s", {}, lambda: None) is None
     keep_figures(None, [])
@@ -176,6 +186,7 @@ FINGERPRINT = """
 import sys
 from pidob_design.design import load_design
 from pidob_design.report.builder import Stopwatch, compute_report
+from pidob_design.report.disk_cache import cache_key
 from pidob_design.report.figure_cache import figure_inputs, figure_parts
 from pidob_design.report.sections import design_sections
 design = load_design("paper", sys.argv[1:])
@@ -184,7 +195,8 @@ computed = compute_report(design, Stopwatch("t", None), sections=sections)
 seen = figure_inputs(computed.results)
 for item in computed.sections:
     if item.figures is not None:
-        print(item.key, figure_parts(item.key, seen, computed.outcomes[item.key].artifacts)[-2:])
+        parts = figure_parts(item.key, seen, computed.outcomes[item.key].artifacts)
+        print(item.key, cache_key(parts))
 """
 
 

@@ -12,7 +12,8 @@ entry is therefore keyed on all of them (:func:`figure_parts`):
   timings a run records (:data:`TIMING_FIELDS`) left out, as no figure draws them and they
   differ from run to run;
 - the versions of matplotlib, numpy, scipy and python-control, the font file matplotlib draws
-  the report's text with, and the source of the whole package.
+  the report's text with, matplotlib's settings (the report's style over the user's own) and
+  the source of the whole package.
 
 A design built again unchanged reads its figures back; an edited design, an edited module or
 an upgrade draws them afresh. The figures are the bytes a drawing would give, tested on the
@@ -138,7 +139,15 @@ def figure_parts(
     except (TypeError, ValueError):
         return None
     digest = hashlib.sha256(document.encode("utf-8")).hexdigest()
-    return (*_drawing_code(), section, digest, fingerprint)
+    return (*_drawing_code(), _style(), section, digest, fingerprint)
+
+
+def _style() -> str:
+    """The matplotlib settings the figures are drawn with: the report's style over the user's
+    own (a ``matplotlibrc``, or settings changed in this session)."""
+    with report_style():
+        settings = sorted((key, repr(value)) for key, value in matplotlib.rcParams.items())
+    return hashlib.sha256(repr(settings).encode("utf-8")).hexdigest()
 
 
 def kept_figures(parts: tuple[str, ...] | None) -> list[Figure] | None:
