@@ -44,6 +44,14 @@ print(json.dumps({
 """
 
 
+@pytest.fixture(autouse=True)
+def empty_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """A disk cache of this test alone: no derivations kept by the session's other tests."""
+    folder = tmp_path / "cache"
+    monkeypatch.setenv(CACHE_ENVIRONMENT, str(folder))
+    return folder
+
+
 def _early(cache: Path) -> dict:
     """Run :data:`EARLY` in a fresh process with the disk cache in ``cache``."""
     environment = {**os.environ, CACHE_ENVIRONMENT: str(cache)}
