@@ -521,6 +521,12 @@ def test_failure_at_boundary_exit_2_and_debug_traceback(
         main(["--debug", "validate", "paper"])
 
 
+def _interruptible() -> None:
+    """Child start-up: SIGINT acts by default, as at a terminal. A suite started in the
+    background of a shell ignores SIGINT, and its children would inherit that."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _interrupt_at_import(argv_setup: str) -> subprocess.CompletedProcess[str]:
     """Run a Python that starts like the ``pidob`` entry point and gets SIGINT mid-import."""
     code = (
@@ -532,7 +538,12 @@ def _interrupt_at_import(argv_setup: str) -> subprocess.CompletedProcess[str]:
         "print('not interrupted')\n"
     )
     return subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+        preexec_fn=_interruptible,
     )
 
 
@@ -565,6 +576,7 @@ def test_ctrl_c_during_command_is_one_line_and_130(tmp_path: Path) -> None:
         stderr=subprocess.PIPE,
         text=True,
         cwd=tmp_path,
+        preexec_fn=_interruptible,
     )
     assert process.stderr is not None
     process.stderr.readline()  # the first progress line: the report is being computed

@@ -413,11 +413,18 @@ def test_every_crossover_matches_python_control(name):
             reference_system, returnall=True
         )
     crossings = loop_crossings(loop.loop_transfer())
+    # A loop of relative degree two (the motor lag) tends to −180° as ω → ∞: python-control
+    # 0.10.2 on numpy 2.4 resolves that asymptote's rounding as a crossing at 1.1e9 rad/s with
+    # |L| = 2e-16 (gain margin 5e15). Points where |L| is below 1e-12 are not crossovers.
+    gains, phase_frequencies = np.asarray(gains), np.asarray(phase_frequencies)
+    meaningful = gains < 1e12
+    gains, phase_frequencies = gains[meaningful], phase_frequencies[meaningful]
     order = np.argsort(phase_frequencies)
     np.testing.assert_allclose(
-        crossings.phase_crossover_frequencies, np.asarray(phase_frequencies)[order], rtol=1e-6
+        crossings.phase_crossover_frequencies, phase_frequencies[order], rtol=1e-6
     )
-    np.testing.assert_allclose(crossings.gain_margins, np.asarray(gains)[order], rtol=1e-5)
+    np.testing.assert_allclose(crossings.gain_margins, gains[order], rtol=1e-5)
+    assert np.all(crossings.gain_margins < 1e12)
     order = np.argsort(crossovers)
     np.testing.assert_allclose(
         crossings.gain_crossover_frequencies, np.asarray(crossovers)[order], rtol=1e-6
