@@ -30,9 +30,11 @@ import os
 import pickle
 import tempfile
 from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
+from importlib import metadata
 from pathlib import Path
 from typing import Any, TypeVar
 
+import pidob_design
 from pidob_design.version import VERSION
 
 __all__ = [
@@ -41,6 +43,8 @@ __all__ = [
     "cache_key",
     "cached_object",
     "cached_text",
+    "library_versions",
+    "package_source",
     "read_batch",
     "read_object",
     "source_text",
@@ -170,6 +174,18 @@ def source_text(locations: Iterable[Path]) -> str:
         for name, path in sorted(named):
             pieces.append(f"{name}\n{path.read_text(encoding='utf-8')}")
     return "\n".join(pieces)
+
+
+def library_versions(names: Sequence[str]) -> tuple[str, ...]:
+    """``"name version"`` of each installed distribution in ``names``, as key parts."""
+    return tuple(f"{name} {metadata.version(name)}" for name in names)
+
+
+def package_source(subpackages: Sequence[str]) -> str:
+    """:func:`source_text` of the package's top-level modules and of ``subpackages`` (such as
+    ``"design"``): the code a cache entry computed by those layers depends on."""
+    package = Path(pidob_design.__file__).parent
+    return source_text([*sorted(package.glob("*.py")), *(package / name for name in subpackages)])
 
 
 Families = Mapping[str, Callable[[Any], bool]]

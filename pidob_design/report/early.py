@@ -24,18 +24,20 @@ import sys
 import time
 from collections.abc import Callable
 from functools import lru_cache
-from importlib import metadata
-from pathlib import Path
 from typing import Any
 
-import pidob_design
 from pidob_design.report.background import (
     BackgroundCompute,
     BackgroundOutcome,
     available_cpus,
     may_fork,
 )
-from pidob_design.report.disk_cache import read_object, source_text, store_object
+from pidob_design.report.disk_cache import (
+    library_versions,
+    package_source,
+    read_object,
+    store_object,
+)
 from pidob_design.symbolic import memo
 from pidob_design.symbolic.memo import adopt_derivations, await_derivations, derive_all
 
@@ -51,10 +53,8 @@ Announce = Callable[[BackgroundOutcome, bool], None]
 @lru_cache(maxsize=1)
 def derivation_parts() -> tuple[str, ...]:
     """What the derivations depend on: sympy, mpmath, Python and the code that derives them."""
-    package = Path(pidob_design.__file__).parent
-    versions = tuple(f"{name} {metadata.version(name)}" for name in ("sympy", "mpmath"))
-    code = source_text([*sorted(package.glob("*.py")), package / "design", package / "symbolic"])
-    return (*versions, f"python {sys.version}", code)
+    versions = library_versions(("sympy", "mpmath"))
+    return (*versions, f"python {sys.version}", package_source(("design", "symbolic")))
 
 
 def _sympy_expression(found: Any) -> bool:

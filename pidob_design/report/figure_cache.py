@@ -30,7 +30,6 @@ import pickle
 import sys
 from collections.abc import Mapping
 from functools import lru_cache
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -39,7 +38,12 @@ import numpy as np
 from matplotlib import font_manager
 
 import pidob_design
-from pidob_design.report.disk_cache import read_object, source_text, store_object
+from pidob_design.report.disk_cache import (
+    library_versions,
+    read_object,
+    source_text,
+    store_object,
+)
 from pidob_design.report.figures import Figure, report_style
 
 __all__ = [
@@ -103,9 +107,7 @@ def _fingerprint(artifacts: Any) -> str | None:
 @lru_cache(maxsize=1)
 def _drawing_code() -> tuple[str, ...]:
     """What besides their inputs decides the figures: libraries, font and the package's code."""
-    versions = tuple(
-        f"{name} {metadata.version(name)}" for name in ("matplotlib", "numpy", "scipy", "control")
-    )
+    versions = library_versions(("matplotlib", "numpy", "scipy", "control"))
     with report_style():
         font = Path(font_manager.findfont(matplotlib.rcParams["font.family"][0]))
     try:

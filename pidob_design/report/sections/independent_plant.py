@@ -12,20 +12,17 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping
 from functools import lru_cache
-from importlib import metadata
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from markupsafe import Markup
 
-import pidob_design
 from pidob_design.design.requirements import METRIC_UNITS
 from pidob_design.design.schema import Design
 from pidob_design.display import format_number, format_quantity
 from pidob_design.report.blocks import BulletList, Cell, Paragraph, SectionContext, Subsection
 from pidob_design.report.context import RenderContext
-from pidob_design.report.disk_cache import cached_object, source_text
+from pidob_design.report.disk_cache import cached_object, library_versions, package_source
 from pidob_design.report.figures import (
     AXIS_COLOURS,
     AXIS_NAMES,
@@ -67,10 +64,7 @@ def _flight_code() -> tuple[str, ...]:
     The flight runs the design and simulation packages' code (and the package's top-level
     modules) in rotorpy on numpy and scipy.
     """
-    package = Path(pidob_design.__file__).parent
-    versions = tuple(f"{name} {metadata.version(name)}" for name in ("rotorpy", "numpy", "scipy"))
-    modules = sorted(package.glob("*.py"))
-    return (*versions, source_text([*modules, package / "design", package / "sim"]))
+    return (*library_versions(("rotorpy", "numpy", "scipy")), package_source(("design", "sim")))
 
 
 def cached_fly(design: Design, controller: str, **options: Any) -> FlightResult:
