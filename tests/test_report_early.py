@@ -36,7 +36,6 @@ adopted = observer_error_dynamics()  # waits for the forked process, or reads th
 settle_derivations()  # as a report does before it forks: the reading is announced
 print(json.dumps({
     "announced": announced,
-    "forked": started._running is not None or not announced[0][1],
     "equal": adopted == computed and dict(derivation_latex()) == latex,
     "adopted": adopted is not computed,
     "again": started.adopt() is None,
@@ -94,16 +93,15 @@ def test_a_later_report_reads_the_kept_derivations(tmp_path: Path) -> None:
     ],
 )
 def test_an_entry_naming_other_globals_is_refused(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, foreign: tuple[str, str], arguments: bytes
+    empty_cache: Path, monkeypatch: pytest.MonkeyPatch, foreign: tuple[str, str], arguments: bytes
 ) -> None:
-    """A tampered entry builds nothing: the derivations are derived again (and announced so)."""
-    monkeypatch.setenv(CACHE_ENVIRONMENT, str(tmp_path))
+    """A tampered entry builds nothing: it is not adopted, and the derivations run here."""
     module, name = foreign
     call = b"c" + module.encode() + b"\n" + name.encode() + b"\n(" + arguments + b"tR"
     payload = b"\x80\x04" + call + b"0}."  # the call's value is dropped: a dict is loaded
     key = cache_key(derivation_parts())
-    folder = tmp_path / DERIVATION_CACHE_KIND
-    folder.mkdir()
+    folder = empty_cache / DERIVATION_CACHE_KIND
+    folder.mkdir(parents=True)
     (folder / f"{key}.pickle").write_bytes(payload)
     announced: list[bool] = []
     monkeypatch.setattr(early, "available_cpus", lambda: 1)  # derive here if refused
