@@ -1,12 +1,14 @@
-"""Report figures (pidob_design.report.figures): deterministic SVG/PNG, decimation."""
+"""Report figures (pidob_design.report.figures): deterministic SVG/PNG/PDF, decimation."""
 
 from __future__ import annotations
 
 import base64
 import io
+import re
 
 import matplotlib.image
 import numpy as np
+import pikepdf
 import pytest
 
 from pidob_design.report.figures import (
@@ -34,7 +36,9 @@ def test_two_renders_are_byte_identical() -> None:
     first, second = _draw("same"), _draw("same")
     assert first.svg == second.svg
     assert first.png == second.png
+    assert first.pdf == second.pdf
     assert b"<dc:date>" not in first.svg
+    assert b"/CreationDate" not in first.pdf
 
 
 def test_fast_png_compression_keeps_every_pixel(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -53,6 +57,21 @@ def test_figure_outputs_are_svg_and_png() -> None:
     prefix = "data:image/svg+xml;base64,"
     assert figure.data_uri.startswith(prefix)
     assert base64.b64decode(figure.data_uri[len(prefix) :]) == figure.svg
+
+
+def test_the_pdf_is_one_page_of_the_svg_size_with_the_text_as_outlines() -> None:
+    figure = _draw("pdf")
+    opening = re.search(rb"<svg\b[^>]*>", figure.svg).group(0)
+    width, height = (
+        float(re.search(rb'\s%s="([0-9.]+)pt"' % name, opening).group(1))
+        for name in (b"width", b"height")
+    )
+    with pikepdf.open(io.BytesIO(figure.pdf)) as document:
+        assert len(document.pages) == 1
+        page = document.pages[0]
+        np.testing.assert_allclose([float(value) for value in page.mediabox], [0, 0, width, height])
+        assert not page.resources.get("/Font", {})  # glyph outlines, as in the SVG: no font
+        assert len(page.Contents.read_bytes()) > 1000  # and something is drawn
 
 
 def test_decimate_keeps_extremes_and_order() -> None:

@@ -82,12 +82,29 @@ def test_cached_flight_is_the_flight_array_for_array(
     flown = fly(design, "composite", baseline=True)
     first = cached_fly(design, "composite", baseline=True)
     again = cached_fly(design, "composite", baseline=True)
-    assert len(list((tmp_path / "flights").iterdir())) == 1
+    assert len(list((tmp_path / "flights").iterdir())) == 2  # the flight and its baseline
     for item in (first, again):
         assert item.to_dict() == flown.to_dict()
         for name in ("time", "attitude", "torque", "disturbance_estimate", "rotor_speed"):
             np.testing.assert_array_equal(getattr(item, name), getattr(flown, name))
     reseeded = load_design(SMALL_QUAD, [*SHORT, "simulation.seed=8"])
     other = cached_fly(reseeded, "composite", baseline=True)
-    assert len(list((tmp_path / "flights").iterdir())) == 2
+    assert len(list((tmp_path / "flights").iterdir())) == 4
     assert not np.array_equal(other.rates, flown.rates)  # the seed is part of the key
+
+
+@pytest.mark.slow
+def test_an_observer_edit_flies_anew_and_reads_the_baseline(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """k₁ and ε reach the observer alone: the edited design's baseline is the one kept, and
+    its improvement over it is the one a fresh flight of both gives."""
+    pytest.importorskip("rotorpy")
+    monkeypatch.setenv(CACHE_ENVIRONMENT, str(tmp_path))
+    cached_fly(load_design(SMALL_QUAD, SHORT), "composite", baseline=True)
+    edited = load_design(SMALL_QUAD, [*SHORT, "observer.k1=12"])
+    flight = cached_fly(edited, "composite", baseline=True, epsilon=[0.1, -0.1, 0.05])
+    assert len(list((tmp_path / "flights").iterdir())) == 3  # one new flight, no new baseline
+    fresh = fly(edited, "composite", baseline=True, epsilon=[0.1, -0.1, 0.05])
+    assert flight.to_dict() == fresh.to_dict()
+    np.testing.assert_array_equal(flight.metrics.improvement, fresh.metrics.improvement)

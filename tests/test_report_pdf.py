@@ -1,10 +1,12 @@
 """Printing (pidob_design.report.pdf): the pieces stamped into their placeholders give the page
-WeasyPrint draws with the SVG inline, pixel for pixel, and the same bytes every time."""
+WeasyPrint draws with the SVG inline, pixel for pixel (text within a pixel of its place), and
+the same bytes every time."""
 
 from __future__ import annotations
 
 import io
 import subprocess
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -12,11 +14,12 @@ import numpy as np
 import pikepdf
 import pytest
 from PIL import Image
+from scipy import ndimage
 
 from pidob_design.report import pdf
 from pidob_design.report.disk_cache import CACHE_ENVIRONMENT
 from pidob_design.report.equations import equation_svg
-from pidob_design.report.figures import finish, new_figure
+from pidob_design.report.figures import Figure, finish, new_figure
 from pidob_design.report.pdf import html_to_pdf
 from pidob_design.report.pdf_pieces import PIECE_CACHE_KIND, find_pieces
 
@@ -29,9 +32,25 @@ drawn in another order stays below it."""
 DIFFERENT_SHARE = 2e-4
 """Share of the page's pixels allowed to differ by that much (about 190 of an A4 page at
 100 dpi)."""
+NEIGHBOURHOOD = 3
+"""Pixels (a square of this side) within which a pixel may find its value in the other page.
+matplotlib's PDF sets the figures' text in Type 3 fonts where their SVG has outlines, and
+poppler places Type 3 glyphs on whole pixels: the same text, up to a pixel away."""
 
 
-def _page() -> str:
+def _differing(expected: np.ndarray, actual: np.ndarray) -> int:
+    """Pixels of ``actual`` farther than DIFFERENT_LEVEL from every value ``expected`` has
+    within the NEIGHBOURHOOD around them, and the other way round."""
+    lowest = ndimage.minimum_filter(expected, size=NEIGHBOURHOOD)
+    highest = ndimage.maximum_filter(expected, size=NEIGHBOURHOOD)
+    one_way = (actual < lowest - DIFFERENT_LEVEL) | (actual > highest + DIFFERENT_LEVEL)
+    lowest = ndimage.minimum_filter(actual, size=NEIGHBOURHOOD)
+    highest = ndimage.maximum_filter(actual, size=NEIGHBOURHOOD)
+    other_way = (expected < lowest - DIFFERENT_LEVEL) | (expected > highest + DIFFERENT_LEVEL)
+    return int(np.count_nonzero(one_way | other_way))
+
+
+def _figures() -> tuple[Figure, Figure]:
     figure, axes = new_figure(1, 2, height=2.2)
     grid = np.linspace(0.0, 4.0, 200)
     axes[0, 0].plot(grid, np.sin(3.0 * grid), label="sin")
@@ -39,6 +58,10 @@ def _page() -> str:
     axes[0, 1].set_title("log axis")
     drawn = finish(figure, "test", "A test figure", "two panels")
     narrow = finish(new_figure(height=1.5)[0], "narrow", "An empty axes", "axes", 60)
+    return drawn, narrow
+
+
+def _page(drawn: Figure, narrow: Figure) -> str:
     matrix = equation_svg(r"A = \begin{bmatrix} -k_1 & 1 \\ -k_2 & 0 \end{bmatrix}")
     return (
         "<!DOCTYPE html><html><head><style>@page { size: A4; margin: 12mm }"
@@ -67,15 +90,26 @@ def _rasterised(pdf: bytes, scratch: Path, name: str, dpi: int = 100) -> list[np
 
 
 @pytest.fixture(scope="module")
-def page() -> str:
-    return _page()
+def figures() -> tuple[Figure, Figure]:
+    return _figures()
+
+
+@pytest.fixture(scope="module")
+def page(figures: tuple[Figure, Figure]) -> str:
+    return _page(*figures)
+
+
+@pytest.fixture(scope="module")
+def reference(page: str) -> bytes:
+    """The page as WeasyPrint draws it with every SVG inline (the disk cache off)."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv(CACHE_ENVIRONMENT, "")
+        return html_to_pdf(page, "reference")
 
 
 def test_stamped_pieces_print_the_page_weasyprint_draws(
-    page: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    page: str, reference: bytes, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setenv(CACHE_ENVIRONMENT, "")  # reference: WeasyPrint draws the SVG inline
-    reference = html_to_pdf(page, "reference")
     monkeypatch.setenv(CACHE_ENVIRONMENT, str(tmp_path / "cache"))
     stamped = html_to_pdf(page, "reference")
     with pikepdf.open(io.BytesIO(stamped)) as document:
@@ -88,9 +122,49 @@ def test_stamped_pieces_print_the_page_weasyprint_draws(
     )
     assert len(expected) == len(actual) == 1
     assert expected[0].shape == actual[0].shape
-    differing = np.count_nonzero(np.abs(expected[0] - actual[0]) > DIFFERENT_LEVEL)
-    assert differing <= DIFFERENT_SHARE * expected[0].size
+    assert _differing(expected[0], actual[0]) <= DIFFERENT_SHARE * expected[0].size
     assert np.count_nonzero(actual[0] < 128) > 2000  # the page has ink: figures were drawn
+
+
+@pytest.mark.parametrize("cache", ["cache-on", "cache-off"])
+def test_figures_print_from_their_own_pdf_as_weasyprint_draws_their_svg(
+    cache: str,
+    figures: tuple[Figure, Figure],
+    page: str,
+    reference: bytes,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setenv(CACHE_ENVIRONMENT, str(tmp_path / "cache") if cache == "cache-on" else "")
+    stamped = html_to_pdf(page, "reference", figures)
+    if cache == "cache-on":  # the figures' SVG were neither drawn nor kept: the equations were
+        assert len(list((tmp_path / "cache" / PIECE_CACHE_KIND).glob("*.bin"))) == 2
+    expected, actual = (
+        _rasterised(reference, tmp_path, "reference"),
+        _rasterised(stamped, tmp_path, "stamped"),
+    )
+    assert len(expected) == len(actual) == 1
+    assert _differing(expected[0], actual[0]) <= DIFFERENT_SHARE * expected[0].size
+
+
+def test_the_comparison_tells_a_figure_stamped_in_the_wrong_place(
+    figures: tuple[Figure, Figure],
+    page: str,
+    reference: bytes,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The check above can fail: the wide figure's drawing in the narrow one's box (and the
+    other way round) is told apart."""
+    monkeypatch.setenv(CACHE_ENVIRONMENT, "")
+    wide, narrow = figures
+    swapped = (replace(wide, pdf=narrow.pdf), replace(narrow, pdf=wide.pdf))
+    stamped = html_to_pdf(page, "reference", swapped)
+    expected, actual = (
+        _rasterised(reference, tmp_path, "reference"),
+        _rasterised(stamped, tmp_path, "stamped"),
+    )
+    assert _differing(expected[0], actual[0]) > 10 * DIFFERENT_SHARE * expected[0].size
 
 
 def test_print_is_the_same_bytes_drawn_afresh_or_read_back(
@@ -131,13 +205,14 @@ def test_every_page_of_a_report_prints_as_weasyprint_draws_it(
     assert placed == len(find_pieces(page)) >= 70  # every figure and equation was stamped
     monkeypatch.setenv(CACHE_ENVIRONMENT, "")
     reference = html_to_pdf(page, "reference")
-    expected = _rasterised(reference, tmp_path, "reference", dpi=50)
-    actual = _rasterised(stamped, tmp_path, "stamped", dpi=50)
+    # At 100 dpi, not lower: strokes thinner than a pixel (a minus sign at 50 dpi) are shaded
+    # differently by poppler in WeasyPrint's drawing of an SVG and in matplotlib's PDF.
+    expected = _rasterised(reference, tmp_path, "reference")
+    actual = _rasterised(stamped, tmp_path, "stamped")
     assert len(expected) == len(actual)
     for number, (drawn, printed) in enumerate(zip(expected, actual, strict=True), start=1):
         assert drawn.shape == printed.shape
-        differing = np.count_nonzero(np.abs(drawn - printed) > DIFFERENT_LEVEL)
-        assert differing <= DIFFERENT_SHARE * drawn.size, f"page {number}"
+        assert _differing(drawn, printed) <= DIFFERENT_SHARE * drawn.size, f"page {number}"
 
 
 @pytest.mark.parametrize("cores", [1, 2], ids=["drawn-first", "drawn-beside-the-layout"])

@@ -34,7 +34,7 @@ from pidob_design.sim.actuators import SPIN_DIRECTIONS, RotorMixer
 from pidob_design.sim.disturbances import DisturbanceModel
 from pidob_design.sim.engine import simulate
 from pidob_design.sim.rotorpy_comparison import compare_flight
-from pidob_design.sim.rotorpy_flight import DEFAULT_FLIGHT_RATE, fly
+from pidob_design.sim.rotorpy_flight import DEFAULT_FLIGHT_RATE, fly, uncompensated_inputs
 from pidob_design.sim.rotorpy_vehicle import (
     DEFAULT_MASS,
     FRAME_FLIP,
@@ -321,6 +321,55 @@ def test_the_flight_flies_the_toolbox_loop_with_epsilon_and_torque_limit(overrid
         assert np.isclose(np.abs(flight.torque_command[:, :2]).max(), 0.05, rtol=0, atol=1e-15)
     else:
         assert np.abs(flight.torque_command[:, :2]).max() > 0.05
+
+
+# ----------------------------------------------------------------------------- the baseline
+
+OBSERVER_ONLY = (
+    "observer.k1=30",
+    "observer.k2=900",
+    "simulation.initial_disturbance_estimate=[0.2, -0.1, 0.05]",
+    "simulation.initial_rate_estimate=[0.01, 0.0, -0.02]",
+    "mismatch.interval=[-0.3, 0.3]",
+)
+"""Changes that reach the observer alone."""
+
+
+def test_the_uncompensated_inputs_leave_out_the_observer_alone(repository) -> None:
+    paper = load_design("paper")
+    high_gain = load_design(str(repository / "analysis" / "high-gain.toml"))
+    assert uncompensated_inputs(load_design("paper", list(OBSERVER_ONLY))) == (
+        uncompensated_inputs(paper)
+    )
+    assert uncompensated_inputs(high_gain) == uncompensated_inputs(paper)
+    for change in (
+        "controller.alpha=[6, 8, 5, 8, 4, 6]",
+        "simulation.seed=8",
+        "simulation.target=[0.1, 0.0, 0.0]",
+        "vehicle.inertia=[0.2, 0.177, 0.334]",
+        "disturbance.envelope_rate=2.0",
+    ):
+        assert uncompensated_inputs(load_design("paper", [change])) != (
+            uncompensated_inputs(paper)
+        ), change
+
+
+@pytest.mark.slow
+def test_designs_with_equal_uncompensated_inputs_fly_the_same_baseline() -> None:
+    """The claim the report's shared baseline rests on: with no compensation, another
+    observer (gains, initial estimates) and another ε leave every state and torque of the
+    flight bit for bit as they were; only the estimate differs."""
+    noisy = (*SHORT, "simulation.sample_rate=250", "simulation.noise.gyro=0.002")
+    design = load_design("paper", list(noisy))
+    other = load_design("paper", [*noisy, *OBSERVER_ONLY])
+    first = fly(design, "none", baseline=False)
+    second = fly(other, "none", baseline=False, epsilon=[0.3, -0.2, 0.1])
+    for name in ("attitude", "rates", "torque_command", "torque", "rotor_speed", "position"):
+        np.testing.assert_array_equal(getattr(second, name), getattr(first, name), err_msg=name)
+    np.testing.assert_array_equal(
+        first.metrics.max_error_after_transient, second.metrics.max_error_after_transient
+    )
+    assert not np.allclose(first.disturbance_estimate, second.disturbance_estimate)
 
 
 # ----------------------------------------------------------------------------- refusals

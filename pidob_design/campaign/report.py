@@ -541,5 +541,7 @@ def write_campaign_report(
         files[f"figures/{figure.key}.svg"] = figure.svg
         files[f"figures/{figure.key}.png"] = figure.png
     if pdf:
-        files[f"{result.spec.slug}.pdf"] = html_to_pdf(html, f"Campaign: {result.spec.name}")
+        files[f"{result.spec.slug}.pdf"] = html_to_pdf(
+            html, f"Campaign: {result.spec.name}", figures.values()
+        )
     return tuple(sorted(write_folder(Path(folder), files)))

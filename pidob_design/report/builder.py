@@ -456,7 +456,7 @@ def build_report(
     if pdf:
         with stopwatch.stage("pdf"):
             title = f"Design review: {design.name}"
-            files[f"{design.slug}.pdf"] = html_to_pdf(html, title)
+            files[f"{design.slug}.pdf"] = html_to_pdf(html, title, figures.values())
     folder = Path(out) / design.slug
     with stopwatch.stage("write"):
         written = write_folder(folder, files)

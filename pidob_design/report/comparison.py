@@ -228,7 +228,7 @@ def build_comparison(
         files["index.html"] = html.encode("utf-8")
     if pdf:
         with stopwatch.stage("pdf"):
-            files[f"{slug}.pdf"] = html_to_pdf(html, page.title)
+            files[f"{slug}.pdf"] = html_to_pdf(html, page.title, figures.values())
     folder = Path(out) / slug
     with stopwatch.stage("write"):
         written = write_folder(folder, files)

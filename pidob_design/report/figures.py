@@ -1,8 +1,10 @@
-"""Report figures with matplotlib (Agg, no pyplot state): deterministic SVG and PNG.
+"""Report figures with matplotlib (Agg, no pyplot state): deterministic SVG, PNG and PDF.
 
 A section draws on a :class:`matplotlib.figure.Figure` from :func:`new_figure` and turns it
 into a :class:`Figure` with :func:`finish`. Two runs on the same inputs give byte-identical
-SVG: the hash salt is fixed and the date metadata is dropped.
+drawings: the hash salt is fixed and the date metadata is dropped. The SVG goes into the HTML
+page, the PNG beside it, and the PDF into the printed report
+(:func:`pidob_design.report.pdf.html_to_pdf` stamps it where the page shows the SVG).
 """
 
 from __future__ import annotations
@@ -21,6 +23,8 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure as MatplotlibFigure
+from matplotlib.patheffects import Normal
+from matplotlib.text import Text
 from matplotlib.ticker import FixedLocator, NullLocator
 from numpy.typing import ArrayLike, NDArray
 from scipy import signal
@@ -90,6 +94,13 @@ _STYLE = {
     "path.simplify": True,
 }
 
+_PDF_METADATA = {"CreationDate": None, "Creator": None, "Producer": None}
+"""No date or version in a figure's PDF, so that the same figure is the same bytes."""
+_OUTLINED = [Normal()]
+"""Path effect under which matplotlib draws text as the glyphs' outlines, as its SVG does
+(``svg.fonttype = "path"``): the PDF then holds the shapes the SVG holds, not a Type 3 font
+that viewers place on whole pixels."""
+
 
 @dataclass(frozen=True)
 class Figure:
@@ -107,6 +118,10 @@ class Figure:
         The drawings.
     width_percent : int
         Width in the page, as a percentage of the text block.
+    pdf : bytes
+        The same drawing as a one-page PDF of the figure's size, drawn by matplotlib's PDF
+        backend at the positions the SVG has; empty when not drawn (the printed report then
+        draws the SVG).
     """
 
     key: str
@@ -115,6 +130,7 @@ class Figure:
     svg: bytes
     png: bytes
     width_percent: int = 100
+    pdf: bytes = b""
 
     @property
     def data_uri(self) -> str:
@@ -168,13 +184,13 @@ def style_axes(axes: Axes) -> None:
 def finish(
     figure: MatplotlibFigure, key: str, caption: str, alt: str, width_percent: int = 100
 ) -> Figure:
-    """Render ``figure`` to SVG and PNG deterministically and release it.
+    """Render ``figure`` to SVG, PNG and PDF deterministically and release it.
 
-    The constrained layout runs once; both formats are then drawn at the positions it set
+    The constrained layout runs once; every format is then drawn at the positions it set
     (with a layout engine, every ``savefig`` would draw the figure twice, once to lay it out).
     """
     with matplotlib.rc_context(_STYLE):
-        svg_buffer, png_buffer = io.BytesIO(), io.BytesIO()
+        svg_buffer, png_buffer, pdf_buffer = io.BytesIO(), io.BytesIO(), io.BytesIO()
         engine = figure.get_layout_engine()
         if engine is not None:
             engine.execute(figure)
@@ -187,6 +203,10 @@ def finish(
             metadata={"Software": None},
             pil_kwargs={"compress_level": PNG_COMPRESSION},
         )
+        for text in figure.findobj(Text):
+            if not text.get_path_effects():
+                text.set_path_effects(_OUTLINED)
+        figure.savefig(pdf_buffer, format="pdf", metadata=_PDF_METADATA)
     figure.clear()
     return Figure(
         key=key,
@@ -195,6 +215,7 @@ def finish(
         svg=svg_buffer.getvalue(),
         png=png_buffer.getvalue(),
         width_percent=width_percent,
+        pdf=pdf_buffer.getvalue(),
     )
 
 

@@ -6,10 +6,12 @@ WeasyPrint on the already rendered, self-contained HTML (no network access is po
 resource is inline, and the URL fetcher accepts ``data:`` URIs only and fails on anything
 else).
 
-The figures and equations are laid out as same-size placeholders and their drawings, made
-once and kept (:mod:`pidob_design.report.pdf_pieces`), are stamped into the placeholders'
-boxes with pikepdf: the page is the one WeasyPrint would draw with the SVG in it, at a fraction
-of the time.
+The figures and equations are laid out as same-size placeholders and their drawings are
+stamped into the placeholders' boxes with pikepdf: the page is the one WeasyPrint would draw
+with the SVG in it, at a fraction of the time. A figure's drawing is the PDF matplotlib drew
+beside its SVG (:class:`~pidob_design.report.figures.Figure`); the equations', and those of any
+SVG given without one, are drawn by WeasyPrint once and kept
+(:mod:`pidob_design.report.pdf_pieces`).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from __future__ import annotations
 import contextlib
 import io
 import logging
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, replace
 from functools import partial
 
@@ -25,6 +27,7 @@ import weasyprint
 
 from pidob_design.report.background import BackgroundCompute
 from pidob_design.report.figure_pool import free_cores
+from pidob_design.report.figures import Figure
 from pidob_design.report.pdf_pieces import (
     PIECE_ATTRIBUTE,
     PrintLayout,
@@ -33,6 +36,7 @@ from pidob_design.report.pdf_pieces import (
     find_pieces,
     kept_drawings,
     print_layout,
+    svg_key,
 )
 
 __all__ = ["Placement", "html_to_pdf", "placements"]
@@ -141,13 +145,13 @@ def _drawn_beside(missing: list[VectorPiece]) -> BackgroundCompute | None:
     return BackgroundCompute(partial(draw_and_keep, missing))
 
 
-def html_to_pdf(html: str, title: str) -> bytes:
+def html_to_pdf(html: str, title: str, figures: Iterable[Figure] = ()) -> bytes:
     """Render ``html`` (a complete page) to PDF bytes.
 
-    The figures and equations whose drawings are kept are laid out as placeholders and
-    stamped; those not yet drawn are drawn first, or, when a core is free, beside the layout
-    (their placeholders wait for them; should a drawing fail, the page is laid out again with
-    that piece inline).
+    The figures given with their PDF, and the other pieces (equations, SVG images) whose
+    drawings are kept, are laid out as placeholders and stamped; pieces not yet drawn are
+    drawn first, or, when a core is free, beside the layout (their placeholders wait for them;
+    should a drawing fail, the page is laid out again with that piece inline).
 
     Parameters
     ----------
@@ -155,6 +159,9 @@ def html_to_pdf(html: str, title: str) -> bytes:
         Self-contained page from :func:`pidob_design.report.render.render_html`.
     title : str
         PDF document title (metadata).
+    figures : iterable of Figure
+        The page's figures: each one shown as its SVG and carrying its PDF is stamped from
+        that PDF (the SVG is neither drawn nor looked up).
 
     Returns
     -------
@@ -163,7 +170,11 @@ def html_to_pdf(html: str, title: str) -> bytes:
     """
     logging.getLogger("weasyprint").setLevel(logging.ERROR)
     logging.getLogger("fontTools").setLevel(logging.ERROR)
-    drawings, missing = kept_drawings(find_pieces(html))
+    given = {svg_key(figure.svg): figure.pdf for figure in figures if figure.pdf}
+    drawings, missing = kept_drawings(
+        [piece for piece in find_pieces(html) if piece.key not in given]
+    )
+    drawings.update(given)
     beside = _drawn_beside(missing)
     if beside is None and missing:
         drawings.update(draw_and_keep(missing))

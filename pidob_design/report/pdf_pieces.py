@@ -46,6 +46,7 @@ __all__ = [
     "kept_drawings",
     "piece_drawings",
     "print_layout",
+    "svg_key",
 ]
 
 PIECE_ATTRIBUTE = "data-pdf-piece"
@@ -66,6 +67,11 @@ _PIECE = re.compile(
 """An SVG image given as a ``data:`` URI (up to its ``src``), or an equation's inline SVG."""
 _SVG_OPENING = re.compile(r"<svg\b[^>]*>", re.DOTALL)
 _LENGTH = re.compile(r"\s*(?P<number>\d+(?:\.\d*)?|\.\d+)\s*(?P<unit>px|pt|mm|cm|in)?\s*")
+
+
+def svg_key(svg: str | bytes) -> str:
+    """SHA-256 (hex) of an SVG text (UTF-8): the key of its piece and of its drawing."""
+    return hashlib.sha256(svg.encode("utf-8") if isinstance(svg, str) else svg).hexdigest()
 
 
 def _attribute(opening: str, name: str) -> str | None:
@@ -104,8 +110,8 @@ class VectorPiece:
 
     @property
     def key(self) -> str:
-        """SHA-256 (hex) of the SVG text: equal pieces share one drawing."""
-        return hashlib.sha256(self.svg.encode("utf-8")).hexdigest()
+        """:func:`svg_key` of the SVG text: equal pieces share one drawing."""
+        return svg_key(self.svg)
 
     def placeholder(self, index: int) -> str:
         """The markup that takes this piece's place: an empty SVG of the same size."""

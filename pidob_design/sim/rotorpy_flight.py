@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 import time as wall_clock
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
 
@@ -71,6 +72,7 @@ __all__ = [
     "FlightResult",
     "design_controller",
     "fly",
+    "uncompensated_inputs",
 ]
 
 Array = NDArray[np.float64]
@@ -90,6 +92,32 @@ FLIGHT_CONTROLLERS: tuple[str, ...] = ("composite", "none")
 """Compensations a flight offers: the observer estimate, or none (the baseline)."""
 COMPARED_METRICS: tuple[str, ...] = SUMMARY_METRICS
 """Per-axis metrics set side by side with the toolbox's run: a run's summary metrics."""
+_OBSERVER_STATE = ("initial_rate_estimate", "initial_disturbance_estimate")
+"""The simulation settings that only the observer reads."""
+
+
+def uncompensated_inputs(design: Design) -> dict[str, Any]:
+    """What a flight of ``design`` without compensation reads, as plain data.
+
+    Without compensation the observer still runs beside the controller, but nothing it
+    estimates reaches the torque (:meth:`~pidob_design.sim.controllers.CompositeController.update`
+    adds no estimate), so every state, torque and attitude metric of the flight is a function
+    of the vehicle, the controller, the disturbance and the simulation settings less the
+    observer's initial estimates. The observer's gains, its inertia-model error ε and the rest
+    of the design do not enter them: two designs with equal inputs fly the same baseline, and
+    only the traces and metrics of the estimate tell their flights apart.
+
+    Returns
+    -------
+    dict
+        ``vehicle``, ``controller``, ``disturbance`` and ``simulation`` of ``design.to_dict()``.
+    """
+    data = to_jsonable(design.to_dict())
+    inputs = {key: data[key] for key in ("vehicle", "controller", "disturbance", "simulation")}
+    inputs["simulation"] = {
+        key: value for key, value in inputs["simulation"].items() if key not in _OBSERVER_STATE
+    }
+    return inputs
 
 
 class FlightController(Protocol):
@@ -306,6 +334,7 @@ def fly(
     baseline: bool = True,
     flight_controller: FlightController | None = None,
     epsilon: ArrayLike | None = None,
+    baseline_flyer: Callable[..., FlightResult] | None = None,
 ) -> FlightResult:
     """Fly the design's discrete controller in rotorpy's Multirotor.
 
@@ -329,6 +358,11 @@ def fly(
         default 0 (nominal); ``"design"`` is the design's mismatch run ε.
         The commanded torque is clipped to ±``vehicle.max_torque`` before rotorpy allocates
         it, as in the toolbox's simulator.
+    baseline_flyer : callable, optional
+        Flies the baseline, called as this function is (controller ``"none"``,
+        ``baseline=False``); default this function. Only the baseline's late attitude error is
+        read, which depends on :func:`uncompensated_inputs` alone (the report passes one that
+        reads a baseline flown before from its disk cache).
 
     Returns
     -------
@@ -480,7 +514,7 @@ def fly(
     if abs(ticks * period - simulation.duration) > 1e-9:
         notes.append(f"flight length rounded to {ticks * period:g} s (whole controller periods)")
     if baseline and label != "none" and not diverged:
-        reference = fly(
+        reference = (baseline_flyer or fly)(
             design, "none", sample_rate=rate, aerodynamics=aerodynamics, baseline=False,
             epsilon=mismatch,
         )  # fmt: skip

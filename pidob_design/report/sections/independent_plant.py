@@ -36,7 +36,7 @@ from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
 from pidob_design.serialisation import csv_text, to_jsonable
 from pidob_design.sim.metrics import Metrics
 from pidob_design.sim.rotorpy_comparison import FlightComparison, compare_flight
-from pidob_design.sim.rotorpy_flight import FlightResult, fly
+from pidob_design.sim.rotorpy_flight import FlightResult, fly, uncompensated_inputs
 from pidob_design.sim.rotorpy_vehicle import (
     FlightVehicle,
     RotorpyUnavailableError,
@@ -74,12 +74,26 @@ def cached_fly(design: Design, controller: str, **options: Any) -> FlightResult:
     design), so an entry keyed on the whole design, the arguments, the library versions and
     the toolbox's code is the flight this call would fly, array for array (the wall time it
     records is that of the first flight).
+
+    The baseline a flight flies (``"none"``, ``baseline=False``) is read the same way, keyed
+    on :func:`~pidob_design.sim.rotorpy_flight.uncompensated_inputs` instead of the whole
+    design, and without ε: designs that differ in their observer alone (the paper's and its
+    high-gain variant, or a design whose k₁ was edited) share it. Its estimate traces are
+    those of the design first flown, and :func:`~pidob_design.sim.rotorpy_flight.fly` reads
+    only its late attitude error, which they share.
     """
+    if controller == "none" and options.get("baseline") is False:
+        inputs = uncompensated_inputs(design)
+        options = {key: value for key, value in options.items() if key != "epsilon"}
+    else:
+        inputs = to_jsonable(design.to_dict())
+        options = {**options, "baseline_flyer": cached_fly}
+    shown = {key: value for key, value in options.items() if key != "baseline_flyer"}
     parts = (
         *_flight_code(),
-        json.dumps(to_jsonable(design.to_dict()), sort_keys=True),
+        json.dumps(inputs, sort_keys=True),
         controller,
-        json.dumps(to_jsonable(options), sort_keys=True),
+        json.dumps(to_jsonable(shown), sort_keys=True),
     )
     return cached_object(
         "flights",
