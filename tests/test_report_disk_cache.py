@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import pickle
+import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -19,8 +22,8 @@ from pidob_design.report.disk_cache import (
     cached_object,
     cached_text,
     read_batch,
+    shared_entries,
     source_text,
-    store_batch,
 )
 
 MATRIX = r"A = \begin{bmatrix} -k_1 & 1 \\ -k_2 & 0 \end{bmatrix}"
@@ -30,9 +33,9 @@ MATRIX = r"A = \begin{bmatrix} -k_1 & 1 \\ -k_2 & 0 \end{bmatrix}"
 def folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Iterator[Path]:
     """An empty cache folder, and equation_svg's in-process memory cleared around the test."""
     monkeypatch.setenv(CACHE_ENVIRONMENT, str(tmp_path))
-    equations.equation_svg.cache_clear()
+    equations._typeset_markup.cache_clear()
     yield tmp_path
-    equations.equation_svg.cache_clear()
+    equations._typeset_markup.cache_clear()
 
 
 def _entries(folder: Path) -> list[Path]:
@@ -45,7 +48,7 @@ def test_cached_equation_is_the_typeset_one_byte_for_byte(folder: Path) -> None:
     assert first == typeset
     [entry] = _entries(folder)
     assert entry.read_text(encoding="utf-8") == typeset
-    equations.equation_svg.cache_clear()  # the next call reads the disk entry
+    equations._typeset_markup.cache_clear()  # the next call reads the disk entry
     assert str(equations.equation_svg(MATRIX)) == typeset
     assert _entries(folder) == [entry]
 
@@ -61,7 +64,7 @@ def test_damaged_entry_is_typeset_again(folder: Path) -> None:
     expected = str(equations.equation_svg(MATRIX))
     [entry] = _entries(folder)
     entry.write_text('<svg class="equation" role="img" aria-label="trunc', encoding="utf-8")
-    equations.equation_svg.cache_clear()
+    equations._typeset_markup.cache_clear()
     assert str(equations.equation_svg(MATRIX)) == expected
     assert entry.read_text(encoding="utf-8") == expected
 
@@ -208,15 +211,23 @@ def test_object_entries_beyond_the_limit_go_least_recently_used_first(
 def _batch(
     folder: Path, names: list[str], calls: list[list[str]], keep: int = 8
 ) -> dict[str, bytes]:
-    """Read ``names``, compute the lacking ones in one call, store them: the printing's use."""
+    """Read ``names`` and compute the lacking ones in one call, as the printing does."""
     parts = {name: ("batch test", name) for name in names}
     found, missing = read_batch("batch", parts, valid=lambda data: data.startswith(b"bytes"))
     if missing:
-        calls.append(missing)
-        computed = {name: f"bytes of {name}".encode() for name in missing if name != "refused"}
-        store_batch("batch", parts, computed, keep=keep)
-        found.update(computed)
+        found.update(shared_entries("batch", parts, _recorded(calls), **_BATCH, keep=keep))
     return found
+
+
+def _recorded(calls: list[list[str]]) -> Callable[[list[str]], dict[str, bytes]]:
+    def compute(names: list[str]) -> dict[str, bytes]:
+        calls.append(list(names))
+        return {name: f"bytes of {name}".encode() for name in names if name != "refused"}
+
+    return compute
+
+
+_BATCH = {"suffix": ".bin", "valid": lambda data: data.startswith(b"bytes"), "chunk": 100}
 
 
 def test_batch_computes_only_what_it_lacks_in_one_call(folder: Path) -> None:
@@ -260,3 +271,89 @@ def test_batch_with_the_cache_off_computes_everything(
     assert _batch(Path(), ["a"], calls) == {"a": b"bytes of a"}
     assert _batch(Path(), ["a"], calls) == {"a": b"bytes of a"}
     assert calls == [["a"], ["a"]]
+
+
+# ----------------------------------------------------------------------------- shared entries
+
+
+def _share(folder: str, names: list[str], results: Any) -> None:
+    """One of two processes computing the same entries at once (20 ms each)."""
+    os.environ[CACHE_ENVIRONMENT] = folder
+
+    def compute(chosen: list[str]) -> dict[str, bytes]:
+        time.sleep(0.02 * len(chosen))
+        return {name: f"bytes of {name} by {os.getpid()}".encode() for name in chosen}
+
+    parts = {name: ("shared test", name) for name in names}
+    found = shared_entries("shared", parts, compute, suffix=".bin", valid=bool)
+    results.put((os.getpid(), {name: data.decode() for name, data in found.items()}))
+
+
+def test_two_processes_lacking_the_same_entries_compute_each_once(tmp_path: Path) -> None:
+    context = multiprocessing.get_context("fork")
+    results = context.Queue()
+    names = [f"n{index}" for index in range(24)]
+    workers = [
+        context.Process(target=_share, args=(str(tmp_path), names, results)) for _ in range(2)
+    ]
+    for worker in workers:
+        worker.start()
+    outcomes = dict(results.get(timeout=60) for _ in workers)
+    for worker in workers:
+        worker.join(timeout=60)
+        assert worker.exitcode == 0
+    first, second = outcomes.values()
+    assert first == second and set(first) == set(names)  # both have every entry, the same
+    by_process = {
+        pid: [n for n, text in first.items() if text.endswith(str(pid))] for pid in outcomes
+    }
+    assert all(len(done) >= 4 for done in by_process.values()), by_process  # work was shared
+    assert not list((tmp_path / "shared").glob(".*.claim"))  # every claim released
+
+
+def test_a_claim_of_an_ended_process_is_taken_over(folder: Path) -> None:
+    ended = multiprocessing.get_context("fork").Process(target=lambda: None)
+    ended.start()
+    ended.join()
+    parts = {"a": ("claimed", "a")}
+    (folder / "claimed").mkdir()
+    (folder / "claimed" / f".{cache_key(parts['a'])}.claim").write_text(str(ended.pid))
+    calls: list[list[str]] = []
+    assert shared_entries("claimed", parts, _recorded(calls), **_BATCH) == {"a": b"bytes of a"}
+    assert calls == [["a"]]
+
+
+def test_a_live_claim_is_waited_for_then_computed_here(
+    folder: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A live process that claimed an entry and never wrote it is waited for CLAIM_PATIENCE,
+    no longer; an entry it writes meanwhile is read, not computed."""
+    monkeypatch.setattr("pidob_design.report.disk_cache.CLAIM_PATIENCE", 0.2)
+    parts = {"a": ("live", "a"), "b": ("live", "b")}
+    (folder / "live").mkdir()
+    for name in parts:
+        claim = folder / "live" / f".{cache_key(parts[name])}.claim"
+        claim.write_text(str(os.getppid()))  # alive: the process that started the tests
+    (folder / "live" / f"{cache_key(parts['b'])}.bin").write_bytes(b"bytes written elsewhere")
+    calls: list[list[str]] = []
+    start = time.monotonic()
+    found = shared_entries("live", parts, _recorded(calls), **_BATCH)
+    assert found == {"a": b"bytes of a", "b": b"bytes written elsewhere"}
+    assert calls == [["a"]] and time.monotonic() - start >= 0.2
+
+
+def test_collected_equations_are_typeset_at_once_as_shown(folder: Path) -> None:
+    """Collecting typesets nothing; typeset_equations then keeps what equation_svg shows."""
+    with equations.collecting_equations() as collected:
+        placeholder = str(equations.equation_svg(MATRIX)) + str(equations.equation_svg("x<1", 13))
+    assert collected == [(MATRIX, equations.EQUATION_SIZE), ("x<1", 13.0)]
+    assert not _entries(folder)
+    assert 'aria-label="x&lt;1"' in placeholder  # escaped like the real one
+    equations.typeset_equations(collected)
+    assert len(_entries(folder)) == 2
+    typeset = {entry.read_text(encoding="utf-8") for entry in _entries(folder)}
+    assert typeset == {
+        equations._typeset(MATRIX, equations.EQUATION_SIZE),
+        equations._typeset("x<1", 13.0),
+    }
+    assert str(equations.equation_svg("x<1", 13)) in typeset

@@ -175,3 +175,45 @@ def test_legend_outside_gathers_each_label_once_below_the_axes() -> None:
     (legend,) = figure.legends
     assert [text.get_text() for text in legend.get_texts()] == ["roll", "pitch"]
     assert all(plot.get_legend() is None for plot in grid.flat)
+
+
+@pytest.mark.parametrize(
+    ("value", "expected"),
+    [
+        pytest.param(1e-3, "10⁻³", id="negative-exponent"),
+        pytest.param(1.0, "10⁰", id="one"),
+        pytest.param(1e5, "10⁵", id="positive-exponent"),
+        pytest.param(2e-3, "", id="minor-unlabelled"),
+    ],
+)
+def test_log_labels_are_matplotlibs_powers_in_plain_text(value: float, expected: str) -> None:
+    """The labels matplotlib writes in mathtext ($\\mathdefault{10^{-3}}$), in superscripts."""
+    from pidob_design.report.figures import PlainPowerFormatter
+
+    _, grid = new_figure(1, 1)
+    axes = grid[0, 0]
+    axes.loglog([1e-4, 1e6], [1.0, 2.0])
+    axes.figure.canvas.draw()
+    formatter = PlainPowerFormatter()
+    formatter.set_axis(axes.xaxis)
+    formatter.set_locs(axes.xaxis.get_majorticklocs())
+    assert formatter(value) == expected
+
+
+def test_a_finished_log_figure_parses_no_mathtext_for_its_ticks(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Only the title is mathtext: the log ticks of both axes are drawn as plain text."""
+    import matplotlib.mathtext
+
+    parsed: list[str] = []
+    parse = matplotlib.mathtext.MathTextParser.parse
+
+    def recorded(self, text, *args, **kwargs):
+        parsed.append(text)
+        return parse(self, text, *args, **kwargs)
+
+    monkeypatch.setattr(matplotlib.mathtext.MathTextParser, "parse", recorded)
+    figure = _draw("plain-ticks")
+    assert set(parsed) == {r"$|\hat{d}/d|$"}
+    assert "10⁻¹".encode() in figure.svg  # matplotlib notes the text beside its outlines

@@ -39,6 +39,7 @@ from pidob_design.report import results as results_io
 from pidob_design.report.background import BackgroundCompute
 from pidob_design.report.blocks import Callout, SectionContext
 from pidob_design.report.context import RenderContext
+from pidob_design.report.equations import collecting_equations, typeset_equations
 from pidob_design.report.figure_cache import figure_inputs, figure_parts, keep_figures, kept_figures
 from pidob_design.report.figure_pool import draw_tasks, free_cores
 from pidob_design.report.figures import Figure
@@ -363,9 +364,17 @@ def render_sections(
 
 
 def render_report_html(computed: ComputedReport, figures: Mapping[str, Figure]) -> str:
-    """Render the report page of one design."""
+    """Render the report page of one design.
+
+    The page is rendered twice: first to learn its equations, which are then typeset at once
+    (:func:`~pidob_design.report.equations.typeset_equations`, shared with the reports
+    building beside this one), then with them.
+    """
     results = computed.results
     context = RenderContext(figures)
+    with collecting_equations() as equations:
+        render_sections(computed.sections, results, context)
+    typeset_equations(equations)
     sections = render_sections(computed.sections, results, context)
     provenance = results.get("provenance", {})
     facts = [("Design file", provenance.get("origin", ""))]

@@ -3,7 +3,9 @@
 Three kinds of entry: text (typeset equations, :func:`cached_text`), frozen result objects
 (rotorpy flights and the figures of a section: :func:`cached_object`, or :func:`read_object`
 and :func:`store_object` apart) and batches of bytes read and computed together (the drawn
-pieces of a printed page, :func:`read_batch` and :func:`store_batch`).
+pieces of a printed page, :func:`read_batch`, and :func:`shared_entries`, which computes what
+is lacking once among the reports building at the same moment: the equations every report
+shows are typeset and drawn by one of them or the other, not by each).
 
 Each entry is one file named by the SHA-256 of everything its text depends on (the caller's
 inputs, the versions of the packages that compute it and the source of the module that does),
@@ -29,6 +31,7 @@ import io
 import os
 import pickle
 import tempfile
+import time
 from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from importlib import metadata
 from pathlib import Path
@@ -47,8 +50,8 @@ __all__ = [
     "package_source",
     "read_batch",
     "read_object",
+    "shared_entries",
     "source_text",
-    "store_batch",
     "store_object",
 ]
 
@@ -70,6 +73,12 @@ MAX_OBJECT_ENTRIES = 64
 
 CACHE_ENVIRONMENT = "PIDOB_CACHE_DIR"
 """Environment variable naming the cache folder; empty turns the cache off."""
+
+CLAIM_PATIENCE = 120.0
+"""Seconds an entry another process claimed is waited for before it is computed here too
+(a claim whose process has ended is not waited for)."""
+_CLAIM_POLL = 0.01
+"""Seconds between two looks for an entry another process computes."""
 
 
 def cache_folder(kind: str) -> Path | None:
@@ -332,7 +341,7 @@ def read_batch(
     Returns
     -------
     found : dict
-        Bytes by name; each entry read counts as a use (:func:`store_batch` keeps the most
+        Bytes by name; each entry read counts as a use (:func:`shared_entries` keeps the most
         recently used).
     missing : list of str
         The names without a valid entry; with the cache off, every name.
@@ -350,17 +359,148 @@ def read_batch(
     return found, [name for name in parts if name not in found]
 
 
-def store_batch(
-    kind: str, parts: Mapping[str, Sequence[str]], computed: Mapping[str, bytes], *, keep: int
-) -> None:
-    """Write the entry of each name of ``computed`` (its parts in ``parts``) and prune the
-    folder to its ``keep`` most recently used entries; nothing with the cache off."""
+def _claim(path: Path) -> bool:
+    """Claim the computing of an entry (its claim file ``path``): False if a live process has.
+
+    A claim is a file created exclusively, holding the claiming process's id. A claim whose
+    process has ended, or older than :data:`CLAIM_PATIENCE`, is abandoned and taken over. On a
+    disk where no claim can be made, every process computes (the cache only saves time).
+    """
+    for _ in range(2):
+        try:
+            handle = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            if not _abandoned(path):
+                return False
+            with contextlib.suppress(OSError):
+                path.unlink()
+            continue
+        except OSError:
+            return True
+        with os.fdopen(handle, "w", encoding="ascii") as stream:
+            stream.write(str(os.getpid()))
+        return True
+    return False
+
+
+def _abandoned(path: Path) -> bool:
+    """Whether the claim ``path`` names a process that has ended, or is too old to wait for."""
+    try:
+        text = path.read_text(encoding="ascii")
+        age = time.time() - path.stat().st_mtime
+    except (OSError, UnicodeDecodeError):
+        return False  # gone since: the next look finds the entry, or claims it
+    if age > CLAIM_PATIENCE:
+        return True
+    try:
+        process = int(text)
+    except ValueError:
+        return False  # its process is writing its id
+    try:
+        os.kill(process, 0)
+    except ProcessLookupError:
+        return True
+    except OSError:
+        return False  # alive, someone else's
+    return False
+
+
+def shared_entries(
+    kind: str,
+    parts: Mapping[str, Sequence[str]],
+    compute: Callable[[list[str]], Mapping[str, bytes]],
+    *,
+    suffix: str,
+    valid: Callable[[bytes], bool],
+    chunk: int = 1,
+    keep: int | None = None,
+) -> dict[str, bytes]:
+    """The entries of ``parts``: read where kept, the others computed once among the processes
+    that need them at the same moment.
+
+    The lacking names are taken in the order given, ``chunk`` at a time. Each is claimed
+    before it is computed (a claim file beside its entry), and a name another process has
+    claimed is left to it and read once written; so two reports that lack the same entries,
+    walking them in the same order, each compute about half. A name whose claiming process
+    ends without writing it (its computation failed) is computed here.
+
+    Parameters
+    ----------
+    kind : str
+        Sub-folder of the cache.
+    parts : Mapping[str, sequence of str]
+        For each name, everything its bytes depend on (see :func:`cached_text`).
+    compute : callable
+        Computes the bytes of a list of names; a name it leaves out has none (nothing is
+        stored for it), and its exceptions propagate after the claims are released.
+    suffix : str
+        File suffix of the entries (``".txt"`` for those :func:`cached_text` reads).
+    valid : callable
+        Check of an entry read back.
+    chunk : int
+        Names computed by one call of ``compute``.
+    keep : int, optional
+        Prune the folder to its ``keep`` most recently used entries afterwards.
+
+    Returns
+    -------
+    dict
+        Bytes by name, for every name that has them; with the cache off, ``compute`` of all.
+    """
     folder = cache_folder(kind)
     if folder is None:
-        return
-    for name, data in computed.items():
-        _write(folder / f"{cache_key(parts[name])}.bin", data)
-    _prune(folder, "*.bin", keep)
+        return dict(compute(list(parts)))
+    with contextlib.suppress(OSError):
+        folder.mkdir(parents=True, exist_ok=True)
+    hashes = {name: cache_key(item) for name, item in parts.items()}
+    found: dict[str, bytes] = {}
+
+    def kept(name: str) -> bool:
+        path = folder / f"{hashes[name]}{suffix}"
+        data = _read(path)
+        if data is None or not valid(data):
+            return False
+        found[name] = data
+        _used(path)
+        return True
+
+    def computed_here(names: list[str]) -> None:
+        """Compute the claimed ``names`` that are still lacking, then release their claims."""
+        claims = [folder / f".{hashes[name]}.claim" for name in names]
+        try:
+            names = [name for name in names if not kept(name)]  # written before it was claimed
+            for name, data in (compute(names) if names else {}).items():
+                _write(folder / f"{hashes[name]}{suffix}", data)
+                found[name] = data
+        finally:
+            for claim in claims:
+                with contextlib.suppress(OSError):
+                    claim.unlink()
+
+    lacking = [name for name in parts if not kept(name)]
+    elsewhere: list[str] = []
+    for start in range(0, len(lacking), max(1, chunk)):
+        mine = []
+        for name in lacking[start : start + max(1, chunk)]:
+            if _claim(folder / f".{hashes[name]}.claim"):
+                mine.append(name)
+            else:
+                elsewhere.append(name)
+        if mine:
+            computed_here(mine)
+    deadline = time.monotonic() + CLAIM_PATIENCE
+    while elsewhere:
+        for name in list(elsewhere):
+            if kept(name):
+                elsewhere.remove(name)
+            elif time.monotonic() > deadline or _claim(folder / f".{hashes[name]}.claim"):
+                elsewhere.remove(name)  # its claim was released without an entry: compute it
+                computed_here([name])
+        if elsewhere:
+            time.sleep(_CLAIM_POLL)
+    if keep is not None:
+        _prune(folder, f"*{suffix}", keep)
+    return found
 
 
 def _used(path: Path) -> None:

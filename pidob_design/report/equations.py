@@ -5,11 +5,19 @@ equation is typeset by ziamath into plain SVG paths (no fonts, no ids, no script
 Chromium and WeasyPrint render as they render any inline SVG. Typesetting costs tens of ms an
 equation, so the SVG is kept in the report's disk cache (:mod:`pidob_design.report.disk_cache`),
 keyed on the LaTeX, the size, ziamath's version and this module's source.
+
+A report first renders its page :func:`collecting_equations`, to learn which equations it
+shows, and typesets those it lacks at once (:func:`typeset_equations`): reports building at the
+same moment lack the same ones, and share the typesetting through the disk cache's claims
+(:func:`~pidob_design.report.disk_cache.shared_entries`).
 """
 
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from functools import lru_cache
 from pathlib import Path
 
@@ -17,9 +25,12 @@ import ziamath
 from markupsafe import Markup, escape
 from ziamath.tex import tex2mml
 
-from pidob_design.report.disk_cache import cached_text
+from pidob_design.report.disk_cache import cache_folder, cached_text, shared_entries
 
-__all__ = ["EQUATION_SIZE", "equation_svg"]
+__all__ = ["EQUATION_SIZE", "collecting_equations", "equation_svg", "typeset_equations"]
+
+Equation = tuple[str, float]
+"""An equation's LaTeX and its font size in px."""
 
 EQUATION_SIZE = 15.0
 """Base font size of displayed equations, in px (about the body text at 11 pt)."""
@@ -34,6 +45,9 @@ _TABLE = re.compile(r"<mtable(?![^>]*columnspacing)")
 MATRIX_COLUMN_SPACING = "0.9em"
 """Space between matrix columns (ziamath's default 0.3em runs the entries together)."""
 _OPENING = '<svg class="equation" role="img" aria-label="'
+_KIND = "equations"
+"""Sub-folder of the disk cache holding the typeset equations."""
+_COLLECTED: ContextVar[list[Equation] | None] = ContextVar("collected_equations", default=None)
 
 
 @lru_cache(maxsize=1)
@@ -50,7 +64,50 @@ def _is_equation(text: str) -> bool:
     return text.startswith(_OPENING) and text.rstrip().endswith("</svg>")
 
 
-@lru_cache(maxsize=1024)
+def _is_equation_bytes(data: bytes) -> bool:
+    try:
+        return _is_equation(data.decode("utf-8"))
+    except UnicodeDecodeError:
+        return False
+
+
+def _parts(latex: str, size: float) -> tuple[str, ...]:
+    return (*_typesetter_identity(), repr(float(size)), latex)
+
+
+@contextmanager
+def collecting_equations() -> Iterator[list[Equation]]:
+    """Within this context :func:`equation_svg` typesets nothing: it records each equation
+    asked for, in order, in the list this yields, and returns an empty SVG of its label."""
+    collected: list[Equation] = []
+    token = _COLLECTED.set(collected)
+    try:
+        yield collected
+    finally:
+        _COLLECTED.reset(token)
+
+
+def typeset_equations(equations: Iterable[Equation]) -> None:
+    """Typeset into the disk cache each of ``equations`` it lacks, sharing the work with the
+    reports that lack them at the same moment; nothing with the cache off (each is then
+    typeset when shown).
+
+    Raises
+    ------
+    ValueError
+        If ziamath cannot parse one of them (as :func:`equation_svg`).
+    """
+    wanted = {_parts(latex, size): (latex, float(size)) for latex, size in equations}
+    if not wanted or cache_folder(_KIND) is None:
+        return
+    names = {str(index): parts for index, parts in enumerate(wanted)}
+
+    def typeset(chosen: list[str]) -> dict[str, bytes]:
+        return {name: _typeset(*wanted[names[name]]).encode("utf-8") for name in chosen}
+
+    shared_entries(_KIND, names, typeset, suffix=".txt", valid=_is_equation_bytes)
+
+
 def equation_svg(latex: str, size: float = EQUATION_SIZE) -> Markup:
     """Typeset ``latex`` and return inline SVG markup.
 
@@ -73,9 +130,17 @@ def equation_svg(latex: str, size: float = EQUATION_SIZE) -> Markup:
     ValueError
         If ziamath cannot parse ``latex`` (a bug in the caller's string, not user input).
     """
-    parts = (*_typesetter_identity(), repr(float(size)), latex)
+    collected = _COLLECTED.get()
+    if collected is None:
+        return _typeset_markup(latex, float(size))
+    collected.append((latex, float(size)))
+    return Markup('{}{}"></svg>').format(Markup(_OPENING), latex)
+
+
+@lru_cache(maxsize=1024)
+def _typeset_markup(latex: str, size: float) -> Markup:
     return Markup(
-        cached_text("equations", parts, lambda: _typeset(latex, size), valid=_is_equation)
+        cached_text(_KIND, _parts(latex, size), lambda: _typeset(latex, size), valid=_is_equation)
     )
 
 

@@ -14,6 +14,7 @@ import contextlib
 import io
 import itertools
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -25,7 +26,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure as MatplotlibFigure
 from matplotlib.patheffects import Normal
 from matplotlib.text import Text
-from matplotlib.ticker import FixedLocator, NullLocator
+from matplotlib.ticker import FixedLocator, LogFormatterSciNotation, NullLocator
 from numpy.typing import ArrayLike, NDArray
 from scipy import signal
 
@@ -38,11 +39,13 @@ __all__ = [
     "SERIES_COLOURS",
     "TEXT_WIDTH",
     "Figure",
+    "PlainPowerFormatter",
     "decimate",
     "finish",
     "legend_outside",
     "new_figure",
     "plot_pole_map",
+    "power_label",
     "report_style",
     "style_axes",
     "symlog_decade_ticks",
@@ -100,6 +103,61 @@ _OUTLINED = [Normal()]
 """Path effect under which matplotlib draws text as the glyphs' outlines, as its SVG does
 (``svg.fonttype = "path"``): the PDF then holds the shapes the SVG holds, not a Type 3 font
 that viewers place on whole pixels."""
+
+_SUPERSCRIPTS = str.maketrans("0123456789-−", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻⁻")
+_MATHTEXT_POWER = re.compile(
+    r"\$\\mathdefault\{(?P<sign>-?)(?:(?P<coefficient>[0-9.]+)\\times)?"
+    r"(?P<base>[0-9.]+)\^\{(?P<exponent>-?[0-9]+)\}\}\$"
+)
+
+
+def power_label(base: str, exponent: int, coefficient: str = "", negative: bool = False) -> str:
+    """A power such as ``10⁻³`` (or ``−2×10⁵``) in plain text, with superscript digits."""
+    sign = "−" if negative else ""
+    times = f"{coefficient}×" if coefficient else ""
+    return f"{sign}{times}{base}{str(exponent).translate(_SUPERSCRIPTS)}"
+
+
+class PlainPowerFormatter(LogFormatterSciNotation):
+    """Log-axis labels as matplotlib's (``10⁻³``, ``2×10⁻³``), in plain text, not mathtext.
+
+    A figure is drawn three times (layout, SVG and PDF at 72 dpi, PNG at 150 dpi), and every
+    label in mathtext is parsed again for each size and resolution: the tick labels of the log
+    axes were most of a report's parses. The text is the same powers, set in the font's
+    superscript digits.
+    """
+
+    def __call__(self, x: float, pos: int | None = None) -> str:
+        text = super().__call__(x, pos)
+        match = _MATHTEXT_POWER.fullmatch(text)
+        if match is None:
+            return text
+        return power_label(
+            match["base"],
+            int(match["exponent"]),
+            match["coefficient"] or "",
+            negative=bool(match["sign"]),
+        )
+
+
+def _plain_log_labels(figure: MatplotlibFigure) -> None:
+    """Give every log axis of ``figure`` still labelled by matplotlib's default formatter the
+    same labels in plain text (:class:`PlainPowerFormatter`)."""
+    for axes in figure.axes:
+        for axis in (axes.xaxis, axes.yaxis):
+            for major, formatter in (
+                (True, axis.get_major_formatter()),
+                (False, axis.get_minor_formatter()),
+            ):
+                if type(formatter) is not LogFormatterSciNotation:
+                    continue
+                plain = PlainPowerFormatter(
+                    base=formatter._base, labelOnlyBase=formatter.labelOnlyBase
+                )
+                if major:
+                    axis.set_major_formatter(plain)
+                else:
+                    axis.set_minor_formatter(plain)
 
 
 @dataclass(frozen=True)
@@ -191,6 +249,7 @@ def finish(
     """
     with matplotlib.rc_context(_STYLE):
         svg_buffer, png_buffer, pdf_buffer = io.BytesIO(), io.BytesIO(), io.BytesIO()
+        _plain_log_labels(figure)
         engine = figure.get_layout_engine()
         if engine is not None:
             engine.execute(figure)
@@ -292,8 +351,7 @@ def symlog_decade_ticks(
     def label(value: float) -> str:
         if value == 0.0:
             return "0"
-        exponent = round(math.log10(abs(value)))
-        return ("−" if value < 0 else "") + f"$10^{{{exponent}}}$"
+        return power_label("10", round(math.log10(abs(value))), negative=value < 0)
 
     axis = axes.xaxis if which == "x" else axes.yaxis
     axis.set_major_locator(FixedLocator(ticks))

@@ -32,10 +32,11 @@ from pathlib import Path
 
 import weasyprint
 
-from pidob_design.report.disk_cache import cache_folder, read_batch, store_batch
+from pidob_design.report.disk_cache import cache_folder, read_batch, shared_entries
 
 __all__ = [
     "MAX_PIECE_ENTRIES",
+    "PIECES_PER_DRAWING",
     "PIECE_ATTRIBUTE",
     "PIECE_CACHE_KIND",
     "PrintLayout",
@@ -58,6 +59,10 @@ PIECE_CACHE_KIND = "pdf-pieces"
 MAX_PIECE_ENTRIES = 2048
 """Drawn pieces kept (an equation's is a few kB, a figure's some tens of kB); the least
 recently used go first."""
+
+PIECES_PER_DRAWING = 10
+"""Pieces drawn in one WeasyPrint document when they are drawn for the disk cache: few enough
+for two reports to share the drawing, enough to spread WeasyPrint's cost of starting one."""
 
 _PIECE = re.compile(
     r'<img\b(?P<before>[^>]*?)\ssrc="data:image/svg\+xml;base64,(?P<data>[A-Za-z0-9+/=]+)"'
@@ -299,10 +304,24 @@ def kept_drawings(pieces: Sequence[VectorPiece]) -> tuple[dict[str, bytes], list
 
 
 def draw_and_keep(pieces: Sequence[VectorPiece]) -> dict[str, bytes]:
-    """Draw ``pieces`` (:func:`draw_pieces`) and keep their drawings in the disk cache."""
-    drawings = draw_pieces(pieces)
-    store_batch(PIECE_CACHE_KIND, _parts(pieces), drawings, keep=MAX_PIECE_ENTRIES)
-    return drawings
+    """Draw ``pieces`` (:func:`draw_pieces`) and keep their drawings in the disk cache.
+
+    The drawing is shared, :data:`PIECES_PER_DRAWING` at a time, with the reports that lack
+    the same pieces at the same moment (:func:`~pidob_design.report.disk_cache.shared_entries`):
+    two reports of the same equations each draw about half.
+    """
+    unique = {piece.key: piece for piece in pieces}
+    if cache_folder(PIECE_CACHE_KIND) is None:
+        return draw_pieces(list(unique.values()))
+    return shared_entries(
+        PIECE_CACHE_KIND,
+        _parts(list(unique.values())),
+        lambda keys: draw_pieces([unique[key] for key in keys]),
+        suffix=".bin",
+        valid=_one_page_pdf,
+        chunk=PIECES_PER_DRAWING,
+        keep=MAX_PIECE_ENTRIES,
+    )
 
 
 def piece_drawings(pieces: Sequence[VectorPiece]) -> dict[str, bytes]:
