@@ -11,14 +11,17 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from pidob_design.design import load_design
+from pidob_design.design import Design, load_design
 from pidob_design.errors import PidobError, UsageError
 from pidob_design.report.background import BackgroundCompute
-from pidob_design.report.builder import Stopwatch
+from pidob_design.report.builder import Stopwatch, compute_report
+from pidob_design.report.disk_cache import CACHE_ENVIRONMENT
+from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
 from tests.report_support import compute_sections
 
 SHORT = ["simulation.duration=1.5", "simulation.transient=1.0", "montecarlo.samples=4"]
@@ -119,3 +122,53 @@ def test_the_flight_beside_the_others_gives_the_same_results():
     flown = reports[2].outcomes["independent_plant"].artifacts.flight
     alone = reports[1].outcomes["independent_plant"].artifacts.flight
     np.testing.assert_array_equal(flown.attitude, alone.attitude)
+
+
+# ----------------------------------------------------------------------------- prefetch
+
+
+def _prefetch_marker(folder: Path) -> Path:
+    return folder / "prefetch.pid"
+
+
+def _section_with_prefetch(folder: Path, wait: float) -> Section:
+    """A section whose prefetch says where it runs and then outlives the report."""
+
+    def prefetch(design: Design) -> None:
+        _prefetch_marker(folder).write_text(str(os.getpid()))
+        time.sleep(60.0)
+
+    def compute(inputs: SectionInputs) -> SectionOutcome:
+        deadline = time.monotonic() + wait
+        while not _prefetch_marker(folder).exists() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        return SectionOutcome({"prefetched": _prefetch_marker(folder).exists()})
+
+    return Section(
+        key="prefetching",
+        title="Prefetching",
+        compute=compute,
+        render=lambda results, context: None,
+        prefetch=prefetch,
+    )
+
+
+@pytest.mark.parametrize("cache", ["cache-on", "cache-off"])
+def test_a_prefetch_runs_beside_the_sections_and_ends_with_them(
+    cache: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Beside: the section sees the prefetch's mark while it computes, written by another
+    process; it ends with the computation. With the cache off it has nowhere to keep its
+    result, and does not run."""
+    if cache == "cache-off":
+        monkeypatch.setenv(CACHE_ENVIRONMENT, "")
+    section = _section_with_prefetch(tmp_path, wait=20.0 if cache == "cache-on" else 1.0)
+    computed = compute_report(
+        load_design("paper"), Stopwatch("t", None), sections=[section], companions=()
+    )
+    assert computed.outcomes["prefetching"].results == {"prefetched": cache == "cache-on"}
+    if cache == "cache-on":
+        process = int(_prefetch_marker(tmp_path).read_text())
+        assert process != os.getpid()
+        with pytest.raises(ProcessLookupError):
+            os.kill(process, 0)  # stopped and reaped once the sections were computed

@@ -357,3 +357,32 @@ def test_collected_equations_are_typeset_at_once_as_shown(folder: Path) -> None:
         equations._typeset("x<1", 13.0),
     }
     assert str(equations.equation_svg("x<1", 13)) in typeset
+
+
+def _store_later(folder: str, claim: str) -> None:
+    """Claim an object entry, compute it for 0.3 s, keep it, release the claim."""
+    os.environ[CACHE_ENVIRONMENT] = folder
+    from pidob_design.report import disk_cache
+
+    assert disk_cache._claim(Path(claim))
+    time.sleep(0.3)
+    disk_cache.store_object("objects", ("later",), _Entry("kept elsewhere", np.arange(3.0)))
+    Path(claim).unlink()
+
+
+def test_an_object_another_process_computes_is_waited_for(folder: Path) -> None:
+    (folder / "objects").mkdir()
+    claim = folder / "objects" / f".{cache_key(('later',))}.claim"
+    other = multiprocessing.get_context("fork").Process(
+        target=_store_later, args=(str(folder), str(claim))
+    )
+    other.start()
+    deadline = time.monotonic() + 10.0
+    while not claim.exists() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    calls = []
+    value = cached_object(
+        "objects", ("later",), lambda: calls.append(1) or _entry(), expected=_Entry
+    )
+    other.join(timeout=10)
+    assert value.name == "kept elsewhere" and calls == []

@@ -36,9 +36,10 @@ from pidob_design.atomic import atomic_directory
 from pidob_design.design import Design
 from pidob_design.errors import PidobError
 from pidob_design.report import results as results_io
-from pidob_design.report.background import BackgroundCompute
+from pidob_design.report.background import BackgroundCompute, available_cpus, may_fork
 from pidob_design.report.blocks import Callout, SectionContext
 from pidob_design.report.context import RenderContext
+from pidob_design.report.disk_cache import cache_enabled
 from pidob_design.report.equations import collecting_equations, typeset_equations
 from pidob_design.report.figure_cache import figure_inputs, figure_parts, keep_figures, kept_figures
 from pidob_design.report.figure_pool import draw_tasks, free_cores
@@ -230,6 +231,18 @@ def _collect(
         stopwatch.record(f"{name} (in parallel)", done.seconds, done.cpu_seconds, in_parallel=True)
 
 
+def _prefetch(sections: Sequence[Section], design: Design) -> list[BackgroundCompute]:
+    """The sections' prefetches, each started in a forked process, where this process may
+    fork, has a second CPU and the disk cache is on (else the sections compute them)."""
+    if available_cpus() < 2 or not may_fork() or not cache_enabled():
+        return []
+    return [
+        BackgroundCompute(partial(section.prefetch, design))
+        for section in sections
+        if section.prefetch is not None
+    ]
+
+
 def compute_report(
     design: Design,
     stopwatch: Stopwatch,
@@ -261,6 +274,7 @@ def compute_report(
     pages = tuple(companions) if companions is not None else available_companions()
     order = sorted(present, key=lambda item: (item.compute_last, item.compute_rank))
     alone = SectionInputs(design=design, outcomes={}, now=now)
+    prefetched = _prefetch(order, design)
     background = {
         section.key: BackgroundCompute(partial(_compute_section, section, alone))
         for section in [item for item in order if item.background][: max(0, workers - 1)]
@@ -276,7 +290,7 @@ def compute_report(
                 inputs = SectionInputs(design=design, outcomes=dict(outcomes), now=now)
                 outcomes[section.key] = _compute_section(section, inputs)
     finally:
-        for running in background.values():
+        for running in (*background.values(), *prefetched):
             running.cancel()
     companion_files: dict[str, bytes] = {}
     for companion in pages:

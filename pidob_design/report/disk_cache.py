@@ -42,6 +42,7 @@ from pidob_design.version import VERSION
 
 __all__ = [
     "CACHE_ENVIRONMENT",
+    "cache_enabled",
     "cache_folder",
     "cache_key",
     "cached_object",
@@ -88,6 +89,11 @@ def cache_folder(kind: str) -> Path | None:
         return Path(chosen) / kind if chosen else None
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
     return Path(base) / "pidob_design" / kind
+
+
+def cache_enabled() -> bool:
+    """Whether the cache is on (``$PIDOB_CACHE_DIR`` is not set empty)."""
+    return os.environ.get(CACHE_ENVIRONMENT) != ""
 
 
 def cache_key(parts: Sequence[str]) -> str:
@@ -267,12 +273,39 @@ def cached_object(
     -----
     A folder keeps :data:`MAX_OBJECT_ENTRIES` entries; writing one more deletes the least
     recently used (a read counts as a use).
+
+    The computing is claimed, as in :func:`shared_entries`: a process that lacks an entry
+    another is computing waits for it (at most :data:`CLAIM_PATIENCE`) and reads it.
     """
-    value = read_object(kind, parts, expected=expected, classes=classes)
-    if value is None:
-        value = compute()
-        store_object(kind, parts, value)
-    return value
+
+    def kept() -> Result | None:
+        return read_object(kind, parts, expected=expected, classes=classes)
+
+    value = kept()
+    folder = cache_folder(kind)
+    if value is not None or folder is None:
+        return compute() if value is None else value
+    with contextlib.suppress(OSError):
+        folder.mkdir(parents=True, exist_ok=True)
+    claim = folder / f".{cache_key(parts)}.claim"
+    deadline = time.monotonic() + CLAIM_PATIENCE
+    claimed = _claim(claim)
+    while not claimed and time.monotonic() < deadline:
+        value = kept()
+        if value is not None:
+            return value
+        time.sleep(_CLAIM_POLL)
+        claimed = _claim(claim)
+    try:
+        value = kept() if claimed else None  # written while the claim was waited for
+        if value is None:
+            value = compute()
+            store_object(kind, parts, value)
+        return value
+    finally:
+        if claimed:
+            with contextlib.suppress(OSError):
+                claim.unlink()
 
 
 def read_object(

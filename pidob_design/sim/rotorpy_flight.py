@@ -71,6 +71,7 @@ __all__ = [
     "FlightController",
     "FlightResult",
     "design_controller",
+    "flight_rate",
     "fly",
     "uncompensated_inputs",
 ]
@@ -283,7 +284,17 @@ class FlightResult:
         return html_block(title, html_table(["metric", *AXES], rows), notes=self.notes)
 
 
-def _resolve_rate(design: Design, sample_rate: float | None) -> tuple[float, str]:
+def flight_rate(design: Design, sample_rate: float | None = None) -> tuple[float, str]:
+    """The controller rate a flight of ``design`` flies (Hz), and where it comes from.
+
+    ``sample_rate`` when given ("given"), else the design's (``simulation.sample_rate``,
+    "design"), else :data:`DEFAULT_FLIGHT_RATE` ("default").
+
+    Raises
+    ------
+    UsageError
+        If ``sample_rate`` is not a positive number.
+    """
     if sample_rate is not None:
         if not (math.isfinite(sample_rate) and sample_rate > 0):
             raise UsageError(f"sample_rate: must be a positive number of Hz, got {sample_rate!r}")
@@ -377,7 +388,7 @@ def fly(
     if flight_controller is None and controller not in FLIGHT_CONTROLLERS:
         allowed = ", ".join(FLIGHT_CONTROLLERS)
         raise UsageError(f"controller: expected one of {allowed}, got {controller!r}")
-    rate, rate_source = _resolve_rate(design, sample_rate)
+    rate, rate_source = flight_rate(design, sample_rate)
     mismatch = resolve_epsilon(design, epsilon)
     vehicle = flight_vehicle(design, aerodynamics=aerodynamics)
     simulation = design.simulation

@@ -149,6 +149,12 @@ class Section:
         computed last read its outcome, and it takes long: a report built with a core to spare
         computes it in a forked process while the other sections compute, and takes its
         outcome before the first section computed last (:mod:`pidob_design.report.background`).
+    prefetch : callable or None
+        ``prefetch(design)``: a part of ``compute`` that reads and keeps its result in the disk
+        cache (:mod:`pidob_design.report.disk_cache`), where ``compute`` then finds it (or waits
+        for it, when it is still computing). A report that may fork runs it in a process of its
+        own from the start, beside every section, so that the part no longer waits for the
+        rest of ``compute``; it does not count against the cores a report may use.
     """
 
     key: str
@@ -163,6 +169,7 @@ class Section:
     findings: Callable[[Mapping[str, Any]], list[Any]] | None = None
     shared: Callable[[], None] | None = None
     background: bool = False
+    prefetch: Callable[[Design], None] | None = None
 
 
 @dataclass(frozen=True)

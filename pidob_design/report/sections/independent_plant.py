@@ -36,7 +36,12 @@ from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
 from pidob_design.serialisation import csv_text, to_jsonable
 from pidob_design.sim.metrics import Metrics
 from pidob_design.sim.rotorpy_comparison import FlightComparison, compare_flight
-from pidob_design.sim.rotorpy_flight import FlightResult, fly, uncompensated_inputs
+from pidob_design.sim.rotorpy_flight import (
+    FlightResult,
+    flight_rate,
+    fly,
+    uncompensated_inputs,
+)
 from pidob_design.sim.rotorpy_vehicle import (
     FlightVehicle,
     RotorpyUnavailableError,
@@ -102,6 +107,18 @@ def cached_fly(design: Design, controller: str, **options: Any) -> FlightResult:
         expected=FlightResult,
         classes=(FlightVehicle, Metrics),
     )
+
+
+def fly_baseline(design: Design) -> None:
+    """Fly (or read) the baseline :func:`compute`'s flight will read, into the disk cache.
+
+    The section's prefetch: the no-compensation flight that
+    :func:`~pidob_design.sim.rotorpy_flight.fly` flies after the composite one, flown beside it
+    instead, with the arguments ``fly`` passes (so under the same key, see :func:`cached_fly`).
+    """
+    if rotorpy_available():
+        rate, _ = flight_rate(design)
+        cached_fly(design, "none", sample_rate=rate, aerodynamics=True, baseline=False)
 
 
 def compute(inputs: SectionInputs) -> SectionOutcome:
@@ -242,4 +259,5 @@ SECTION = Section(
     attachments=attachments,
     stage="rotorpy flight",
     background=True,
+    prefetch=fly_baseline,
 )
