@@ -5,6 +5,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -144,3 +145,46 @@ def test_workers_end_quietly_on_sigterm() -> None:
     finally:
         signal.signal(signal.SIGTERM, previous)
     assert [figure.caption for figures in drawn for figure in figures] == ["default", "default"]
+
+
+def _where(index: int) -> Callable[[], list[Figure]]:
+    """A task of 50 ms that says which process drew it."""
+
+    def draw() -> list[Figure]:
+        time.sleep(0.05)
+        return [Figure(key=f"t{index}", caption=str(os.getpid()), alt="", svg=b"", png=b"")]
+
+    return draw
+
+
+@pytest.mark.parametrize(
+    ("free", "first_helped", "most_helped"),
+    [
+        pytest.param([1], None, 0, id="no-core-free"),
+        pytest.param([2], 5, 5, id="a-core-free-throughout"),
+        pytest.param([1, 1, 2], 5, 3, id="a-core-freed-before-the-third-task"),
+    ],
+)
+def test_one_worker_takes_a_helper_from_the_last_task_while_a_core_is_free(
+    monkeypatch: pytest.MonkeyPatch, free: list[int], first_helped: int | None, most_helped: int
+) -> None:
+    """Asked before each task drawn here: the helper draws from the last task down, one at a
+    time, and the results come back in task order whoever drew them."""
+    answers = iter(free + [free[-1]] * 10)
+    monkeypatch.setattr("pidob_design.report.figure_pool.free_cores", lambda: next(answers))
+    drawn = draw_tasks([_where(index) for index in range(6)], workers=1)
+    assert [figures[0].key for figures in drawn] == [f"t{index}" for index in range(6)]
+    here = str(os.getpid())
+    helped = [index for index, figures in enumerate(drawn) if figures[0].caption != here]
+    assert helped == list(range(6 - len(helped), 6))  # a block of the last tasks
+    assert len(helped) <= most_helped
+    assert (helped[-1] if helped else None) == first_helped
+
+
+def test_an_error_in_the_helper_reaches_the_caller(monkeypatch: pytest.MonkeyPatch) -> None:
+    def broken() -> list[Figure]:
+        raise ValueError("figure data missing")
+
+    monkeypatch.setattr("pidob_design.report.figure_pool.free_cores", lambda: 2)
+    with pytest.raises(RuntimeError, match="figure data missing"):
+        draw_tasks([TASKS[1], broken], workers=1)

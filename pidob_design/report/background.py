@@ -117,6 +117,10 @@ class BackgroundCompute:
             self._process.start()
         sender.close()
 
+    def ready(self) -> bool:
+        """Whether :meth:`result` would return at once (the computation ended, or failed)."""
+        return self._receiver.poll() or not self._process.is_alive()
+
     def result(self) -> BackgroundOutcome:
         """Wait for the computation and return its outcome.
 

@@ -5,7 +5,8 @@ another, so a report built alone can spread them over the cores it may use. The 
 same bytes either way (:func:`pidob_design.report.figures.finish` is deterministic), and they
 come back in the order of the tasks. A report built inside a worker of
 :func:`pidob_design.report.builder.build_reports` draws serially while its siblings keep the
-other cores busy, and in parallel once they have finished and a core is free.
+other cores busy; should a sibling end meanwhile, a helper process takes the remaining tasks
+from the last while this one goes on from the first.
 """
 
 from __future__ import annotations
@@ -16,9 +17,10 @@ import os
 import signal
 import time
 from collections.abc import Callable, Sequence
+from functools import partial
 from pathlib import Path
 
-from pidob_design.report.background import available_cpus, may_fork
+from pidob_design.report.background import BackgroundCompute, available_cpus, may_fork
 from pidob_design.report.figures import Figure, report_style
 
 __all__ = ["FigureTask", "draw_tasks", "free_cores"]
@@ -97,7 +99,8 @@ def draw_tasks(tasks: Sequence[FigureTask], workers: int = 1) -> list[list[Figur
     tasks : sequence of callable
         One per section; each returns that section's figures.
     workers : int
-        Processes to draw in; 1 (or a single task) draws here, one task after the other.
+        Processes to draw in; 1 (or a single task) draws here, one task after the other, and
+        in a helper too from when a core is free (:func:`free_cores`, asked before each task).
 
     Returns
     -------
@@ -107,8 +110,7 @@ def draw_tasks(tasks: Sequence[FigureTask], workers: int = 1) -> list[list[Figur
     global _TASKS
     count = min(workers, len(tasks))
     if count <= 1:
-        with report_style():
-            return [list(task()) for task in tasks]
+        return _draw_with_a_helper(tasks)
     _TASKS = tuple(tasks)
     try:
         context = multiprocessing.get_context("fork")
@@ -116,3 +118,30 @@ def draw_tasks(tasks: Sequence[FigureTask], workers: int = 1) -> list[list[Figur
             return pool.map(_draw, range(len(tasks)), chunksize=1)
     finally:
         _TASKS = ()
+
+
+def _draw_with_a_helper(tasks: Sequence[FigureTask]) -> list[list[Figure]]:
+    """Draw the tasks here from the first; while a core is free, a forked helper draws them
+    one at a time from the last. Results in the order of the tasks."""
+    global _TASKS
+    drawn: dict[int, list[Figure]] = {}
+    helper: tuple[int, BackgroundCompute] | None = None
+    front, back = 0, len(tasks) - 1
+    _TASKS = tuple(tasks)
+    try:
+        with report_style():
+            while front <= back:
+                if helper is None and front < back and free_cores() >= 2:
+                    helper = (back, BackgroundCompute(partial(_draw, back)))
+                    back -= 1
+                drawn[front] = list(tasks[front]())
+                front += 1
+                if helper is not None and (helper[1].ready() or front > back):
+                    index, running = helper
+                    helper = None
+                    drawn[index] = running.result().value
+    finally:
+        if helper is not None:
+            helper[1].cancel()
+        _TASKS = ()
+    return [drawn[index] for index in range(len(tasks))]
