@@ -386,3 +386,26 @@ def test_an_object_another_process_computes_is_waited_for(folder: Path) -> None:
     )
     other.join(timeout=10)
     assert value.name == "kept elsewhere" and calls == []
+
+
+def test_a_free_core_typesets_half_of_the_equations(
+    folder: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """With a core free, a helper process typesets beside this one: each equation once."""
+    log = folder / "typeset-by.txt"
+    typeset = equations._typeset
+
+    def logged(latex: str, size: float) -> str:
+        time.sleep(0.05)
+        with log.open("a", encoding="ascii") as stream:
+            stream.write(f"{os.getpid()}\n")
+        return typeset(latex, size)
+
+    monkeypatch.setattr(equations, "_typeset", logged)
+    monkeypatch.setattr(equations, "free_cores", lambda: 2)
+    wanted = [(f"x_{index} = {index}", equations.EQUATION_SIZE) for index in range(12)]
+    equations.typeset_equations(wanted)
+    assert len(_entries(folder)) == 12
+    processes = log.read_text(encoding="ascii").split()
+    assert len(processes) == 12 and len(set(processes)) == 2
+    assert str(equations.equation_svg("x_3 = 3")) == typeset("x_3 = 3", equations.EQUATION_SIZE)

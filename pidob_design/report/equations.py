@@ -18,14 +18,16 @@ import re
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
-from functools import lru_cache
+from functools import lru_cache, partial
 from pathlib import Path
 
 import ziamath
 from markupsafe import Markup, escape
 from ziamath.tex import tex2mml
 
+from pidob_design.report.background import BackgroundCompute
 from pidob_design.report.disk_cache import cache_folder, cached_text, shared_entries
+from pidob_design.report.figure_pool import free_cores
 
 __all__ = ["EQUATION_SIZE", "collecting_equations", "equation_svg", "typeset_equations"]
 
@@ -89,8 +91,9 @@ def collecting_equations() -> Iterator[list[Equation]]:
 
 def typeset_equations(equations: Iterable[Equation]) -> None:
     """Typeset into the disk cache each of ``equations`` it lacks, sharing the work with the
-    reports that lack them at the same moment; nothing with the cache off (each is then
-    typeset when shown).
+    reports that lack them at the same moment, and with a helper process when a core is free
+    (:func:`~pidob_design.report.figure_pool.free_cores`); nothing with the cache off (each is
+    then typeset when shown).
 
     Raises
     ------
@@ -105,7 +108,13 @@ def typeset_equations(equations: Iterable[Equation]) -> None:
     def typeset(chosen: list[str]) -> dict[str, bytes]:
         return {name: _typeset(*wanted[names[name]]).encode("utf-8") for name in chosen}
 
-    shared_entries(_KIND, names, typeset, suffix=".txt", valid=_is_equation_bytes)
+    run = partial(shared_entries, _KIND, names, typeset, suffix=".txt", valid=_is_equation_bytes)
+    helper = BackgroundCompute(run) if len(names) > 1 and free_cores() >= 2 else None
+    try:
+        run()
+    finally:
+        if helper is not None:
+            helper.cancel()  # done: this process has waited for every entry it claimed
 
 
 def equation_svg(latex: str, size: float = EQUATION_SIZE) -> Markup:
