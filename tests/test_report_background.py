@@ -6,6 +6,7 @@ report's ``results.json`` the same bytes, whether a section ran beside the other
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -19,7 +20,7 @@ import pytest
 from pidob_design.design import Design, load_design
 from pidob_design.errors import PidobError, UsageError
 from pidob_design.report.background import BackgroundCompute
-from pidob_design.report.builder import Stopwatch, compute_report
+from pidob_design.report.builder import Stopwatch
 from pidob_design.report.disk_cache import CACHE_ENVIRONMENT
 from pidob_design.report.sections import Section, SectionInputs, SectionOutcome
 from tests.report_support import compute_sections
@@ -153,22 +154,45 @@ def _section_with_prefetch(folder: Path, wait: float) -> Section:
     )
 
 
+PREFETCHING = """
+import json, os, sys
+from pathlib import Path
+from pidob_design.design import load_design
+from pidob_design.report.builder import Stopwatch, compute_report
+from tests.test_report_background import _section_with_prefetch
+
+folder = Path(sys.argv[1])
+section = _section_with_prefetch(folder, wait=float(sys.argv[2]))
+computed = compute_report(
+    load_design("paper"), Stopwatch("t", None), sections=[section], companions=()
+)
+print(json.dumps(computed.outcomes["prefetching"].results))
+"""
+
+
 @pytest.mark.parametrize("cache", ["cache-on", "cache-off"])
 def test_a_prefetch_runs_beside_the_sections_and_ends_with_them(
-    cache: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    cache: str, tmp_path: Path, repository: Path
 ) -> None:
     """Beside: the section sees the prefetch's mark while it computes, written by another
     process; it ends with the computation. With the cache off it has nowhere to keep its
-    result, and does not run."""
-    if cache == "cache-off":
-        monkeypatch.setenv(CACHE_ENVIRONMENT, "")
-    section = _section_with_prefetch(tmp_path, wait=20.0 if cache == "cache-on" else 1.0)
-    computed = compute_report(
-        load_design("paper"), Stopwatch("t", None), sections=[section], companions=()
+    result, and does not run. (In a fresh process: this one may run threads, and then forks
+    nothing.)"""
+    environment = dict(
+        os.environ, **{CACHE_ENVIRONMENT: "" if cache == "cache-off" else str(tmp_path)}
     )
-    assert computed.outcomes["prefetching"].results == {"prefetched": cache == "cache-on"}
+    wait = "20" if cache == "cache-on" else "1"
+    finished = subprocess.run(
+        [sys.executable, "-c", PREFETCHING, str(tmp_path), wait],
+        capture_output=True,
+        text=True,
+        cwd=repository,
+        env=environment,
+        timeout=120,
+        check=True,
+    )
+    assert json.loads(finished.stdout) == {"prefetched": cache == "cache-on"}
     if cache == "cache-on":
         process = int(_prefetch_marker(tmp_path).read_text())
-        assert process != os.getpid()
         with pytest.raises(ProcessLookupError):
-            os.kill(process, 0)  # stopped and reaped once the sections were computed
+            os.kill(process, 0)  # stopped once the sections were computed

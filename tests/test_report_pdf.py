@@ -89,6 +89,15 @@ def _rasterised(pdf: bytes, scratch: Path, name: str, dpi: int = 100) -> list[np
     ]
 
 
+def _page_difference(reference: bytes, stamped: bytes, scratch: Path) -> float:
+    """Share of the pixels of two one-page PDFs that differ (:func:`_differing`), at 100 dpi."""
+    expected = _rasterised(reference, scratch, "reference")
+    actual = _rasterised(stamped, scratch, "stamped")
+    assert len(expected) == len(actual) == 1
+    assert expected[0].shape == actual[0].shape
+    return _differing(expected[0], actual[0]) / expected[0].size
+
+
 @pytest.fixture(scope="module")
 def figures() -> tuple[Figure, Figure]:
     return _figures()
@@ -116,14 +125,9 @@ def test_stamped_pieces_print_the_page_weasyprint_draws(
         names = {str(name) for name in document.pages[0].resources.XObject}
     assert {f"/Piece{index}" for index in range(len(find_pieces(page)))} <= names
     assert len(find_pieces(page)) == 4
-    expected, actual = (
-        _rasterised(reference, tmp_path, "reference"),
-        _rasterised(stamped, tmp_path, "stamped"),
-    )
-    assert len(expected) == len(actual) == 1
-    assert expected[0].shape == actual[0].shape
-    assert _differing(expected[0], actual[0]) <= DIFFERENT_SHARE * expected[0].size
-    assert np.count_nonzero(actual[0] < 128) > 2000  # the page has ink: figures were drawn
+    assert _page_difference(reference, stamped, tmp_path) <= DIFFERENT_SHARE
+    (printed,) = _rasterised(stamped, tmp_path, "ink")
+    assert np.count_nonzero(printed < 128) > 2000  # the page has ink: figures were drawn
 
 
 @pytest.mark.parametrize("cache", ["cache-on", "cache-off"])
@@ -139,12 +143,7 @@ def test_figures_print_from_their_own_pdf_as_weasyprint_draws_their_svg(
     stamped = html_to_pdf(page, "reference", figures)
     if cache == "cache-on":  # the figures' SVG were neither drawn nor kept: the equations were
         assert len(list((tmp_path / "cache" / PIECE_CACHE_KIND).glob("*.bin"))) == 2
-    expected, actual = (
-        _rasterised(reference, tmp_path, "reference"),
-        _rasterised(stamped, tmp_path, "stamped"),
-    )
-    assert len(expected) == len(actual) == 1
-    assert _differing(expected[0], actual[0]) <= DIFFERENT_SHARE * expected[0].size
+    assert _page_difference(reference, stamped, tmp_path) <= DIFFERENT_SHARE
 
 
 def test_the_comparison_tells_a_figure_stamped_in_the_wrong_place(
@@ -160,11 +159,7 @@ def test_the_comparison_tells_a_figure_stamped_in_the_wrong_place(
     wide, narrow = figures
     swapped = (replace(wide, pdf=narrow.pdf), replace(narrow, pdf=wide.pdf))
     stamped = html_to_pdf(page, "reference", swapped)
-    expected, actual = (
-        _rasterised(reference, tmp_path, "reference"),
-        _rasterised(stamped, tmp_path, "stamped"),
-    )
-    assert _differing(expected[0], actual[0]) > 10 * DIFFERENT_SHARE * expected[0].size
+    assert _page_difference(reference, stamped, tmp_path) > 10 * DIFFERENT_SHARE
 
 
 def test_print_is_the_same_bytes_drawn_afresh_or_read_back(
