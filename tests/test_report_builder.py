@@ -303,27 +303,3 @@ def test_pdf_pages_render_with_content(report: BuiltReport, tmp_path: Path) -> N
         inked = int(np.count_nonzero(grey < 240))
         # A4 at 20 dpi is 166 × 234 px; text and figures leave well over 1 % non-white.
         assert inked > 0.01 * grey.size, path.name
-
-
-def test_a_progress_line_is_one_write(monkeypatch):
-    """Reports building in parallel share stderr: each line and its newline must be a single
-    write, or two workers' lines run into each other (reference: the writes themselves)."""
-    import sys
-
-    from pidob_design.report.builder import stderr_progress
-
-    class Recorder:
-        def __init__(self):
-            self.writes = []
-
-        def write(self, text):
-            self.writes.append(text)
-            return len(text)
-
-        def flush(self):
-            pass
-
-    recorder = Recorder()
-    monkeypatch.setattr(sys, "stderr", recorder)
-    stderr_progress("report paper: figures  1.00 s  (cpu  1.00 s)")
-    assert recorder.writes == ["report paper: figures  1.00 s  (cpu  1.00 s)\n"]

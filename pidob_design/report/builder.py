@@ -21,11 +21,9 @@ import multiprocessing
 import os
 import queue as queue_module
 import signal
-import sys
 import time
 import traceback
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from datetime import datetime
 from functools import partial
@@ -56,6 +54,12 @@ from pidob_design.report.sections import (
     omitted_sections,
     section_usable,
 )
+from pidob_design.report.stopwatch import (
+    ProgressCallback,
+    StageTiming,
+    Stopwatch,
+    stderr_progress,
+)
 from pidob_design.symbolic.memo import settle_derivations
 
 __all__ = [
@@ -73,73 +77,6 @@ __all__ = [
     "stderr_progress",
     "write_folder",
 ]
-
-ProgressCallback = Callable[[str], None]
-
-
-def stderr_progress(line: str) -> None:
-    """Print one progress line on stderr (the CLI's default).
-
-    The line and its newline go out in one write, so that the lines of reports building in
-    parallel processes never run into each other.
-    """
-    sys.stderr.write(line + "\n")
-    sys.stderr.flush()
-
-
-@dataclass(frozen=True)
-class StageTiming:
-    """Wall and CPU time of one stage, in s (CPU of this process and its figure workers).
-
-    ``in_parallel`` marks a stage computed in another process beside the others: its time is
-    not on the report's own path.
-    """
-
-    stage: str
-    seconds: float
-    cpu_seconds: float = 0.0
-    in_parallel: bool = False
-
-
-def _cpu_seconds() -> float:
-    """CPU time of this process and of its finished children (figure workers), in s."""
-    times = os.times()
-    return time.process_time() + times.children_user + times.children_system
-
-
-class Stopwatch:
-    """Times named stages and announces each one as it ends.
-
-    Parameters
-    ----------
-    label : str
-        Prefix of the progress lines (the design's slug).
-    progress : callable or None
-        Receives one line per stage; ``None`` is silent.
-    """
-
-    def __init__(self, label: str, progress: ProgressCallback | None) -> None:
-        self.label = label
-        self.progress = progress
-        self.timings: list[StageTiming] = []
-
-    @contextmanager
-    def stage(self, name: str) -> Iterator[None]:
-        """Time the body as stage ``name``."""
-        start, cpu = time.perf_counter(), _cpu_seconds()
-        yield
-        self.record(name, time.perf_counter() - start, _cpu_seconds() - cpu)
-
-    def record(
-        self, name: str, seconds: float, cpu_seconds: float, *, in_parallel: bool = False
-    ) -> None:
-        """Record and announce a stage (one timed elsewhere, such as in a background
-        process, with ``in_parallel``), s."""
-        self.timings.append(StageTiming(name, seconds, cpu_seconds, in_parallel))
-        if self.progress is not None:
-            self.progress(
-                f"report {self.label}: {name:<26} {seconds:6.2f} s  (cpu {cpu_seconds:5.2f} s)"
-            )
 
 
 @dataclass(frozen=True)
