@@ -306,7 +306,11 @@ def atomic_directory(path: str | os.PathLike[str]) -> Iterator[Path]:
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    if os.path.lexists(target) and not target.is_dir():
+    try:  # one look: between another writer's two renames the folder is absent a moment
+        existing = os.stat(target).st_mode
+    except FileNotFoundError:
+        existing = None  # absent; a dangling link is refused under the lock, when publishing
+    if existing is not None and not stat.S_ISDIR(existing):
         raise UsageError(f"{target} exists and is not a folder")
     with contextlib.ExitStack() as stack:
         with _swap_lock(target.parent):
