@@ -33,6 +33,7 @@ import pickle
 import tempfile
 import time
 from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
+from functools import partial
 from importlib import metadata
 from pathlib import Path
 from typing import Any, TypeVar
@@ -84,9 +85,11 @@ _CLAIM_POLL = 0.01
 
 def cache_folder(kind: str) -> Path | None:
     """The folder of the entries of ``kind`` (such as ``"equations"``), or None when off."""
+    if not cache_enabled():
+        return None
     chosen = os.environ.get(CACHE_ENVIRONMENT)
     if chosen is not None:
-        return Path(chosen) / kind if chosen else None
+        return Path(chosen) / kind
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
     return Path(base) / "pidob_design" / kind
 
@@ -278,34 +281,32 @@ def cached_object(
     another is computing waits for it (at most :data:`CLAIM_PATIENCE`) and reads it.
     """
 
-    def kept() -> Result | None:
-        return read_object(kind, parts, expected=expected, classes=classes)
+    read: list[Result] = []
 
-    value = kept()
+    def kept() -> bool:
+        value = read_object(kind, parts, expected=expected, classes=classes)
+        if value is not None:
+            read.append(value)
+        return value is not None
+
     folder = cache_folder(kind)
-    if value is not None or folder is None:
-        return compute() if value is None else value
+    if folder is None:
+        return compute()
     with contextlib.suppress(OSError):
         folder.mkdir(parents=True, exist_ok=True)
     claim = folder / f".{cache_key(parts)}.claim"
-    deadline = time.monotonic() + CLAIM_PATIENCE
-    claimed = _claim(claim)
-    while not claimed and time.monotonic() < deadline:
-        value = kept()
-        if value is not None:
-            return value
-        time.sleep(_CLAIM_POLL)
-        claimed = _claim(claim)
+    claimed = None if kept() else _claim_or_wait(claim, kept, time.monotonic() + CLAIM_PATIENCE)
+    if claimed is None:
+        return read[-1]
     try:
-        value = kept() if claimed else None  # written while the claim was waited for
-        if value is None:
-            value = compute()
-            store_object(kind, parts, value)
+        if claimed and kept():  # written just before the claim was taken
+            return read[-1]
+        value = compute()
+        store_object(kind, parts, value)
         return value
     finally:
         if claimed:
-            with contextlib.suppress(OSError):
-                claim.unlink()
+            _release(claim)
 
 
 def read_object(
@@ -416,6 +417,29 @@ def _claim(path: Path) -> bool:
     return False
 
 
+def _release(path: Path) -> None:
+    """Release a claim this process holds."""
+    with contextlib.suppress(OSError):
+        path.unlink()
+
+
+def _claim_or_wait(path: Path, kept: Callable[[], bool], deadline: float) -> bool | None:
+    """Claim an entry, waiting while another live process holds its claim.
+
+    Returns None once ``kept()`` finds the entry written, True once the claim ``path`` is this
+    process's, and False when ``deadline`` (``time.monotonic``) has passed first: the entry is
+    then computed here unclaimed, and the other process's claim is left alone.
+    """
+    while True:
+        if _claim(path):
+            return True
+        if kept():
+            return None
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(_CLAIM_POLL)
+
+
 def _abandoned(path: Path) -> bool:
     """Whether the claim ``path`` names a process that has ended, or is too old to wait for."""
     try:
@@ -497,40 +521,34 @@ def shared_entries(
         _used(path)
         return True
 
-    def computed_here(names: list[str]) -> None:
-        """Compute the claimed ``names`` that are still lacking, then release their claims."""
-        claims = [folder / f".{hashes[name]}.claim" for name in names]
+    def claim(name: str) -> Path:
+        return folder / f".{hashes[name]}.claim"
+
+    def computed_here(names: list[str], *, claimed: bool = True) -> None:
+        """Compute the ``names`` still lacking, then release their claims if they are ours."""
         try:
-            names = [name for name in names if not kept(name)]  # written before it was claimed
-            for name, data in (compute(names) if names else {}).items():
+            lacking = [name for name in names if not kept(name)]  # written before the claim
+            for name, data in (compute(lacking) if lacking else {}).items():
                 _write(folder / f"{hashes[name]}{suffix}", data)
                 found[name] = data
         finally:
-            for claim in claims:
-                with contextlib.suppress(OSError):
-                    claim.unlink()
+            if claimed:
+                for name in names:
+                    _release(claim(name))
 
     lacking = [name for name in parts if not kept(name)]
     elsewhere: list[str] = []
     for start in range(0, len(lacking), max(1, chunk)):
         mine = []
         for name in lacking[start : start + max(1, chunk)]:
-            if _claim(folder / f".{hashes[name]}.claim"):
-                mine.append(name)
-            else:
-                elsewhere.append(name)
+            (mine if _claim(claim(name)) else elsewhere).append(name)
         if mine:
             computed_here(mine)
     deadline = time.monotonic() + CLAIM_PATIENCE
-    while elsewhere:
-        for name in list(elsewhere):
-            if kept(name):
-                elsewhere.remove(name)
-            elif time.monotonic() > deadline or _claim(folder / f".{hashes[name]}.claim"):
-                elsewhere.remove(name)  # its claim was released without an entry: compute it
-                computed_here([name])
-        if elsewhere:
-            time.sleep(_CLAIM_POLL)
+    for name in elsewhere:  # in the order the other process computes them
+        claimed = _claim_or_wait(claim(name), partial(kept, name), deadline)
+        if claimed is not None:  # released without an entry (it failed), or waited too long
+            computed_here([name], claimed=claimed)
     if keep is not None:
         _prune(folder, f"*{suffix}", keep)
     return found
