@@ -145,19 +145,14 @@ def _plain_log_labels(figure: MatplotlibFigure) -> None:
     same labels in plain text (:class:`PlainPowerFormatter`)."""
     for axes in figure.axes:
         for axis in (axes.xaxis, axes.yaxis):
-            for major, formatter in (
-                (True, axis.get_major_formatter()),
-                (False, axis.get_minor_formatter()),
+            for read, write in (
+                (axis.get_major_formatter, axis.set_major_formatter),
+                (axis.get_minor_formatter, axis.set_minor_formatter),
             ):
-                if type(formatter) is not LogFormatterSciNotation:
-                    continue
-                plain = PlainPowerFormatter(
-                    base=formatter._base, labelOnlyBase=formatter.labelOnlyBase
-                )
-                if major:
-                    axis.set_major_formatter(plain)
-                else:
-                    axis.set_minor_formatter(plain)
+                formatter = read()
+                if type(formatter) is LogFormatterSciNotation:
+                    base, only_base = formatter._base, formatter.labelOnlyBase
+                    write(PlainPowerFormatter(base=base, labelOnlyBase=only_base))
 
 
 @dataclass(frozen=True)

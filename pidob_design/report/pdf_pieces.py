@@ -311,8 +311,6 @@ def draw_and_keep(pieces: Sequence[VectorPiece]) -> dict[str, bytes]:
     two reports of the same equations each draw about half.
     """
     unique = {piece.key: piece for piece in pieces}
-    if cache_folder(PIECE_CACHE_KIND) is None:
-        return draw_pieces(list(unique.values()))
     return shared_entries(
         PIECE_CACHE_KIND,
         _parts(list(unique.values())),

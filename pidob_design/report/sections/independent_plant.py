@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping
-from functools import lru_cache
+from functools import lru_cache, partial
 from typing import Any
 
 import numpy as np
@@ -90,20 +90,20 @@ def cached_fly(design: Design, controller: str, **options: Any) -> FlightResult:
     if controller == "none" and options.get("baseline") is False:
         inputs = uncompensated_inputs(design)
         options = {key: value for key, value in options.items() if key != "epsilon"}
+        flown = partial(fly, design, controller, **options)
     else:
         inputs = to_jsonable(design.to_dict())
-        options = {**options, "baseline_flyer": cached_fly}
-    shown = {key: value for key, value in options.items() if key != "baseline_flyer"}
+        flown = partial(fly, design, controller, baseline_flyer=cached_fly, **options)
     parts = (
         *_flight_code(),
         json.dumps(inputs, sort_keys=True),
         controller,
-        json.dumps(to_jsonable(shown), sort_keys=True),
+        json.dumps(to_jsonable(options), sort_keys=True),
     )
     return cached_object(
         "flights",
         parts,
-        lambda: fly(design, controller, **options),
+        flown,
         expected=FlightResult,
         classes=(FlightVehicle, Metrics),
     )
