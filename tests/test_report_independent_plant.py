@@ -20,7 +20,7 @@ from pidob_design.report.builder import (
 from pidob_design.report.context import RenderContext
 from pidob_design.report.disk_cache import CACHE_ENVIRONMENT
 from pidob_design.report.sections import SECTION_MODULES
-from pidob_design.report.sections.independent_plant import SECTION, cached_fly
+from pidob_design.report.sections.independent_plant import SECTION, cached_fly, fly_baseline
 from pidob_design.sim.rotorpy_flight import fly
 from pidob_design.sim.rotorpy_vehicle import INSTALL_COMMAND
 
@@ -107,4 +107,21 @@ def test_an_observer_edit_flies_anew_and_reads_the_baseline(
     assert len(list((tmp_path / "flights").iterdir())) == 3  # one new flight, no new baseline
     fresh = fly(edited, "composite", baseline=True, epsilon=[0.1, -0.1, 0.05])
     assert flight.to_dict() == fresh.to_dict()
+    np.testing.assert_array_equal(flight.metrics.improvement, fresh.metrics.improvement)
+
+
+@pytest.mark.slow
+def test_the_prefetched_baseline_is_the_one_the_flight_reads(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """fly_baseline keeps the baseline under the key fly's own baseline call reads: the flight
+    after it adds one entry, its own, and flies no second baseline."""
+    pytest.importorskip("rotorpy")
+    monkeypatch.setenv(CACHE_ENVIRONMENT, str(tmp_path))
+    design = load_design(SMALL_QUAD, SHORT)
+    fly_baseline(design)
+    assert len(list((tmp_path / "flights").iterdir())) == 1
+    flight = cached_fly(design, "composite", baseline=True)
+    assert len(list((tmp_path / "flights").iterdir())) == 2
+    fresh = fly(design, "composite", baseline=True)
     np.testing.assert_array_equal(flight.metrics.improvement, fresh.metrics.improvement)
